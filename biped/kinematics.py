@@ -1,0 +1,71 @@
+"""Planar leg kinematics: the thesis's inverse kinematics and its forward check.
+
+Conventions (used throughout `biped`): x forward, z up. A segment's angle phi is
+its counter-clockwise rotation from hanging straight down (the pymunk body angle),
+so a thigh swung forward has phi > 0. A joint angle is child angle minus parent
+angle: hip = phi_thigh - phi_torso, knee = phi_shin - phi_thigh (<= 0, the knee
+cap forbids > 0), ankle = phi_foot - phi_shin. The torso's forward lean theta is
+-phi_torso.
+
+Thesis, section "Inverse Kinematics": the virtual leg from hip to ankle forms a
+triangle with thigh and shin, solved by the cosine rule. The thesis assumes
+thigh and shin of equal length L; the general two-link form below reduces to its
+equations for equal lengths (base angle (pi - theta) / 2, hip angle
+(pi - theta)/2 - arctan(x / (h_c - h_f))). Knees bend forward.
+
+Decision on the ankle: the thesis's stance ankle xi_1 = pi/2 - (pi/2 - (pi - theta_1)
+- gamma_1) and its swing ankle with arcsin(...) aim at a foot parallel to the
+ground, and the thesis admits an ankle error. We implement that intent
+directly: the ankle angle that keeps the foot level, -phi_shin in world terms.
+
+Decision on the swing leg: the thesis uses h_c - z_ft for the virtual leg and
+h_c - z_ft - h_ft for the ankle; we take the ankle at height h_f + z_f above the
+ground throughout (z_f is the lift of the sole), which makes both consistent.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class LegAngles:
+    """Absolute segment angles (rad) of one leg and whether the target was reachable."""
+
+    thigh: float
+    shin: float
+    reachable: bool
+
+
+def leg_ik(dx: float, dz: float, l_thigh: float, l_shin: float) -> LegAngles:
+    """Thigh and shin angles that put the ankle at (dx, dz) from the hip, knee forward.
+
+    Cosine rule on the virtual leg d = |(dx, dz)| (thesis eqs. L_v1, theta_1, gamma_1).
+    A target out of reach is clamped to the nearest reachable distance along the
+    same direction and reported with reachable=False.
+    """
+    d = math.hypot(dx, dz)
+    d_max, d_min = l_thigh + l_shin, abs(l_thigh - l_shin) + 1e-9
+    reachable = d_min <= d <= d_max
+    d = min(max(d, d_min), d_max)
+    virtual = math.atan2(dx, -dz)
+    cos_hip = (l_thigh**2 + d * d - l_shin**2) / (2.0 * l_thigh * d)
+    cos_knee = (l_thigh**2 + l_shin**2 - d * d) / (2.0 * l_thigh * l_shin)
+    hip_offset = math.acos(min(max(cos_hip, -1.0), 1.0))
+    interior = math.acos(min(max(cos_knee, -1.0), 1.0))
+    thigh = virtual + hip_offset
+    return LegAngles(thigh=thigh, shin=thigh - (math.pi - interior), reachable=reachable)
+
+
+def leg_fk(thigh: float, shin: float, l_thigh: float, l_shin: float) -> tuple[float, float]:
+    """Ankle position (dx, dz) from the hip for absolute segment angles."""
+    return (
+        l_thigh * math.sin(thigh) + l_shin * math.sin(shin),
+        -l_thigh * math.cos(thigh) - l_shin * math.cos(shin),
+    )
+
+
+def joint_angles(leg: LegAngles, torso_angle: float) -> tuple[float, float, float]:
+    """(hip, knee, ankle) joint angles for absolute leg angles, a torso angle and a level foot."""
+    return leg.thigh - torso_angle, leg.shin - leg.thigh, -leg.shin

@@ -1,0 +1,284 @@
+"""Parameters of the robot, the gait, the gains and the simulation.
+
+Frozen dataclasses in SI units. Every field carries its unit, its thesis symbol
+and its physical range in the field metadata (read through `PARAM_SPECS`), and
+the same in a comment. Defaults are the thesis's numbers (tables "System and
+Model Parameters", "Robot structure parameters" and the gain table of the final
+robot, "feet with correct ankle control"). Names are unique across the
+sub-dataclasses, so any value can be overridden by its flat name.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+from typing import Any, Literal
+
+Applies = Literal["tick", "step", "reset"]
+
+VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-control")
+MOTORS: tuple[str, ...] = ("torque", "box2d")
+STRATEGIES: tuple[str, ...] = ("thesis",)
+
+
+class ParamError(ValueError):
+    """A parameter name or value that cannot be used; the message names the valid choices."""
+
+
+def _p(
+    default: float,
+    unit: str,
+    symbol: str,
+    lo: float,
+    hi: float,
+    doc: str,
+    applies: Applies = "tick",
+) -> Any:
+    """A numeric dataclass field with its unit, thesis symbol, range and doc."""
+    meta = {"unit": unit, "symbol": symbol, "lo": lo, "hi": hi, "doc": doc, "applies": applies}
+    return field(default=default, metadata=meta)
+
+
+def _choice(default: str, choices: tuple[str, ...], symbol: str, doc: str, applies: Applies) -> Any:
+    """A string dataclass field restricted to `choices`."""
+    meta = {"unit": "", "symbol": symbol, "choices": choices, "doc": doc, "applies": applies}
+    return field(default=default, metadata=meta)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """Robot structure (thesis table "Robot structure parameters") and actuators."""
+
+    torso_l: float = _p(0.29, "m", "-", 0.05, 1.0, "torso width (along x)", "reset")  # m
+    torso_h: float = _p(0.29, "m", "-", 0.05, 1.0, "torso height", "reset")  # m
+    torso_m: float = _p(0.42, "kg", "-", 0.01, 10.0, "torso mass", "reset")  # kg
+    thigh_l: float = _p(0.57, "m", "L", 0.1, 1.5, "thigh length", "reset")  # m, L
+    thigh_w: float = _p(0.09, "m", "-", 0.01, 0.3, "thigh width", "reset")  # m
+    thigh_m: float = _p(0.05, "kg", "-", 0.001, 5.0, "thigh mass", "reset")  # kg
+    shin_l: float = _p(0.57, "m", "L", 0.1, 1.5, "shin length", "reset")  # m, L
+    shin_w: float = _p(0.07, "m", "-", 0.01, 0.3, "shin width", "reset")  # m
+    shin_m: float = _p(0.04, "kg", "-", 0.001, 5.0, "shin mass", "reset")  # kg
+    foot_l: float = _p(0.38, "m", "-", 0.05, 1.0, "foot length (along x)", "reset")  # m
+    foot_h: float = _p(0.10, "m", "h_f", 0.01, 0.3, "foot height: the ankle sits on top", "reset")  # m, h_f
+    foot_m: float = _p(0.038, "kg", "-", 0.001, 5.0, "foot mass", "reset")  # kg
+    mu: float = _p(2.5, "-", "mu", 0.0, 10.0, "ground friction coefficient", "reset")  # 1, ground friction
+    omega_hip: float = _p(4.0, "rad/s", "omega_hip", 0.1, 50.0, "hip motor speed (box2d motor)")  # rad/s
+    omega_knee: float = _p(6.0, "rad/s", "omega_knee", 0.1, 50.0, "knee motor speed (box2d motor)")  # rad/s
+    omega_ankle: float = _p(4.0, "rad/s", "omega_ankle", 0.1, 50.0, "ankle motor speed (box2d motor)")  # rad/s
+    tau_max: float = _p(100.0, "N m", "tau", 0.1, 1000.0, "joint torque limit")  # N m, tau
+    xi_fixed: float = _p(
+        0.71, "rad", "xi", -1.5, 1.5, "ankle angle held by feet-no-ankle-control", "reset"
+    )  # rad, ankle to shin
+    g: float = _p(9.81, "m/s^2", "g", 0.1, 30.0, "gravity", "reset")  # m/s^2
+
+    @property
+    def leg_length(self) -> float:
+        """Hip to sole with a straight leg (m): thigh + shin + foot height."""
+        return self.thigh_l + self.shin_l + self.foot_h
+
+
+@dataclass(frozen=True)
+class GaitParams:
+    """LIPM gait (thesis table "Model Parameters") and initial state."""
+
+    h_c: float = _p(1.11, "m", "h_c", 0.5, 1.3, "constant LIPM height of the hip (CoM)", "step")  # m
+    T_step: float = _p(0.4, "s", "T_step", 0.15, 1.0, "duration of one step", "step")  # s
+    v_d: float = _p(0.6, "m/s", "v_d", -1.5, 1.5, "desired forward speed")  # m/s
+    x0: float = _p(0.173, "m", "x(0)", -0.4, 0.4, "initial CoM position ahead of stance foot", "reset")  # m
+    xdot0: float = _p(0.0, "m/s", "xdot(0)", -2.0, 2.0, "initial CoM velocity", "reset")  # m/s
+    strategy: str = _choice("thesis", STRATEGIES, "p", "foot-placement law", "step")
+
+    @property
+    def T_m(self) -> float:
+        """Time of the swing foot's peak height (s): T_m = T_step / 2."""
+        return self.T_step / 2.0
+
+    @property
+    def z_fm(self) -> float:
+        """Peak swing-foot height (m): z_fm = h_c / 5."""
+        return self.h_c / 5.0
+
+
+@dataclass(frozen=True)
+class GainParams:
+    """Joint PD gains, posture PD and the velocity filter (thesis final robot)."""
+
+    kp_hip: float = _p(48.5, "N m/rad", "K_p hip", 0.0, 1000.0, "hip stiffness")  # N m/rad
+    kd_hip: float = _p(0.85, "N m s/rad", "K_d hip", 0.0, 50.0, "hip damping")  # N m s/rad
+    kp_knee: float = _p(200.0, "N m/rad", "K_p knee", 0.0, 1000.0, "knee stiffness")  # N m/rad
+    kd_knee: float = _p(4.0, "N m s/rad", "K_d knee", 0.0, 50.0, "knee damping")  # N m s/rad
+    kp_ankle: float = _p(20.0, "N m/rad", "K_p ankle", 0.0, 1000.0, "ankle stiffness")  # N m/rad
+    kd_ankle: float = _p(1.2, "N m s/rad", "K_d ankle", 0.0, 50.0, "ankle damping")  # N m s/rad
+    kp_posture: float = _p(1.5, "1/s", "K_p posture", 0.0, 50.0, "torso-angle gain")  # 1/s
+    kd_posture: float = _p(0.1, "-", "K_d posture", 0.0, 10.0, "torso-rate gain")  # 1
+    theta_d: float = _p(0.1, "rad", "theta_d", -0.5, 0.5, "desired forward torso lean")  # rad
+    a: float = _p(0.075, "-", "a", 0.001, 1.0, "low-pass filter weight per servo step")  # 1
+
+
+@dataclass(frozen=True)
+class SimParams:
+    """Physics and control time steps and the motor model."""
+
+    dt: float = _p(0.001, "s", "dt", 1e-4, 0.005, "physics (and joint servo) time step", "reset")  # s
+    substeps: int = _p(10, "-", "-", 1, 50, "physics steps per control tick", "reset")  # 1
+    iterations: int = _p(20, "-", "-", 1, 100, "pymunk solver iterations", "reset")  # 1
+    motor: str = _choice("torque", MOTORS, "-", "joint motor model", "reset")
+    init_noise: float = _p(0.0, "m/s", "-", 0.0, 0.5, "std. dev. of seeded noise on xdot(0)", "reset")  # m/s
+
+    @property
+    def control_dt(self) -> float:
+        """Control tick (s): `substeps` physics steps."""
+        return self.dt * self.substeps
+
+
+@dataclass(frozen=True)
+class Params:
+    """All parameters of one run."""
+
+    robot: RobotParams = RobotParams()
+    gait: GaitParams = GaitParams()
+    gains: GainParams = GainParams()
+    sim: SimParams = SimParams()
+    variant: str = _choice("feet-ankle-control", VARIANTS, "-", "thesis robot version", "reset")
+
+    @property
+    def Tc(self) -> float:
+        """LIPM time constant (s): Tc = sqrt(h_c / g)."""
+        return math.sqrt(self.gait.h_c / self.robot.g)
+
+    def get(self, name: str) -> Any:
+        """The value of a parameter by its flat name."""
+        group = _GROUP_OF.get(name)
+        if group is None:
+            raise ParamError(_unknown(name))
+        return getattr(self if group == "" else getattr(self, group), name)
+
+    def flat(self) -> dict[str, Any]:
+        """Every parameter by flat name."""
+        return {name: self.get(name) for name in PARAM_SPECS}
+
+
+@dataclass(frozen=True)
+class ParamSpec:
+    """What is known of one parameter: where it lives, its unit, symbol, range and doc."""
+
+    name: str
+    group: str  # "robot" | "gait" | "gains" | "sim" | "" (top level)
+    unit: str
+    symbol: str
+    default: Any
+    doc: str
+    applies: Applies
+    lo: float | None = None
+    hi: float | None = None
+    choices: tuple[str, ...] | None = None
+
+    @property
+    def is_int(self) -> bool:
+        """True for whole-number parameters."""
+        return isinstance(self.default, int) and self.choices is None
+
+
+def _collect_specs() -> dict[str, ParamSpec]:
+    specs: dict[str, ParamSpec] = {}
+    groups = {"robot": RobotParams, "gait": GaitParams, "gains": GainParams, "sim": SimParams}
+    for group, cls in groups.items():
+        for f in fields(cls):
+            specs[f.name] = _spec(group, f)
+    for f in fields(Params):
+        if f.name not in groups:
+            specs[f.name] = _spec("", f)
+    return specs
+
+
+def _spec(group: str, f: Any) -> ParamSpec:
+    m = f.metadata
+    return ParamSpec(
+        name=f.name,
+        group=group,
+        unit=m["unit"],
+        symbol=m["symbol"],
+        default=f.default,
+        doc=m["doc"],
+        applies=m["applies"],
+        lo=m.get("lo"),
+        hi=m.get("hi"),
+        choices=m.get("choices"),
+    )
+
+
+PARAM_SPECS: dict[str, ParamSpec] = _collect_specs()
+_GROUP_OF: dict[str, str] = {name: spec.group for name, spec in PARAM_SPECS.items()}
+
+
+def _unknown(name: str) -> str:
+    return f"unknown parameter {name!r}; valid names: {', '.join(sorted(PARAM_SPECS))}"
+
+
+def parse_value(name: str, value: Any) -> Any:
+    """Check and convert one value for parameter `name`; raise ParamError naming the valid range."""
+    spec = PARAM_SPECS.get(name)
+    if spec is None:
+        raise ParamError(_unknown(name))
+    if spec.choices is not None:
+        if value not in spec.choices:
+            raise ParamError(f"{name}={value!r} is not a valid choice; choose one of: {', '.join(spec.choices)}")
+        return value
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise ParamError(f"{name}={value!r} is not a number; {_range(spec)}") from None
+    if not math.isfinite(number) or not (spec.lo <= number <= spec.hi):
+        raise ParamError(f"{name}={value!r} is out of range; {_range(spec)}")
+    if spec.is_int:
+        if number != int(number):
+            raise ParamError(f"{name}={value!r} must be a whole number; {_range(spec)}")
+        return int(number)
+    return number
+
+
+def _range(spec: ParamSpec) -> str:
+    unit = f" {spec.unit}" if spec.unit and spec.unit != "-" else ""
+    return f"{spec.name} must be between {spec.lo:g} and {spec.hi:g}{unit}"
+
+
+def with_overrides(params: Params, overrides: dict[str, Any]) -> Params:
+    """A copy of `params` with values replaced by flat name, each checked by `parse_value`."""
+    by_group: dict[str, dict[str, Any]] = {}
+    for name, value in overrides.items():
+        by_group.setdefault(PARAM_SPECS[name].group if name in PARAM_SPECS else "?", {})[name] = parse_value(
+            name, value
+        )
+    top = by_group.pop("", {})
+    parts = {group: replace(getattr(params, group), **values) for group, values in by_group.items()}
+    return replace(params, **parts, **top)
+
+
+# Thesis numbers per robot version (chapter "Experimentation and Results"): the
+# point-feet robot used hip Kp 100.5 and theta_d 0.3; the robot with feet held at
+# 0.71 rad used hip Kp 45.5, no ankle gains and theta_d 0.2; the final robot is the default.
+_VARIANT_OVERRIDES: dict[str, dict[str, Any]] = {
+    "point-feet": {"kp_hip": 100.5, "kp_ankle": 0.0, "kd_ankle": 0.0, "theta_d": 0.3},
+    "feet-no-ankle-control": {"kp_hip": 45.5, "kp_ankle": 0.0, "kd_ankle": 0.0, "theta_d": 0.2},
+    "feet-ankle-control": {},
+}
+
+PRESETS: dict[str, dict[str, Any]] = {
+    "thesis-final": {"variant": "feet-ankle-control", "x0": 0.173},
+    "thesis-x0-0.25": {"variant": "feet-ankle-control", "x0": 0.25},
+}
+
+
+def params_for_variant(variant: str, base: Params | None = None) -> Params:
+    """The thesis's parameters for one robot version, on top of `base` (default: all defaults)."""
+    if variant not in _VARIANT_OVERRIDES:
+        raise ParamError(f"unknown robot variant {variant!r}; choose one of: {', '.join(VARIANTS)}")
+    return with_overrides(base or Params(), {"variant": variant, **_VARIANT_OVERRIDES[variant]})
+
+
+def params_for_preset(name: str) -> Params:
+    """The parameters of a named preset."""
+    if name not in PRESETS:
+        raise ParamError(f"unknown preset {name!r}; choose one of: {', '.join(PRESETS)}")
+    overrides = dict(PRESETS[name])
+    return with_overrides(params_for_variant(overrides.pop("variant")), overrides)

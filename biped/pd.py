@@ -1,0 +1,46 @@
+"""Joint PD control on a low-pass-filtered velocity, the posture PD and the motor models.
+
+Thesis, sections "PD Controllers", "Upright Posture PD Control" and "Low-Pass Filter".
+"""
+
+from __future__ import annotations
+
+import math
+
+
+def low_pass(previous: float, measured: float, a: float) -> float:
+    """One step of the thesis's filter a / (s + a) in discrete form: y += a (u - y).
+
+    Decision: the thesis gives the filter in Laplace form with a = 0.075 and no
+    sampling rate; we apply it once per joint-servo update (the physics step),
+    as an exponential moving average with weight a. Its time constant is dt / a.
+    """
+    return previous + a * (measured - previous)
+
+
+def pd_output(kp: float, kd: float, q_d: float, q: float, qdot_filtered: float) -> float:
+    """u = K_p (q_d - q) - K_d qdot_f (thesis eqs. pd_equation and filter_equation)."""
+    return kp * (q_d - q) - kd * qdot_filtered
+
+
+def torque_motor(u: float, tau_max: float) -> float:
+    """Direct joint torque: tau = clip(u, -tau_max, tau_max) (N m)."""
+    return min(max(u, -tau_max), tau_max)
+
+
+def box2d_motor(u: float, omega_max: float, tau_max: float) -> tuple[float, float]:
+    """Gymnasium BipedalWalker's motor: (target speed, torque cap) from the action u.
+
+    The sign of u picks full joint speed omega_max as the motor's target speed; |u|
+    clipped to 1 scales the torque cap tau_max. The thesis ran its PD output through it.
+    """
+    return math.copysign(omega_max, u), min(abs(u), 1.0) * tau_max
+
+
+def posture_rate(kp: float, kd: float, theta_d: float, theta: float, theta_dot: float) -> float:
+    """omega_d = K_p (theta_d - theta) - K_d thetadot (thesis eq. torso_equation), rad/s.
+
+    Integrated into the stance hip's desired angle: q_hip = q_hip_IK + sum(omega_d dt)
+    (thesis eq. angular_desired). theta is the torso's forward lean.
+    """
+    return kp * (theta_d - theta) - kd * theta_dot
