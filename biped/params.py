@@ -121,7 +121,7 @@ class SimParams:
 
     dt: float = _p(0.001, "s", "dt", 1e-4, 0.005, "physics (and joint servo) time step", "reset")  # s
     substeps: int = _p(10, "-", "-", 1, 50, "physics steps per control tick", "reset")  # 1
-    iterations: int = _p(20, "-", "-", 1, 100, "pymunk solver iterations", "reset")  # 1
+    iterations: int = _p(10, "-", "-", 1, 100, "pymunk solver iterations", "reset")  # 1
     motor: str = _choice("torque", MOTORS, "-", "joint motor model", "reset")
     init_noise: float = _p(0.0, "m/s", "-", 0.0, 0.5, "std. dev. of seeded noise on xdot(0)", "reset")  # m/s
 
@@ -252,6 +252,12 @@ def with_overrides(params: Params, overrides: dict[str, Any]) -> Params:
     top = by_group.pop("", {})
     parts = {group: replace(getattr(params, group), **values) for group, values in by_group.items()}
     return replace(params, **parts, **top)
+
+
+def live_params(running: Params, requested: Params) -> Params:
+    """`requested` with every parameter that applies only at reset kept from `running`."""
+    keep = {name: running.get(name) for name, spec in PARAM_SPECS.items() if spec.applies == "reset"}
+    return with_overrides(requested, keep)
 
 
 # Thesis numbers per robot version (chapter "Experimentation and Results"): the

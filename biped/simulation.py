@@ -25,7 +25,7 @@ import pymunk
 from pymunk import batch
 
 from .controller import Controller, Observation, StepPlan
-from .params import Params
+from .params import Params, live_params
 from .pd import box2d_motor, torque_motor
 from .robot import LEGS, has_feet, initial_pose, point_foot_radius, segments
 from .telemetry import StepRecord, Telemetry, Tick
@@ -36,7 +36,8 @@ _MAX_PITCH = 1.0  # rad, torso lean counted as a fall
 _MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
 _GROUND_EXTENT = (-100.0, 100_000.0)  # m
 _IDLE = [0.0] * 6  # motor commands once the robot has fallen
-_READ = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
+_RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
+_TORQUE = batch.BodyFields.TORQUE
 _POSE = batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
 
 
@@ -65,19 +66,22 @@ class Simulation:
     """One biped on flat ground under the walking controller."""
 
     def __init__(self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None) -> None:
-        self.params = params or Params()
+        self.params = self.requested = params or Params()
         self.seed = seed
         self.max_ticks = max_ticks
         self.reset()
 
     # -- public API --------------------------------------------------------------------
     def reset(self, params: Params | None = None, seed: int | None = None) -> None:
-        """Rebuild the world at time 0; the same parameters and seed give the same run."""
-        if params is not None:
-            self.params = params
+        """Rebuild the world at time 0; the same parameters and seed give the same run.
+
+        Without `params`, the last parameters given to `set_params` (or the constructor) are used.
+        """
+        self.params = self.requested = params or self.requested
         if seed is not None:
             self.seed = seed
         self._build()
+        self._state = self._read_bodies()  # body states at the end of the last tick
         self.ticks = 0
         self.time = 0.0
         self.fall: Fall | None = None
@@ -86,7 +90,7 @@ class Simulation:
         self._tau = [0.0] * 6
         obs = self._observe()
         self.controller = Controller(self.params, obs)
-        self.start_x = self._com(self._read_bodies())[0]
+        self.start_x = self._com(self._state)[0]
         self._step_start = (0.0, self.start_x)
         self._touchdown: float | None = None
 
@@ -96,8 +100,12 @@ class Simulation:
         return self.controller.steps
 
     def set_params(self, params: Params) -> None:
-        """Change parameters live: gains and v_d at the next tick, h_c and T_step at the next step."""
-        self.params = params
+        """Change parameters live: gains and v_d at the next tick, h_c and T_step at the next step.
+
+        Parameters that apply at reset (robot, time steps, x0, ...) wait for the next `reset()`.
+        """
+        self.requested = params
+        self.params = live_params(self.params, params)
 
     def push(self, impulse: float) -> None:
         """Queue a horizontal impulse (N s, + forward) on the torso for the next tick."""
@@ -195,10 +203,12 @@ class Simulation:
         space.on_collision(_FOOT, _GROUND, begin=self._foot_begin, separate=self._foot_separate)
         space.on_collision(_PART, _GROUND, begin=self._part_begin)
         self._space = space
-        self._chain = self._joint_chain()
         self._body_list = list(self._bodies.values())
-        self._read_buf, self._write_buf = batch.Buffer(), batch.Buffer()
-        self._torques = array.array("d", [0.0] * (len(self._body_list) + 1))
+        self._chain = self._joint_chain()
+        self._buffer = batch.Buffer()
+        self._torques = array.array("d", bytes(8 * (len(self._body_list) + 1)))
+        self._torque_buffer = batch.Buffer()
+        self._torque_buffer.set_float_buf(self._torques)
         speeds = (r.omega_hip, r.omega_knee, r.omega_ankle)
         self._speeds = speeds + speeds
         self._mass_list = [b.mass for b in self._body_list]
@@ -237,7 +247,7 @@ class Simulation:
     def _joint_chain(self) -> list[tuple[int, int]]:
         """(parent, child) body indices of the six joints in JOINTS order; (-1, -1) for no joint.
 
-        Index -1 is the static body, last in pymunk's batch order, whose angle and rate are 0.
+        Index -1 is the static body, last in pymunk's batch order.
         """
         names = list(self._bodies)
         chain = []
@@ -260,12 +270,16 @@ class Simulation:
 
     # -- stepping ----------------------------------------------------------------------
     def _servo_step(self, p: Params) -> None:
-        """One physics step with the joint servo: read all bodies, command the motors, step."""
-        buf = self._read_buf
+        """One physics step with the joint servo: read the bodies, command the motors, step.
+
+        pymunk's batch calls read and write every body at once, the static body last
+        (its angle and rate are 0, and it takes a zero torque).
+        """
+        buf = self._buffer
         buf.clear()
-        batch.get_space_bodies(self._space, _READ, buf)
+        batch.get_space_bodies(self._space, _RATES, buf)
         state = memoryview(buf.float_buf()).cast("d").tolist()
-        angles, rates = state[0::2], state[1::2]  # bodies in build order, the static body last
+        angles, rates = state[0::2], state[1::2]
         chain = self._chain
         q = [angles[child] - angles[parent] for parent, child in chain]
         qdot = [rates[child] - rates[parent] for parent, child in chain]
@@ -277,18 +291,14 @@ class Simulation:
                     rate, cap = box2d_motor(ui, speed, r.tau_max)
                     motor.rate, motor.max_force = -rate, cap
         else:
-            torques = self._torques
-            for i in range(len(torques)):
-                torques[i] = 0.0
-            tau = self._tau
-            for i, ((parent, child), ui) in enumerate(zip(chain, u)):
-                t = torque_motor(ui, r.tau_max)
-                tau[i] = t
+            tau = self._tau = [torque_motor(ui, r.tau_max) for ui in u]
+            torques = [0.0] * len(angles)
+            for (parent, child), t in zip(chain, tau):
                 torques[child] += t
                 torques[parent] -= t
-            torques[-1] = 0.0  # the static body
-            self._write_buf.set_float_buf(torques)
-            batch.set_space_bodies(self._space, batch.BodyFields.TORQUE, self._write_buf)
+            torques[-1] = 0.0
+            self._torques[:] = array.array("d", torques)
+            batch.set_space_bodies(self._space, _TORQUE, self._torque_buffer)
         self._space.step(p.sim.dt)
 
     def _motor_torques(self) -> list[float]:
@@ -298,15 +308,14 @@ class Simulation:
 
     def _read_bodies(self) -> list[tuple[float, ...]]:
         """(angle, x, z, vx, vz) of every body in build order, in one batch read."""
-        buf = self._read_buf
+        buf = self._buffer
         buf.clear()
         batch.get_space_bodies(self._space, _POSE, buf)
         flat = memoryview(buf.float_buf()).cast("d").tolist()
         return [tuple(flat[i : i + 5]) for i in range(0, 5 * len(self._body_list), 5)]
 
     def _observe(self) -> Observation:
-        state = self._read_bodies()
-        self._state = state
+        state = self._state
         half = self.params.robot.shin_l / 2
         ankles = []
         for index in self._shins:
@@ -328,7 +337,7 @@ class Simulation:
 
     def _tick(self) -> Tick:
         c = self.controller
-        state = self._read_bodies()
+        state = self._state = self._read_bodies()
         x, z, vx = self._com(state)
         _, v_ref = c.reference()
         angles = [s[0] for s in state] + [0.0]
@@ -361,7 +370,7 @@ class Simulation:
         c = self.controller
         new = c.plan_
         t0, x0 = self._step_start
-        x_com = self._com(self._read_bodies())[0]
+        x_com = self._com(self._state)[0]
         self.telemetry.steps.append(
             StepRecord(
                 index=c.steps,
@@ -381,16 +390,15 @@ class Simulation:
         self._touchdown = None
 
     def _check_fall(self) -> None:
-        torso = self._torso
-        x, z = torso.position
+        angle, x, z, vx, _ = self._state[0]
         reason = ""
-        if not all(map(math.isfinite, (x, z, torso.angle))) or abs(torso.velocity.x) > _MAX_SPEED:
+        if not all(map(math.isfinite, (x, z, angle))) or abs(vx) > _MAX_SPEED:
             reason = "physics blow-up (non-finite or runaway state)"
         elif self._part_contact:
             reason = "a part other than a foot touched the ground"
         elif z < 0.5 * self.params.gait.h_c:
             reason = "torso too low"
-        elif abs(torso.angle) > _MAX_PITCH:
+        elif abs(angle) > _MAX_PITCH:
             reason = "torso tilted too far"
         if reason:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)

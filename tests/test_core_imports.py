@@ -1,0 +1,35 @@
+"""The library stays free of web code, and only its simulation module imports pymunk."""
+
+import ast
+import subprocess
+import sys
+from pathlib import Path
+
+BIPED = Path(__file__).resolve().parent.parent / "biped"
+
+
+def imported_modules(path: Path) -> set[str]:
+    tree = ast.parse(path.read_text())
+    names = set()
+    for node in ast.walk(tree):
+        if isinstance(node, ast.Import):
+            names |= {a.name.split(".")[0] for a in node.names}
+        elif isinstance(node, ast.ImportFrom) and node.module and node.level == 0:
+            names.add(node.module.split(".")[0])
+    return names
+
+
+def test_no_biped_module_imports_viser() -> None:
+    for path in BIPED.glob("*.py"):
+        assert "viser" not in imported_modules(path), path.name
+
+
+def test_only_the_simulation_imports_pymunk() -> None:
+    users = {p.name for p in BIPED.glob("*.py") if "pymunk" in imported_modules(p)}
+    assert users == {"simulation.py"}
+
+
+def test_running_a_walk_loads_no_viser() -> None:
+    code = "import sys, biped.cli; biped.cli.main(['walk','--seconds','0.5']); print('viser' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
+    assert out.stdout.strip().endswith("False")

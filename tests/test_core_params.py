@@ -1,0 +1,54 @@
+"""Parameters: thesis defaults, overrides by name, clear errors."""
+
+import pytest
+
+from biped.params import PARAM_SPECS, PRESETS, VARIANTS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
+
+
+def test_thesis_defaults() -> None:
+    p = Params()
+    assert (p.gait.h_c, p.gait.T_step, p.gait.v_d, p.gait.x0) == (1.11, 0.4, 0.6, 0.173)
+    assert p.gait.T_m == pytest.approx(0.2) and p.gait.z_fm == pytest.approx(0.222)
+    g = p.gains
+    assert (g.kp_hip, g.kd_hip, g.kp_knee, g.kd_knee, g.kp_ankle, g.kd_ankle) == (48.5, 0.85, 200.0, 4.0, 20.0, 1.2)
+    assert (g.kp_posture, g.kd_posture, g.theta_d, g.a) == (1.5, 0.1, 0.1, 0.075)
+    r = p.robot
+    assert (r.mu, r.omega_hip, r.omega_knee, r.omega_ankle, r.tau_max) == (2.5, 4.0, 6.0, 4.0, 100.0)
+    assert p.Tc == pytest.approx(0.3364, abs=1e-4)
+
+
+def test_every_field_has_unit_symbol_and_doc() -> None:
+    for spec in PARAM_SPECS.values():
+        assert spec.doc and spec.symbol
+        assert spec.choices or (spec.lo is not None and spec.lo <= spec.default <= spec.hi)
+
+
+def test_override_by_flat_name() -> None:
+    p = with_overrides(Params(), {"h_c": "1.0", "kp_hip": 40, "substeps": "5", "motor": "box2d"})
+    assert p.gait.h_c == 1.0 and p.gains.kp_hip == 40.0 and p.sim.substeps == 5 and p.sim.motor == "box2d"
+    assert p.get("h_c") == 1.0 and p.flat()["kp_hip"] == 40.0
+
+
+@pytest.mark.parametrize(
+    ("name", "value", "needle"),
+    [
+        ("nope", "1", "valid names"),
+        ("h_c", "tall", "not a number"),
+        ("h_c", "9", "between 0.5 and 1.3 m"),
+        ("h_c", "nan", "out of range"),
+        ("substeps", "2.5", "whole number"),
+        ("motor", "jet", "torque, box2d"),
+    ],
+)
+def test_bad_override_names_the_valid_choices(name: str, value: str, needle: str) -> None:
+    with pytest.raises(ParamError, match=needle):
+        with_overrides(Params(), {name: value})
+
+
+def test_variants_and_presets() -> None:
+    assert params_for_variant("point-feet").gains.theta_d == 0.3
+    assert params_for_variant("feet-no-ankle-control").gains.kp_hip == 45.5
+    assert params_for_preset("thesis-x0-0.25").gait.x0 == 0.25
+    assert set(VARIANTS) >= {v["variant"] for v in PRESETS.values()}
+    with pytest.raises(ParamError, match="point-feet"):
+        params_for_variant("wheels")

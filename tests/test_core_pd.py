@@ -1,0 +1,40 @@
+"""Low-pass filter step response, PD law and the two motor models."""
+
+import math
+
+import pytest
+
+from biped.pd import box2d_motor, low_pass, pd_output, posture_rate, torque_motor
+
+
+def test_filter_step_response_is_first_order() -> None:
+    a, y = 0.075, 0.0
+    for n in range(1, 60):
+        y = low_pass(y, 1.0, a)
+        assert y == pytest.approx(1.0 - (1.0 - a) ** n)
+    assert 0.98 < y < 1.0
+
+
+def test_filter_with_a_one_passes_through() -> None:
+    assert low_pass(0.3, 2.0, 1.0) == 2.0
+
+
+def test_pd_law() -> None:
+    assert pd_output(48.5, 0.85, 0.3, 0.1, 2.0) == pytest.approx(48.5 * 0.2 - 0.85 * 2.0)
+
+
+def test_torque_motor_clips_at_the_limit() -> None:
+    assert torque_motor(250.0, 100.0) == 100.0
+    assert torque_motor(-250.0, 100.0) == -100.0
+    assert torque_motor(12.5, 100.0) == 12.5
+
+
+def test_box2d_motor_sign_picks_speed_magnitude_scales_cap() -> None:
+    assert box2d_motor(0.25, 4.0, 100.0) == (4.0, 25.0)
+    assert box2d_motor(-3.0, 6.0, 100.0) == (-6.0, 100.0)
+
+
+def test_posture_rate_pushes_toward_theta_d() -> None:
+    assert posture_rate(1.5, 0.1, 0.1, 0.3, 0.0) < 0.0  # leaning too far forward: rotate back
+    assert posture_rate(1.5, 0.1, 0.1, 0.1, 0.0) == 0.0
+    assert math.copysign(1, posture_rate(1.5, 0.1, 0.1, 0.1, 1.0)) == -1
