@@ -41,6 +41,9 @@ _TORQUE = batch.BodyFields.TORQUE
 _POSE = batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
 
 
+BLOW_UP = "physics blow-up (non-finite or runaway state)"
+
+
 @dataclass(frozen=True)
 class Fall:
     """How a walk ended: simulated time, steps completed and the reason."""
@@ -48,6 +51,11 @@ class Fall:
     time: float
     steps: int
     reason: str
+
+    @property
+    def blow_up(self) -> bool:
+        """True when the physics diverged; the world is then frozen until reset."""
+        return self.reason == BLOW_UP
 
 
 @dataclass(frozen=True)
@@ -90,6 +98,7 @@ class Simulation:
         self._tau = [0.0] * 6
         obs = self._observe()
         self.controller = Controller(self.params, obs)
+        self._last_tick = self._tick()
         self.start_x = self._com(self._state)[0]
         self._step_start = (0.0, self.start_x)
         self._touchdown: float | None = None
@@ -112,7 +121,12 @@ class Simulation:
         self._impulse += impulse
 
     def step(self) -> Tick:
-        """Advance one control tick and return its telemetry record."""
+        """Advance one control tick and return its telemetry record.
+
+        After a physics blow-up the world stays frozen at its last finite state.
+        """
+        if self.fall is not None and self.fall.blow_up:
+            return self._last_tick
         p = self.params
         obs = self._observe()
         before = self.controller.plan_
@@ -126,7 +140,12 @@ class Simulation:
         self.ticks += 1
         self.time = self.ticks * p.sim.control_dt
         self._check_touchdown()
-        tick = self._tick()
+        state = self._read_bodies()
+        if not _finite(state):
+            self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
+            return self._last_tick
+        self._state = state
+        tick = self._last_tick = self._tick()
         self.telemetry.ticks.append(tick)
         if self.fall is None:
             self._check_fall()
@@ -138,8 +157,8 @@ class Simulation:
             self._space.step(self.params.sim.dt)
 
     def poses(self) -> dict[str, tuple[float, float, float]]:
-        """World pose (x, z, angle) of every body by name."""
-        return {name: (b.position.x, b.position.y, b.angle) for name, b in self._bodies.items()}
+        """World pose (x, z, angle) of every body by name, as of the last finite tick."""
+        return {name: (x, z, angle) for name, (angle, x, z, _, _) in zip(self._bodies, self._state)}
 
     def body_sizes(self) -> dict[str, tuple[float, float]]:
         """Box size (along body x, along body z) of every body by name (m)."""
@@ -337,7 +356,7 @@ class Simulation:
 
     def _tick(self) -> Tick:
         c = self.controller
-        state = self._state = self._read_bodies()
+        state = self._state
         x, z, vx = self._com(state)
         _, v_ref = c.reference()
         angles = [s[0] for s in state] + [0.0]
@@ -355,6 +374,7 @@ class Simulation:
             torso_pitch=-torso[0],
             stance=c.stance_leg,
             step=c.steps,
+            ik_clamped=not c.ik_reachable,
             q_des=tuple(c.q_des),
             q=q,
             tau=tuple(self._motor_torques() if self.params.sim.motor == "box2d" else self._tau),
@@ -390,11 +410,9 @@ class Simulation:
         self._touchdown = None
 
     def _check_fall(self) -> None:
-        angle, x, z, vx, _ = self._state[0]
+        angle, _, z, _, _ = self._state[0]
         reason = ""
-        if not all(map(math.isfinite, (x, z, angle))) or abs(vx) > _MAX_SPEED:
-            reason = "physics blow-up (non-finite or runaway state)"
-        elif self._part_contact:
+        if self._part_contact:
             reason = "a part other than a foot touched the ground"
         elif z < 0.5 * self.params.gait.h_c:
             reason = "torso too low"
@@ -402,3 +420,10 @@ class Simulation:
             reason = "torso tilted too far"
         if reason:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)
+
+
+def _finite(state: list[tuple[float, ...]]) -> bool:
+    """True when every body's pose and velocity is finite and no body runs away."""
+    return all(math.isfinite(v) for body in state for v in body) and all(
+        abs(body[3]) < _MAX_SPEED and abs(body[4]) < _MAX_SPEED for body in state
+    )

@@ -28,6 +28,7 @@ class Tick:
     torso_pitch: float  # rad, forward lean theta
     stance: str  # "left" | "right"
     step: int  # walking steps completed
+    ik_clamped: bool  # an inverse-kinematics target was out of reach and was clamped
     q_des: tuple[float, ...]  # rad, desired joint angles in JOINTS order
     q: tuple[float, ...]  # rad, measured joint angles
     tau: tuple[float, ...]  # N m, mean joint torque over the tick

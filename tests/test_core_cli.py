@@ -17,8 +17,20 @@ def test_walk_json_has_the_promised_fields(tmp_path: Path) -> None:
     out = run("walk", "--steps", "12", "--json", "--csv", str(csv), "--steps-csv", str(steps), "--report", str(report))
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
-    for key in ("steps", "fell", "fall_time_s", "sim_time_s", "distance_m", "mean_velocity_mps", "v_d",
-                "velocity_error_pct", "wall_time_s", "real_time_factor", "robot", "params"):
+    for key in (
+        "steps",
+        "fell",
+        "fall_time_s",
+        "sim_time_s",
+        "distance_m",
+        "mean_velocity_mps",
+        "v_d",
+        "velocity_error_pct",
+        "wall_time_s",
+        "real_time_factor",
+        "robot",
+        "params",
+    ):
         assert key in summary
     assert summary["steps"] == 12 and summary["params"]["h_c"] == 1.11
     assert csv.read_text().startswith("t,x_com") and len(csv.read_text().splitlines()) > 100

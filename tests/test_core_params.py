@@ -2,7 +2,16 @@
 
 import pytest
 
-from biped.params import PARAM_SPECS, PRESETS, VARIANTS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
+from biped.params import (
+    PARAM_SPECS,
+    PRESETS,
+    VARIANTS,
+    ParamError,
+    Params,
+    params_for_preset,
+    params_for_variant,
+    with_overrides,
+)
 
 
 def test_thesis_defaults() -> None:
