@@ -73,10 +73,13 @@ class Overlay:
 class Simulation:
     """One biped on flat ground under the walking controller."""
 
-    def __init__(self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None) -> None:
+    def __init__(
+        self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
+    ) -> None:
+        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything)."""
         self.params = self.requested = params or Params()
         self.seed = seed
-        self.max_ticks = max_ticks
+        self.max_ticks, self.max_steps = max_ticks, max_steps
         self.reset()
 
     # -- public API --------------------------------------------------------------------
@@ -93,7 +96,7 @@ class Simulation:
         self.ticks = 0
         self.time = 0.0
         self.fall: Fall | None = None
-        self.telemetry = Telemetry(self.max_ticks)
+        self.telemetry = Telemetry(self.max_ticks, self.max_steps)
         self._impulse = 0.0
         self._tau = [0.0] * 6
         obs = self._observe()
