@@ -1,4 +1,4 @@
-"""Command line: `python -m biped walk | bench`.
+"""Command line: `python -m biped walk | bench | track | pushes | sweep`.
 
 Every bad input exits with status 2 and one line naming the valid choices.
 """
@@ -7,14 +7,17 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from .bench import bench
 from .files import write_atomic
-from .params import VARIANTS, ParamError, Params, params_for_variant, with_overrides
+from .params import STRATEGIES, VARIANTS, ParamError, Params, params_for_variant, with_overrides
 from .report import html_report
+from .sweep import FROM_STEP, atlas_html, parse_axis, rows_csv, sweep
+from .track import TRACK_SPEEDS, push_recovery, push_summary, track
 from .walk import Push, walk
 
 
@@ -67,10 +70,31 @@ def _positive_float(text: str) -> float:
     return value
 
 
-def _add_params(parser: argparse.ArgumentParser) -> None:
+def _speeds(text: str) -> tuple[float, ...]:
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if not values or not all(abs(v) < 100 for v in values):
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers in m/s, got {text!r}")
+    return values
+
+
+def _add_robot(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", choices=VARIANTS, default="feet-ankle-control", help="thesis robot version")
+
+
+def _add_params(parser: argparse.ArgumentParser) -> None:
+    _add_robot(parser)
     parser.add_argument(
         "--param", type=_param, action="append", default=[], metavar="NAME=VALUE", help="override a parameter"
+    )
+
+
+def _add_grid(parser: argparse.ArgumentParser, steps: int) -> None:
+    parser.add_argument("--steps", type=_positive_int, default=steps, help=f"walking steps per walk (default {steps})")
+    parser.add_argument(
+        "--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)"
     )
 
 
@@ -94,6 +118,32 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(b)
     b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
     b.add_argument("--json", action="store_true", help="print one JSON object")
+    t = sub.add_parser("track", help="tracking benchmark: every strategy at several desired speeds")
+    _add_params(t)
+    _add_grid(t, 200)
+    t.add_argument("--strategy", choices=STRATEGIES, action="append", help="strategy to run (repeatable; default all)")
+    t.add_argument("--speeds", type=_speeds, default=TRACK_SPEEDS, metavar="V,V,...", help="desired speeds v_d in m/s")
+    t.add_argument("--json", action="store_true", help="print one JSON object")
+    u = sub.add_parser("pushes", help="push recovery: single pushes at several phases of a step")
+    _add_params(u)
+    u.add_argument(
+        "--dv", type=_speeds, default=(0.5, -0.5), metavar="DV,DV,...", help="velocity changes in m/s (- backward)"
+    )
+    u.add_argument("--phases", type=_positive_int, default=10, help="pushes per step, evenly over its phase")
+    u.add_argument("--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
+    u.add_argument("--json", action="store_true", help="print one JSON object")
+    g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
+    _add_robot(g)
+    g.add_argument(
+        "--param",
+        action="append",
+        required=True,
+        metavar="NAME=START:STOP:COUNT",
+        help="a grid axis (repeatable); also NAME=A,B,... or NAME=VALUE",
+    )
+    _add_grid(g, 200)
+    g.add_argument("--html", metavar="FILE.html", required=True, help="write the heatmap page")
+    g.add_argument("--csv", metavar="FILE", help="write the raw results as CSV")
     return parser
 
 
@@ -129,11 +179,74 @@ def _run_walk(args: argparse.Namespace) -> None:
     _emit(result.summary, args.json)
 
 
+def _write(path: str, text: str) -> None:
+    try:
+        write_atomic(path, text)
+    except OSError as error:
+        _fail(f"cannot write {path}: {error.strerror}")
+
+
+def _check_writable(*paths: str | None) -> None:
+    """Exit 2 before any work if an output file's folder is missing."""
+    for path in filter(None, paths):
+        folder = os.path.dirname(os.path.abspath(path))
+        if not os.path.isdir(folder):
+            _fail(f"cannot write {path}: no folder {folder}")
+
+
+def _print_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> None:
+    print("  ".join(f"{c:>18}" for c in columns))
+    for row in rows:
+        cells = (row[c] for c in columns)
+        print("  ".join(f"{v:>18.4g}" if isinstance(v, float) else f"{v!s:>18}" for v in cells))
+
+
+def _run_bench(args: argparse.Namespace) -> None:
+    _emit(bench(params_from_args(args), args.seconds), args.json)
+
+
+def _run_track(args: argparse.Namespace) -> None:
+    strategies = tuple(args.strategy or STRATEGIES)
+    rows = track(params_from_args(args), strategies, args.speeds, args.steps, args.jobs, sys.stderr)
+    if args.json:
+        print(json.dumps({"from_step": FROM_STEP, "steps": args.steps, "results": rows}, indent=2, sort_keys=True))
+        return
+    print(f"mean velocity error from step {FROM_STEP} on; v_d is the touchdown speed for strategy=thesis")
+    _print_table(rows, ("strategy", "v_d", "steps", "fell", "velocity_error_pct", "touchdown_speed_mps"))
+
+
+def _run_pushes(args: argparse.Namespace) -> None:
+    rows = push_recovery(params_from_args(args), args.dv, args.phases, args.jobs, sys.stderr)
+    summary = push_summary(rows)
+    if args.json:
+        print(json.dumps({"summary": summary, "trials": rows}, indent=2, sort_keys=True))
+        return
+    _print_table(summary, ("dv_mps", "impulse_Ns", "phases", "falls", "worst_recovery_steps", "mean_recovery_steps"))
+
+
+def _run_sweep(args: argparse.Namespace) -> None:
+    _check_writable(args.html, args.csv)
+    try:
+        base = params_for_variant(args.robot)
+        axes = [parse_axis(text) for text in args.param]
+        names = [name for name, _ in axes]
+        if len(set(names)) < len(names):
+            raise ParamError(f"each --param NAME may appear once; got {', '.join(names)}")
+        rows = sweep(base, axes, args.steps, args.jobs, sys.stderr)
+    except ParamError as error:
+        _fail(str(error))
+    _write(args.html, atlas_html(rows, axes, args.steps))
+    if args.csv:
+        _write(args.csv, rows_csv(rows))
+    walked = sum(not row["fell"] for row in rows)
+    print(f"{len(rows)} walks, {walked} without a fall; wrote {args.html}" + (f" and {args.csv}" if args.csv else ""))
+
+
+_COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushes": _run_pushes, "sweep": _run_sweep}
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `python -m biped`."""
     args = build_parser().parse_args(argv)
-    if args.command == "walk":
-        _run_walk(args)
-    else:
-        _emit(bench(params_from_args(args), args.seconds), args.json)
+    _COMMANDS[args.command](args)
     return 0

@@ -2,30 +2,58 @@
 
 Height: inverse kinematics keeps the hip at the LIPM height h_c. Forward speed:
 the stance hip follows the LIPM reference x(t) of the current step, and the swing
-foot follows the PTA trajectory to the foot placement p. Balance: the upright
-posture PD's output is integrated into the stance hip's desired angle and cleared
-at each leg exchange. Joint PD on low-pass-filtered velocity turns desired angles
-into motor commands (`servo`), once per physics step.
+foot follows the PTA trajectory to the foot placement p chosen by the strategy's
+law (`biped.placement`). Balance: the upright posture PD's output is integrated
+into the stance hip's desired angle and cleared at each leg exchange. Joint PD on
+low-pass-filtered velocity turns desired angles into motor commands (`servo`),
+once per physics step.
 
 Decisions where the thesis is silent:
 - Leg exchange is timed: a step lasts T_step, as the LIPM and PTA assume; the
   simulation records the swing foot's actual touchdown beside it.
 - h_c, T_step and the foot-placement strategy are read at each leg exchange, so a
-  step always runs on one consistent LIPM; gains, theta_d, a and v_d act at once.
-- The thesis's inverse kinematics assumes an upright torso; so does ours (the
-  posture PD corrects the torso through the stance hip, as in the thesis).
+  step always runs on one consistent LIPM; gains, theta_d, a and v_d act at once
+  (for the laws, v_d is read when a step's placement is chosen).
+- `thesis` strategy, as the thesis: the ideal LIPM hand-over (x0' = -p, xdot0' =
+  the LIPM's predicted end speed), p from that prediction, v_d = touchdown speed.
+- Every other strategy: the measured hand-over (hip position relative to the new
+  stance ankle and the hip's speed) and p from the LIPM prediction of that
+  measured state, v_d = mean speed. The placement is chosen once, at the step's
+  start, and held: re-aiming the swing foot within a step from the measured
+  state proved harmful here (the hip's speed dips mid-step under the stance
+  servo, and sudden swing-leg motion pitches the light torso), so a push is
+  answered at the next leg exchange. |p| is held to `p_max`, a step the legs
+  can make.
+- The thesis's inverse kinematics assumes an upright torso; `swing_ik` chooses
+  whether the swing leg uses the measured torso angle instead ("auto": upright
+  for `thesis`, measured for the others). Leaning by theta sets the swing
+  ankle back by about theta times the leg's length. The stance leg keeps the
+  thesis's upright assumption: the posture PD corrects the torso through it.
+- The regression law's RLS model learns after every step under every strategy,
+  in the law's own coordinates: the predicted touchdown speed and the commanded
+  p the law acted on, then the next step's predicted touchdown speed and its
+  measured mean hip speed. Landing errors and the stance servo's lag thus end up
+  in the fitted intercepts.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, replace
 
+from . import placement
 from .kinematics import joint_angles, leg_ik
-from .lipm import lipm_state, thesis_foot_placement, time_constant
+from .lipm import lipm_state, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
 from .robot import LEGS, has_feet, sole_height
 from .swing import pta_x, pta_z
+
+_LAWS = {"thesis": placement.thesis, "deadbeat": placement.deadbeat, "capture_point": placement.capture_point}
+_RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
+_RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is not the map)
+_RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
+_B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
 
 
 @dataclass(frozen=True, slots=True)
@@ -52,12 +80,19 @@ class StepPlan:
     z_fs: float  # swing sole lift at the start
     x_fe: float  # swing ankle target, relative to the stance ankle
     p: float  # commanded placement of the swing ankle ahead of the hip at the step's end
-    gait: GaitParams  # h_c and T_step frozen for this step
+    v_s: float  # LIPM-predicted hip speed at the step's end, the law's input for p
+    gait: GaitParams  # h_c, T_step and strategy frozen for this step
     Tc: float
+    hip_x: float  # measured world x of the hip at the step's start
+    placed: tuple[float, float]  # (v_s, p) of the step that placed the stance foot; nan for the first
 
 
 class Controller:
-    """Maps observations and parameters to joint targets (each control tick) and motor commands."""
+    """Maps observations and parameters to joint targets (each control tick) and motor commands.
+
+    Readable state: `plan_` (the current StepPlan), `phase` (s into the step),
+    `steps`, `q_des`, `model` (the regression law's fitted StepModel).
+    """
 
     def __init__(self, params: Params, obs: Observation) -> None:
         self.params = params
@@ -69,6 +104,8 @@ class Controller:
         self.ik_reachable = True
         self.steps = 0
         self.phase = 0.0
+        self.torso_angle = obs.torso_angle
+        self.model = self._lipm_model(params.gait)
         self.plan_ = self._first_plan(obs)
 
     # -- planning, once a control tick -------------------------------------------------
@@ -81,6 +118,7 @@ class Controller:
         self._kd = (g.kd_hip, g.kd_knee, ankle[1]) * 2
         exchanged = False
         if self.phase >= self.plan_.gait.T_step - 1e-9:
+            self._learn(obs)
             self.plan_ = self._next_plan(obs)
             self.steps += 1
             self.phase = 0.0
@@ -90,6 +128,7 @@ class Controller:
         x_ref, _ = lipm_state(plan.x0, plan.xdot0, self.phase, plan.Tc)
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
+        self.torso_angle = obs.torso_angle
         self._set_targets(x_ref, self.phase)
         self.phase += dt
         return exchanged
@@ -98,6 +137,15 @@ class Controller:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
         plan = self.plan_
         return lipm_state(plan.x0, plan.xdot0, self.phase, plan.Tc)
+
+    def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
+        """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
+        plan = self.plan_
+        T = plan.gait.T_step
+        return [
+            (plan.stance_x + lipm_state(plan.x0, plan.xdot0, T * i / n, plan.Tc)[0], plan.gait.h_c)
+            for i in range(n + 1)
+        ]
 
     def swing_target(self, t: float) -> tuple[float, float]:
         """Planned swing-ankle (x, z) in world coordinates at phase time t."""
@@ -114,31 +162,42 @@ class Controller:
         swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - plan.gait.h_c, r.thigh_l, r.shin_l)
         self.ik_reachable = stance.reachable and swing.reachable
         hip_s, knee_s, ankle_s = joint_angles(stance, 0.0)
-        hip_w, knee_w, ankle_w = joint_angles(swing, 0.0)
+        hip_w, knee_w, ankle_w = joint_angles(swing, self.torso_angle if self._swing_ik_measured() else 0.0)
         s = 3 * plan.stance
         w = 3 * (1 - plan.stance)
         self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s]
         self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w]
 
+    def _swing_ik_measured(self) -> bool:
+        """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
+        mode = self.params.gait.swing_ik
+        return mode == "measured" or (mode == "auto" and self.plan_.gait.strategy != "thesis")
+
     # -- leg exchange ------------------------------------------------------------------
     def _first_plan(self, obs: Observation) -> StepPlan:
         g = self.params.gait
-        return self._plan(obs, stance=0, x0=g.x0, xdot0=g.xdot0)
+        return self._plan(obs, 0, g.x0, g.xdot0, (math.nan, math.nan))
 
     def _next_plan(self, obs: Observation) -> StepPlan:
-        """Thesis hand-over (ideal LIPM): x0' = -p, xdot0' = the LIPM's predicted end speed."""
-        old = self.plan_
-        _, v_end = lipm_state(old.x0, old.xdot0, old.gait.T_step, old.Tc)
-        return self._plan(obs, stance=1 - old.stance, x0=-old.p, xdot0=v_end)
+        """Hand over to the new stance leg.
 
-    def _plan(self, obs: Observation, stance: int, x0: float, xdot0: float) -> StepPlan:
+        `thesis`: the ideal LIPM hand-over x0' = -p, xdot0' = the LIPM's predicted
+        end speed. Every other law: the measured hip state relative to the new stance ankle.
+        """
+        old = self.plan_
+        stance = 1 - old.stance
+        if self.params.gait.strategy != "thesis":
+            x0 = obs.hip[0] - obs.ankles[stance][0]
+            return self._plan(obs, stance, x0, obs.hip_velocity[0], (old.v_s, old.p))
+        _, v_end = lipm_state(old.x0, old.xdot0, old.gait.T_step, old.Tc)
+        return self._plan(obs, stance, -old.p, v_end, (old.v_s, old.p))
+
+    def _plan(self, obs: Observation, stance: int, x0: float, xdot0: float, placed: tuple[float, float]) -> StepPlan:
         gait = self.params.gait
         Tc = time_constant(gait.h_c, self.params.robot.g)
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
-        x_end, v_next = lipm_state(x0, xdot0, gait.T_step, Tc)
-        p = thesis_foot_placement(v_next, gait.v_d, gait.T_step, Tc)
-        return StepPlan(
+        plan = StepPlan(
             stance=stance,
             t_start=obs.t,
             stance_x=stance_x,
@@ -146,11 +205,52 @@ class Controller:
             xdot0=xdot0,
             x_fs=swing_x - stance_x,
             z_fs=max(swing_z - sole_height(self.params), 0.0),
-            x_fe=x_end + p,
-            p=p,
+            x_fe=0.0,
+            p=0.0,
+            v_s=0.0,
             gait=gait,
             Tc=Tc,
+            hip_x=obs.hip[0],
+            placed=placed,
         )
+        return self._aim(plan)
+
+    def _aim(self, plan: StepPlan) -> StepPlan:
+        """The plan with its swing target: the law's p ahead of the LIPM-predicted end of the step."""
+        gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
+        x_end, v_end = lipm_state(plan.x0, plan.xdot0, T, Tc)
+        v_d = self.params.gait.v_d
+        if gait.strategy == "thesis":
+            p = placement.thesis(v_end, v_d, T, Tc)
+        else:
+            if gait.strategy == "raibert":
+                p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
+            elif gait.strategy == "regression":
+                p = placement.regression(self.model, v_end, v_d, -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc)
+            else:
+                p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
+            p = min(max(p, -gait.p_max), gait.p_max)
+        return replace(plan, x_fe=x_end + p, p=p, v_s=v_end)
+
+    def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
+        return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)
+
+    def _learn(self, obs: Observation) -> None:
+        """Feed the step just ended to the regression law's RLS model (every strategy, from step 2).
+
+        Regressor: (v_s, p) of the command that placed this step's stance foot;
+        outputs: this step's own v_s (the law's next input) and its measured mean
+        hip speed. A change of T_step or h_c restarts the model from the LIPM.
+        """
+        old, gait = self.plan_, self.params.gait
+        if (gait.T_step, gait.h_c) != (old.gait.T_step, old.gait.h_c):
+            self.model = self._lipm_model(gait)
+        elif not math.isnan(old.placed[0]):
+            v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)
+            v, p = old.placed
+            self.model = placement.rls_update(
+                self.model, v, p, old.v_s, v_mean, gait.rls_forgetting, _RLS_CLIP, _RLS_TRACE_MAX
+            )
 
     @property
     def stance_leg(self) -> str:

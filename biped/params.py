@@ -18,7 +18,8 @@ Applies = Literal["tick", "step", "reset"]
 
 VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-control")
 MOTORS: tuple[str, ...] = ("torque", "box2d")
-STRATEGIES: tuple[str, ...] = ("thesis",)
+STRATEGIES: tuple[str, ...] = ("regression", "thesis", "deadbeat", "raibert", "capture_point")
+SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
 
 
 class ParamError(ValueError):
@@ -83,10 +84,26 @@ class GaitParams:
 
     h_c: float = _p(1.11, "m", "h_c", 0.5, 1.3, "constant LIPM height of the hip (CoM)", "step")  # m
     T_step: float = _p(0.4, "s", "T_step", 0.15, 1.0, "duration of one step", "step")  # s
-    v_d: float = _p(0.6, "m/s", "v_d", -1.5, 1.5, "desired forward speed")  # m/s
+    v_d: float = _p(
+        0.6, "m/s", "v_d", -1.5, 1.5, "desired forward speed: mean speed, or touchdown speed under strategy=thesis"
+    )  # m/s
     x0: float = _p(0.173, "m", "x(0)", -0.4, 0.4, "initial CoM position ahead of stance foot", "reset")  # m
     xdot0: float = _p(0.0, "m/s", "xdot(0)", -2.0, 2.0, "initial CoM velocity", "reset")  # m/s
-    strategy: str = _choice("thesis", STRATEGIES, "p", "foot-placement law", "step")
+    strategy: str = _choice(
+        "regression", STRATEGIES, "p", "foot-placement law (biped.placement); thesis: v_d is touchdown speed", "step"
+    )
+    k_raibert: float = _p(0.03, "s", "k", 0.0, 0.5, "speed gain k of the raibert law", "step")  # s
+    rls_forgetting: float = _p(
+        0.9, "-", "lambda", 0.5, 1.0, "RLS forgetting factor of the regression law", "step"
+    )  # 1, memory of about 1 / (1 - lambda) steps
+    p_max: float = _p(0.4, "m", "p_max", 0.05, 1.0, "largest |p| a law may command (not thesis)", "step")  # m
+    swing_ik: str = _choice(
+        "auto",
+        SWING_IK,
+        "-",
+        "swing-leg IK torso angle: upright (thesis), measured, auto (upright for thesis only)",
+        "tick",
+    )
 
     @property
     def T_m(self) -> float:
@@ -270,8 +287,8 @@ _VARIANT_OVERRIDES: dict[str, dict[str, Any]] = {
 }
 
 PRESETS: dict[str, dict[str, Any]] = {
-    "thesis-final": {"variant": "feet-ankle-control", "x0": 0.173},
-    "thesis-x0-0.25": {"variant": "feet-ankle-control", "x0": 0.25},
+    "thesis-final": {"variant": "feet-ankle-control", "x0": 0.173, "strategy": "thesis"},
+    "thesis-x0-0.25": {"variant": "feet-ankle-control", "x0": 0.25, "strategy": "thesis"},
 }
 
 

@@ -7,6 +7,7 @@ from typing import Any
 
 import plotly.graph_objects as go
 
+from .analysis import analysis_figures, v_d_meaning
 from .params import Params
 from .robot import JOINTS
 from .telemetry import Telemetry
@@ -55,9 +56,9 @@ def torso_figure(telemetry: Telemetry, theta_d: float) -> go.Figure:
 def html_report(
     telemetry: Telemetry, params: Params, summary: dict[str, Any] | None = None, extra: list[go.Figure] = ()
 ) -> str:
-    """One HTML page, plotly.js inlined, with the run's figures and its parameters."""
+    """One HTML page, plotly.js inlined: the run's figures, the per-step analysis, `extra` and its parameters."""
     figures = [velocity_figure(telemetry), joint_figure(telemetry), torso_figure(telemetry, params.gains.theta_d)]
-    figures += list(extra)
+    figures += analysis_figures(telemetry.steps, params) + list(extra)
     divs = [fig.to_html(full_html=False, include_plotlyjs=(i == 0)) for i, fig in enumerate(figures)]
     rows = "".join(
         f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
@@ -68,8 +69,9 @@ def html_report(
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Biped Lab run report</title></head>"
         "<body style='font-family:sans-serif;max-width:1100px;margin:auto'>"
         "<h1>Biped Lab run report</h1>"
-        "<p>v_d is the desired forward speed; the thesis's foot-placement law treats it as the speed at "
-        "touchdown (the peak of each step), so its mean speed sits below v_d even in the ideal LIPM.</p>"
+        f"<p>Foot placement: {html.escape(params.gait.strategy)}; {html.escape(v_d_meaning(params))}. "
+        "The thesis's law treats v_d as the speed at touchdown (the peak of each step), so its mean speed "
+        "sits below v_d even in the ideal LIPM; every other law treats v_d as the mean speed.</p>"
         + "".join(divs)
         + f"<h2>Run and parameters</h2><table>{rows}</table></body></html>"
     )

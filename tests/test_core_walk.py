@@ -22,8 +22,10 @@ def test_default_robot_walks_200_steps_without_falling(walk200: dict) -> None:
     assert 0.3 < walk200["mean_velocity_mps"] < 1.0
 
 
-def test_thesis_law_regulates_touchdown_speed(walk200: dict) -> None:
-    assert walk200["mean_touchdown_velocity_mps"] == pytest.approx(0.6, abs=0.1)
+def test_thesis_law_regulates_touchdown_speed() -> None:
+    summary = walk(with_overrides(Params(), {"strategy": "thesis"}), steps=60).summary
+    assert summary["mean_touchdown_velocity_mps"] == pytest.approx(0.6, abs=0.1)
+    assert summary["mean_velocity_mps"] < 0.54  # below the ideal LIPM's mean, no overshoot here
 
 
 def test_same_parameters_and_seed_give_the_same_run() -> None:

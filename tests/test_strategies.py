@@ -1,0 +1,74 @@
+"""The controller under each foot-placement strategy: the thesis kept, the others on measured state."""
+
+import pytest
+
+from biped.params import STRATEGIES, Params, with_overrides
+from biped.simulation import Simulation
+from biped.walk import WALL_CLOCK_FIELDS, walk
+
+
+def thesis(**overrides) -> Params:
+    return with_overrides(Params(), {"strategy": "thesis", **overrides})
+
+
+@pytest.mark.parametrize("strategy", STRATEGIES)
+def test_every_strategy_walks(strategy: str) -> None:
+    summary = walk(with_overrides(Params(), {"strategy": strategy}), steps=30).summary
+    assert summary["fell"] is False and summary["steps"] == 30
+
+
+def test_thesis_strategy_keeps_the_ideal_hand_over_and_touchdown_speed() -> None:
+    result = walk(thesis(), steps=40)
+    steps = list(result.telemetry.steps)[10:]
+    assert all(s.p_cmd == pytest.approx(0.1074, abs=1e-3) for s in steps)  # 0.405 v_d - 0.226 v_d, every step
+    assert result.summary["mean_touchdown_velocity_mps"] == pytest.approx(0.57, abs=0.03)
+    assert result.summary["mean_velocity_mps"] == pytest.approx(0.41, abs=0.03)
+
+
+def test_thesis_strategy_ignores_p_max_and_auto_ik_but_not_measured_ik() -> None:
+    base = walk(thesis(), seconds=4.0).telemetry.ticks
+    assert walk(thesis(p_max=0.05, swing_ik="upright"), seconds=4.0).telemetry.ticks == base
+    assert walk(thesis(swing_ik="measured"), seconds=4.0).telemetry.ticks != base
+
+
+def test_laws_hold_p_to_p_max() -> None:
+    steps = walk(with_overrides(Params(), {"p_max": 0.1}), steps=20).telemetry.steps
+    assert max(abs(s.p_cmd) for s in steps) == pytest.approx(0.1)
+
+
+def test_regression_runs_are_deterministic() -> None:
+    runs = [walk(Params(), seed=2, steps=15) for _ in range(2)]
+    first, second = ({k: v for k, v in r.summary.items() if k not in WALL_CLOCK_FIELDS} for r in runs)
+    assert first == second and list(runs[0].telemetry.steps) == list(runs[1].telemetry.steps)
+
+
+def test_a_strategy_change_waits_for_the_leg_exchange() -> None:
+    sim = Simulation(thesis())
+    while sim.step_count < 3:
+        sim.step()
+    sim.step()
+    sim.set_params(Params())
+    before = sim.step_count
+    while sim.step_count == before:
+        assert sim.controller.plan_.gait.strategy == "thesis"
+        sim.step()
+    assert sim.controller.plan_.gait.strategy == "regression"
+
+
+def test_lipm_path_starts_at_the_step_start_and_spans_the_step() -> None:
+    sim = Simulation()
+    while sim.step_count < 5:
+        sim.step()
+    plan = sim.controller.plan_
+    path = sim.controller.lipm_path(8)
+    assert len(path) == 9
+    assert path[0] == pytest.approx((plan.stance_x + plan.x0, plan.gait.h_c))
+    assert path[-1][0] > path[0][0]
+
+
+def test_regression_model_learns_the_robot() -> None:
+    sim = Simulation()
+    start = sim.controller.model.theta.copy()
+    while sim.step_count < 25:
+        sim.step()
+    assert (sim.controller.model.theta != start).any()
