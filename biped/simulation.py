@@ -402,6 +402,7 @@ class Simulation:
                 t_end=obs.t,
                 t_touchdown=self._touchdown if self._touchdown is not None else obs.t,
                 x_touchdown=new.stance_x,
+                x_target=before.stance_x + before.x_fe,
                 p_cmd=before.p,
                 p_act=new.stance_x - obs.hip[0],
                 v_touchdown=obs.hip_velocity[0],

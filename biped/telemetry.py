@@ -44,6 +44,7 @@ class StepRecord:
     t_end: float  # s, leg exchange
     t_touchdown: float  # s, first ground contact of the swing foot (t_end if none)
     x_touchdown: float  # m, world x of the new stance ankle
+    x_target: float  # m, world x the swing ankle was sent to
     p_cmd: float  # m, commanded landing offset of the swing ankle ahead of the hip
     p_act: float  # m, actual offset at the exchange
     v_touchdown: float  # m/s, hip velocity at the exchange
