@@ -1,0 +1,82 @@
+"""``python -m app``: start the Biped Lab server and print where to open it."""
+
+from __future__ import annotations
+
+import argparse
+import socket
+from collections.abc import Sequence
+
+from .server import App
+
+
+def port_number(text: str) -> int:
+    """A TCP port, 0 meaning any free one."""
+    try:
+        port = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+    if not 0 <= port <= 65535:
+        raise argparse.ArgumentTypeError(f"port must be between 0 and 65535, got {port}")
+    return port
+
+
+def host_address(text: str) -> str:
+    """A host name or address this machine can listen on."""
+    try:
+        family, kind, proto, _, address = socket.getaddrinfo(text, 0, type=socket.SOCK_STREAM)[0]
+        with socket.socket(family, kind, proto) as probe:
+            probe.bind(address)
+    except OSError as error:
+        raise argparse.ArgumentTypeError(f"cannot listen on {text!r}: {error.strerror or error}") from None
+    return text
+
+
+def lan_address() -> str:
+    """This machine's address on the local network (no packet is sent)."""
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        try:
+            probe.connect(("10.255.255.255", 1))
+            return probe.getsockname()[0]
+        except OSError:
+            return socket.gethostname()
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    parser = argparse.ArgumentParser(
+        prog="python -m app", description="Biped Lab: a walking biped under LIPM control, in your browser."
+    )
+    parser.add_argument(
+        "--host", type=host_address, default="127.0.0.1",
+        help="address to listen on (default %(default)s; 0.0.0.0 for a classroom network)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--port", type=port_number, default=8080, help="port (default %(default)s; the next free one if taken)"
+    )
+    parser.add_argument(
+        "--shared", action="store_true", help="one robot that every browser sees and controls (for a projector)"
+    )
+    return parser.parse_args(argv)
+
+
+def main(argv: Sequence[str] | None = None) -> None:
+    """Run the server until Ctrl-C."""
+    args = parse_args(argv)
+    app = App(host=args.host, port=args.port, shared=args.shared)
+    mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
+    if args.host in ("0.0.0.0", "::"):
+        print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
+        print(f"Anyone on this network can open {app.url(lan_address())}")
+        print(f"On this machine: {app.url('localhost')}")
+    else:
+        print(f"Biped Lab is running at {app.url()} ({mode}).")
+    print("Press Ctrl-C to stop.", flush=True)
+    try:
+        app.server.sleep_forever()
+    except KeyboardInterrupt:
+        print("Stopping.")
+    finally:
+        app.stop()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,195 @@
+"""The control panel of one session: status, run buttons, robot choice, parameter sliders, hotkeys."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Mapping
+from typing import Literal, Protocol
+
+import viser
+
+from biped.params import PARAM_SPECS, PRESETS, VARIANTS, ParamSpec
+
+FOLDERS = {
+    "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
+    "Posture and filter": ("theta_d", "kp_posture", "kd_posture", "a"),
+    "Hip gains": ("kp_hip", "kd_hip"),
+    "Knee gains": ("kp_knee", "kd_knee"),
+    "Ankle gains": ("kp_ankle", "kd_ankle"),
+}
+"""The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
+choices, units and texts come from PARAM_SPECS."""
+PARAMS = tuple(name for names in FOLDERS.values() for name in names)
+CHOICE_LABELS = {"strategy": "Foot placement"}
+Value = float | str
+
+SPEEDS = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
+PUSHES = {"◀ push back": -0.2, "push forward ▶": 0.2}
+"""Horizontal impulse on the torso, in N s: about 0.3 m/s for the 0.68 kg robot."""
+CHOOSE = "(choose)"
+
+WHEN = {
+    "tick": "applies at the next control tick",
+    "step": "applies at the next step boundary (leg exchange)",
+    "reset": "applies at the next Reset",
+}
+
+
+class Commands(Protocol):
+    """What the panel asks of its session; every call only queues work for the loop."""
+
+    def set_param(self, name: str, value: Value) -> None: ...
+    def reset(self) -> None: ...
+    def toggle_pause(self) -> None: ...
+    def step_once(self) -> None: ...
+    def set_speed(self, speed: float) -> None: ...
+    def toggle_record(self, client: viser.ClientHandle | None) -> None: ...
+    def push(self, impulse: float) -> None: ...
+    def choose(self, variant: str | None = None, preset: str | None = None) -> None: ...
+    def set_follow(self, follow: bool) -> None: ...
+    def set_auto_reset(self, auto_reset: bool) -> None: ...
+
+
+def slider_step(spec: ParamSpec) -> float:
+    """A power-of-ten step of about 1/200 of the range that still hits the thesis value."""
+    step = 10.0 ** math.floor(math.log10((spec.hi - spec.lo) / 200.0))
+    while abs(round(spec.default / step) * step - spec.default) > 1e-9 * max(1.0, abs(spec.default)):
+        step /= 10.0
+    return step
+
+
+def hint(spec: ParamSpec) -> str:
+    """Symbol, meaning, thesis value (the default) and when a change takes effect."""
+    if spec.choices is not None:
+        return f"{spec.symbol}: {spec.doc}. Default {spec.default}; {WHEN[spec.applies]}."
+    unit = f" {spec.unit}" if spec.unit not in ("", "-") else ""
+    return f"{spec.symbol}: {spec.doc}. Thesis value {spec.default:g}{unit}; {WHEN[spec.applies]}."
+
+
+class Controls:
+    """Builds the panel into ``gui`` and shows the session's state in it."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        commands: Commands,
+        values: Mapping[str, Value],
+        variant: str,
+    ) -> None:
+        self._gui = gui
+        self._quiet = False
+        self.status = gui.add_markdown("Starting…")
+        with gui.add_folder("Run"):
+            self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH, hint="Restart the run from t = 0 (R).")
+            self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Pause or play (space).")
+            self.step = gui.add_button(
+                "Step", icon=viser.Icon.PLAYER_TRACK_NEXT, disabled=True, hint="While paused: one control tick (S)."
+            )
+            self.speed = gui.add_button_group("Speed", tuple(SPEEDS), hint="Slow motion or fast forward.")
+            self.record = gui.add_button(
+                "Record",
+                icon=viser.Icon.PLAYER_RECORD,
+                hint="Start/stop a recording (C). On stop you get a CSV, a plotly report and a 3D replay.",
+            )
+            self.push = gui.add_button_group(
+                "Push the torso", tuple(PUSHES), hint="A 0.2 N s shove (about 0.3 m/s) at the next tick."
+            )
+            self.follow = gui.add_checkbox("Camera follows robot", True, hint="Off: the camera stays put (F).")
+            self.auto_reset = gui.add_checkbox("Auto-reset after a fall", False)
+        with gui.add_folder("Robot"):
+            self.variant = gui.add_dropdown(
+                "Robot version", VARIANTS, initial_value=variant, hint="The thesis's robot versions; restarts the run."
+            )
+            self.preset = gui.add_dropdown(
+                "Preset", (CHOOSE, *PRESETS), initial_value=CHOOSE, hint="Runs from the thesis; restarts the run."
+            )
+            self.defaults = gui.add_button("Restore defaults", hint="Thesis values of this robot version; restarts.")
+        self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
+        for index, (folder, names) in enumerate(FOLDERS.items()):
+            with gui.add_folder(folder, expand_by_default=index < 2):
+                for name in names:
+                    self.inputs[name] = self._input(PARAM_SPECS[name], values[name])
+        self._wire(commands)
+        self._add_hotkeys(commands)
+
+    def _input(self, spec: ParamSpec, value: Value) -> viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]:
+        if spec.choices is not None:
+            label = CHOICE_LABELS.get(spec.name, spec.name)
+            return self._gui.add_dropdown(label, spec.choices, initial_value=str(value), hint=hint(spec))
+        assert spec.lo is not None and spec.hi is not None
+        unit = f" [{spec.unit}]" if spec.unit else ""
+        return self._gui.add_slider(
+            f"{spec.symbol}{unit}",
+            min=float(spec.lo),
+            max=float(spec.hi),
+            step=slider_step(spec),
+            initial_value=float(min(max(float(value), spec.lo), spec.hi)),
+            marks=((float(spec.default), "thesis"),),
+            hint=hint(spec),
+        )
+
+    def _wire(self, commands: Commands) -> None:
+        Handle = viser.GuiInputHandle | viser.GuiButtonHandle
+
+        def on(handle: Handle, action: Callable[[viser.GuiEvent], object]) -> None:
+            def callback(event: viser.GuiEvent) -> None:
+                if not self._quiet:  # Ignore the echo of values the panel itself shows.
+                    action(event)
+
+            (handle.on_click if isinstance(handle, viser.GuiButtonHandle) else handle.on_update)(callback)
+
+        def choose_preset(name: str) -> None:
+            if name != CHOOSE:
+                commands.choose(preset=name)
+
+        on(self.reset, lambda _: commands.reset())
+        on(self.pause, lambda _: commands.toggle_pause())
+        on(self.step, lambda _: commands.step_once())
+        self.speed.on_click(lambda event: commands.set_speed(SPEEDS[event.target.value]))
+        on(self.record, lambda event: commands.toggle_record(event.client))
+        self.push.on_click(lambda event: commands.push(PUSHES[event.target.value]))
+        on(self.follow, lambda event: commands.set_follow(event.target.value))
+        on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
+        on(self.variant, lambda event: commands.choose(variant=event.target.value))
+        on(self.preset, lambda event: choose_preset(event.target.value))
+        on(self.defaults, lambda _: commands.choose())
+        for name, handle in self.inputs.items():
+            on(handle, _setter(commands, name))
+
+    def _add_hotkeys(self, commands: Commands) -> None:
+        keys: tuple[tuple[str, Literal["space", "R", "S", "C", "F"], Callable[[viser.CommandEvent], object]], ...] = (
+            ("Play / pause", "space", lambda _: commands.toggle_pause()),
+            ("Reset", "R", lambda _: commands.reset()),
+            ("Step (while paused)", "S", lambda _: commands.step_once()),
+            ("Record start / stop", "C", lambda event: commands.toggle_record(event.client)),
+            ("Camera follows robot on / off", "F", lambda _: self.toggle_follow()),
+        )
+        for label, key, action in keys:
+            self._gui.add_command(label, hotkey=key).on_trigger(action)
+
+    def toggle_follow(self) -> None:
+        self.follow.value = not self.follow.value
+
+    def show_values(self, values: Mapping[str, Value], variant: str, preset: str | None) -> None:
+        """Move the inputs (and the version and preset dropdowns) to these values, without echoing them back."""
+        self._quiet = True
+        try:
+            self.variant.value = variant
+            self.preset.value = preset or CHOOSE
+            for name, handle in self.inputs.items():
+                handle.value = values[name]
+        finally:
+            self._quiet = False
+
+    def show_paused(self, paused: bool) -> None:
+        self.pause.label = "Play" if paused else "Pause"
+        self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
+        self.step.disabled = not paused
+
+    def show_recording(self, seconds: float | None) -> None:
+        self.record.label = "Record" if seconds is None else f"Stop recording ({seconds:.1f} s)"
+        self.record.color = None if seconds is None else "red"
+
+
+def _setter(commands: Commands, name: str) -> Callable[[viser.GuiEvent], None]:
+    return lambda event: commands.set_param(name, event.target.value)

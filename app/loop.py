@@ -1,0 +1,152 @@
+"""The real-time loop: one thread steps every session against the wall clock."""
+
+from __future__ import annotations
+
+import collections
+import threading
+import time
+from collections.abc import Callable
+from typing import Generic, Protocol, TypeVar
+
+FRAME_HZ, MIN_FRAME_HZ = 30.0, 25.0
+"""Scene frames per second: every session is advanced and drawn once a frame. When a
+frame's work fills most of its period the loop slows towards MIN_FRAME_HZ, so the
+simulations keep real time; it speeds up again when the load falls."""
+BUSY, IDLE = 0.8, 0.5
+"""Fractions of the frame period above which the frame rate falls, below which it rises."""
+
+MAX_LAG = 0.1
+"""Wall seconds of backlog a session may catch up on; anything older is dropped."""
+
+
+class SimClock:
+    """Turns elapsed wall time into a number of fixed control ticks.
+
+    A backlog larger than ``max_lag`` is dropped rather than caught up, so a
+    machine that cannot keep up runs slower than real time (and says so through
+    :attr:`real_time_factor`) instead of falling ever further behind.
+    """
+
+    def __init__(self, control_dt: float, max_lag: float = MAX_LAG, window: float = 2.0) -> None:
+        self.control_dt = control_dt
+        self.max_lag = max_lag
+        self._window = window
+        self._owed = 0.0
+        self._history: collections.deque[tuple[float, float]] = collections.deque()
+        self._sim_total = 0.0
+
+    def due(self, wall_dt: float, speed: float) -> int:
+        """Ticks to run now for ``wall_dt`` seconds of wall time at ``speed``."""
+        self._owed += max(wall_dt, 0.0) * speed
+        limit = max(1, int(self.max_lag * speed / self.control_dt + 0.5))
+        ticks = int(self._owed / self.control_dt + 1e-9)
+        if ticks > limit:
+            ticks = limit
+            self._owed = ticks * self.control_dt
+        self._owed -= ticks * self.control_dt
+        return ticks
+
+    def clear(self) -> None:
+        """Forget any owed time (on pause, step or reset)."""
+        self._owed = 0.0
+        self._history.clear()
+
+    def record(self, wall_now: float, sim_advanced: float) -> None:
+        """Note that ``sim_advanced`` simulated seconds were run by ``wall_now``."""
+        self._sim_total += sim_advanced
+        self._history.append((wall_now, self._sim_total))
+        while len(self._history) > 2 and wall_now - self._history[0][0] > self._window:
+            self._history.popleft()
+
+    @property
+    def real_time_factor(self) -> float | None:
+        """Simulated seconds per wall second over the last window, None if unknown."""
+        if len(self._history) < 2:
+            return None
+        (w0, s0), (w1, s1) = self._history[0], self._history[-1]
+        return (s1 - s0) / (w1 - w0) if w1 > w0 else None
+
+
+class Steppable(Protocol):
+    """What the loop drives: anything that advances and draws itself."""
+
+    def update(self, now: float, wall_dt: float) -> None: ...
+
+    def fail(self, error: Exception) -> None:
+        """``update`` raised: stop and say so (must not raise)."""
+
+
+S = TypeVar("S", bound=Steppable)
+
+
+class RealTimeLoop(Generic[S]):
+    """Owns the frame schedule; calls ``update`` of every registered session."""
+
+    def __init__(
+        self,
+        frame_hz: float = FRAME_HZ,
+        min_frame_hz: float = MIN_FRAME_HZ,
+        clock: Callable[[], float] = time.perf_counter,
+        sleep: Callable[[float], None] = time.sleep,
+    ) -> None:
+        self.period = self._fastest = 1.0 / frame_hz
+        self._slowest = 1.0 / min_frame_hz
+        self._clock = clock
+        self._sleep = sleep
+        self._sessions: dict[object, S] = {}
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._last: float | None = None
+        self.frame_seconds = 0.0
+        """Wall time the last frame's work took (all sessions)."""
+
+    def add(self, key: object, session: S) -> None:
+        with self._lock:
+            self._sessions[key] = session
+
+    def remove(self, key: object) -> S | None:
+        with self._lock:
+            return self._sessions.pop(key, None)
+
+    def sessions(self) -> dict[object, S]:
+        """A snapshot of the registered sessions by key."""
+        with self._lock:
+            return dict(self._sessions)
+
+    def run_once(self) -> None:
+        """One frame: advance and render every session by the wall time since the last."""
+        now = self._clock()
+        wall_dt = 0.0 if self._last is None else now - self._last
+        self._last = now
+        for session in self.sessions().values():
+            try:
+                session.update(now, wall_dt)
+            except Exception as error:  # One broken session must not stop the others.
+                session.fail(error)
+        self.frame_seconds = self._clock() - now
+        load = self.frame_seconds / self.period
+        if load > BUSY:
+            self.period = min(self.period * 1.02, self._slowest)
+        elif load < IDLE:
+            self.period = max(self.period / 1.02, self._fastest)
+
+    def _run(self) -> None:
+        deadline = self._clock()
+        while not self._stop.is_set():
+            self.run_once()
+            deadline += self.period
+            delay = deadline - self._clock()
+            if delay > 0:
+                self._sleep(delay)
+            else:
+                deadline = self._clock()  # Late: start a fresh schedule, no burst.
+
+    def start(self) -> None:
+        self._thread = threading.Thread(target=self._run, name="biped-lab-loop", daemon=True)
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)

@@ -1,0 +1,106 @@
+"""Live strip charts (viser's uPlot element): CoM velocity and joint/torso angles."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import viser
+import viser.uplot
+
+from biped.telemetry import Tick
+
+WINDOW_SECONDS = 10.0
+SAMPLE_SECONDS = 0.05
+"""Simulated time between plotted samples (20 per second)."""
+REFRESH_SECONDS = 0.1
+"""Wall time between chart updates sent to the browser (10 Hz)."""
+
+VELOCITY_SERIES = (
+    ("v_d (desired)", "#d62728", (6.0, 4.0)),
+    ("v_ref (LIPM reference)", "#7f7f7f", (2.0, 3.0)),
+    ("v actual (CoM)", "#1f77b4", None),
+)
+ANGLE_SERIES = (
+    ("torso pitch", "#444444", None),
+    ("left hip desired", "#ff7f0e", (6.0, 4.0)),
+    ("left hip actual", "#ff7f0e", None),
+    ("left knee desired", "#2ca02c", (6.0, 4.0)),
+    ("left knee actual", "#2ca02c", None),
+)
+
+
+def _series(specs: tuple[tuple[str, str, tuple[float, float] | None], ...]) -> tuple[viser.uplot.Series, ...]:
+    out: list[viser.uplot.Series] = [viser.uplot.Series(label="t [s]")]
+    for label, color, dash in specs:
+        series = viser.uplot.Series(label=label, stroke=color, width=2.0)
+        if dash is not None:
+            series["dash"] = dash
+        out.append(series)
+    return tuple(out)
+
+
+class _Strip:
+    """A ring buffer of samples behind one uPlot chart."""
+
+    def __init__(self, gui: viser.GuiApi, title: str, unit: str, specs: tuple, height: int) -> None:
+        size = int(WINDOW_SECONDS / SAMPLE_SECONDS)
+        self._data = np.full((len(specs) + 1, size), np.nan)
+        self._count = 0
+        self._dirty = False
+        self._handle = gui.add_uplot(
+            data=tuple(self._data[:, :0]),
+            series=_series(specs),
+            title=title,
+            scales={"x": viser.uplot.Scale(time=False, auto=True)},
+            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=unit)),
+            legend=viser.uplot.Legend(show=True, live=False),
+            height=height,
+            aspect=1.6,
+        )
+
+    def add(self, row: tuple[float, ...]) -> None:
+        self._data = np.roll(self._data, -1, axis=1)
+        self._data[:, -1] = row
+        self._count = min(self._count + 1, self._data.shape[1])
+        self._dirty = True
+
+    def clear(self) -> None:
+        self._data[:] = np.nan
+        self._count = 0
+        self._dirty = True
+
+    def flush(self) -> None:
+        if self._dirty:
+            self._dirty = False
+            self._handle.data = tuple(self._data[:, self._data.shape[1] - self._count :])
+
+
+class LivePlots:
+    """Samples ticks by simulated time and refreshes the charts at 10 Hz of wall time."""
+
+    def __init__(self, gui: viser.GuiApi) -> None:
+        self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
+        self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
+        self._next_sample = -math.inf
+        self._next_refresh = -math.inf
+
+    def sample(self, tick: Tick) -> None:
+        """Keep this tick if a sample is due."""
+        if tick.t < self._next_sample:
+            return
+        self._next_sample = tick.t + SAMPLE_SECONDS
+        self._velocity.add((tick.t, tick.v_d, tick.v_ref, tick.vx_com))
+        q_des, q = tick.q_des, tick.q
+        self._angles.add((tick.t, tick.torso_pitch, q_des[0], q[0], q_des[1], q[1]))
+
+    def clear(self) -> None:
+        self._velocity.clear()
+        self._angles.clear()
+        self._next_sample = -math.inf
+
+    def refresh(self, now: float) -> None:
+        if now >= self._next_refresh:
+            self._next_refresh = now + REFRESH_SECONDS
+            self._velocity.flush()
+            self._angles.flush()

@@ -1,0 +1,264 @@
+"""The 3D-lifted planar view: robot boxes, metre-marked ground, LIPM overlays, a following side view.
+
+Following moves the world under a still camera: the robot's bodies (under the
+``/robot`` frame) and the ground and overlays (under ``/world``) keep their world
+coordinates, and both frames are shifted by the robot's x. That costs two small
+messages a frame instead of a camera update (about ten times dearer in viser),
+and the user's own orbit and zoom are never overridden. Every node is set only
+when its rounded value changed, so a frame sends only what moved (a planted foot
+sends nothing).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping, Sequence
+
+import numpy as np
+import viser
+
+from biped.simulation import Overlay
+
+Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane
+Point = tuple[float, float]
+
+NEAR_LEG, FAR_LEG = "left", "right"
+"""The left leg is drawn nearer the camera (orange), the right one farther (blue)."""
+
+LEG_COLOR = {NEAR_LEG: (235, 125, 40), FAR_LEG: (60, 110, 190)}
+TORSO_COLOR = (110, 110, 124)
+LEG_Y = {NEAR_LEG: -0.2, FAR_LEG: 0.2}
+"""Depth offset of each leg; the camera looks from -y."""
+LEG_DEPTH, TORSO_DEPTH = 0.07, 0.3
+OVERLAY_Y = -0.35
+"""Overlays sit on a plane in front of the near leg so the robot never hides them."""
+
+GROUND_CHUNK = 10
+"""Metres of ground (with a mark and label every metre) added at a time."""
+GROUND_AHEAD, GROUND_BEHIND, GROUND_WIDTH = 25.0, 15.0, 1.2
+
+TRAIL_SECONDS, TRAIL_SAMPLE = 4.0, 0.1
+
+CAMERA_OFFSET = np.array([-0.9, -7.0, 1.7])
+"""Camera position relative to its look-at point: from the side, a little from the front-left and above."""
+CAMERA_LOOK = np.array([0.9, 0.0, 0.7])
+"""Look-at point relative to the robot: a little ahead, so the robot stands left of centre."""
+CAMERA_FOV = math.radians(35.0)
+
+ROOTS = ("/robot", "/world")
+"""The two frames that following shifts: the robot's bodies, and the ground with the overlays."""
+POSITION_STEP, ANGLE_STEP = 5e-4, 1e-3
+"""Rounding of what is sent (m, rad): changes below these do not cost a message."""
+
+
+def body_node(body: str) -> str:
+    """Scene node of a body: ``torso`` -> ``/robot/torso``, ``left/shin`` -> ``/robot/left/shin``."""
+    return f"/robot/{body}"
+
+
+def pitch_quaternion(angle: float) -> tuple[float, float, float, float]:
+    """wxyz of a counter-clockwise rotation by ``angle`` in the x-z plane, as seen from -y."""
+    return (math.cos(angle / 2), 0.0, -math.sin(angle / 2), 0.0)
+
+
+def _round(value: float, step: float) -> float:
+    return round(value / step) * step
+
+
+def _style(body: str) -> tuple[float, float, tuple[int, int, int]]:
+    """(depth offset, box depth, colour) of a body."""
+    leg = body.split("/")[0]
+    if leg in LEG_Y:
+        return LEG_Y[leg], LEG_DEPTH, LEG_COLOR[leg]
+    return 0.0, TORSO_DEPTH, TORSO_COLOR
+
+
+def _segments(points: Sequence[Point], y: float = OVERLAY_Y) -> np.ndarray:
+    """(N-1, 2, 3) line segments through consecutive sagittal points (a dot for one point)."""
+    xyz = np.array([(x, y, z) for x, z in points], dtype=np.float32)
+    if len(xyz) == 1:
+        xyz = np.repeat(xyz, 2, axis=0)
+    return np.stack([xyz[:-1], xyz[1:]], axis=1)
+
+
+class _Sent:
+    """What was last sent of each node property, to send only rounded values that changed."""
+
+    def __init__(self) -> None:
+        self._values: dict[tuple[str, str], object] = {}
+
+    def changed(self, node: str, prop: str, value: object) -> bool:
+        """True (and remembered) if ``value`` differs from the last one sent."""
+        key = (node, prop)
+        if self._values.get(key) == value:
+            return False
+        self._values[key] = value
+        return True
+
+    def forget(self, node: str | None = None) -> None:
+        """Forget one node (re-created) or all."""
+        self._values = {} if node is None else {k: v for k, v in self._values.items() if k[0] != node}
+
+
+@dataclasses.dataclass
+class _OverlayNodes:
+    leg: viser.LineSegmentsHandle
+    trail: viser.LineSegmentsHandle
+    target: viser.BoxHandle
+    swing: viser.LineSegmentsHandle
+    capture: viser.BoxHandle
+
+
+class Ground:
+    """A long ground strip built in chunks around the robot, with a mark and label every metre."""
+
+    def __init__(self, scene: viser.SceneApi) -> None:
+        self._scene = scene
+        self._chunks: dict[int, viser.FrameHandle] = {}
+
+    def cover(self, x: float) -> None:
+        """Make sure the ground around ``x`` exists; drop chunks far away."""
+        first = math.floor((x - GROUND_BEHIND) / GROUND_CHUNK)
+        last = math.floor((x + GROUND_AHEAD) / GROUND_CHUNK)
+        for index in [i for i in self._chunks if not first - 1 <= i <= last + 1]:
+            self._chunks.pop(index).remove()
+        for index in range(first, last + 1):
+            if index not in self._chunks:
+                self._chunks[index] = self._build(index)
+
+    def forget(self) -> None:
+        """The nodes are gone (their parent was removed)."""
+        self._chunks.clear()
+
+    def _build(self, index: int) -> viser.FrameHandle:
+        start, scene = index * GROUND_CHUNK, self._scene
+        name = f"/world/ground/{index}"
+        chunk = scene.add_frame(name, show_axes=False)
+        scene.add_box(
+            f"{name}/strip",
+            color=(214, 222, 206) if index % 2 == 0 else (202, 212, 194),
+            dimensions=(GROUND_CHUNK, GROUND_WIDTH, 0.1),
+            position=(start + GROUND_CHUNK / 2, 0.0, -0.05),
+            cast_shadow=False,
+        )
+        metres = range(start, start + GROUND_CHUNK)
+        edge = GROUND_WIDTH / 2
+        marks = np.array([[(m, -edge, 0.002), (m, edge, 0.002)] for m in metres], dtype=np.float32)
+        scene.add_line_segments(f"{name}/marks", marks, (70, 70, 70), thickness=0.015)
+        for m in metres:
+            at = (m, -edge - 0.05, 0.0)
+            scene.add_label(f"{name}/label_{m}", f"{m} m", position=at, anchor="top-center", font_screen_scale=0.9)
+        return chunk
+
+
+class RobotScene:
+    """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``)."""
+
+    def __init__(self, scene: viser.SceneApi) -> None:
+        self._scene = scene
+        self._ground = Ground(scene)
+        self._sent = _Sent()
+        self._roots: tuple[viser.FrameHandle, ...] = ()
+        self._shift = 0.0
+        self._bodies: dict[str, viser.BoxHandle] = {}
+        self._sizes: dict[str, tuple[float, float]] = {}
+        self._overlays: _OverlayNodes | None = None
+        self._trail: list[Point] = []
+        self._trail_next = 0.0
+
+    def build(self, sizes: Mapping[str, tuple[float, float]]) -> None:
+        """(Re)create the robot's boxes for these body sizes (x extent, z extent)."""
+        if not self._roots:
+            at = (self._shift, 0.0, 0.0)
+            self._roots = tuple(self._scene.add_frame(name, show_axes=False, position=at) for name in ROOTS)
+        for name in set(self._bodies) - set(sizes):
+            self._bodies.pop(name).remove()
+        for name, (sx, sz) in sizes.items():
+            if self._sizes.get(name) != (sx, sz) or name not in self._bodies:
+                _, depth, color = _style(name)
+                self._bodies[name] = self._scene.add_box(body_node(name), color=color, dimensions=(sx, depth, sz))
+                self._sent.forget(body_node(name))
+        self._sizes = dict(sizes)
+
+    def resend(self) -> None:
+        """Create every node again (a recorder that starts now must see the whole scene)."""
+        for root in self._roots:
+            root.remove()
+        self._roots, self._bodies, self._overlays = (), {}, None
+        self._ground.forget()
+        self._sent.forget()
+        self.build(dict(self._sizes))
+
+    def clear_trail(self) -> None:
+        self._trail.clear()
+        self._trail_next = 0.0
+
+    def draw(self, sim_time: float, poses: Mapping[str, Pose], overlay: Overlay, follow: bool) -> None:
+        """Put bodies and overlays in this state; unchanged nodes send nothing."""
+        changed = self._sent.changed
+        if follow:
+            self._shift = -_round(overlay.com[0], POSITION_STEP)
+        for name, (x, z, angle) in poses.items():
+            handle = self._bodies.get(name)
+            if handle is None:
+                continue
+            position = (_round(x, POSITION_STEP), _style(name)[0], _round(z, POSITION_STEP))
+            if changed(handle.name, "position", position):
+                handle.position = position
+            angle = _round(angle, ANGLE_STEP)
+            if changed(handle.name, "angle", angle):
+                handle.wxyz = pitch_quaternion(angle)
+        if self._overlays is None:
+            self._overlays = self._add_overlays(overlay)
+        nodes, com = self._overlays, overlay.com
+        leg = tuple(_round(v, POSITION_STEP) for v in (*overlay.stance_foot, *com))
+        if changed("leg", "points", leg):
+            nodes.leg.points = _segments([leg[:2], leg[2:]])
+        if sim_time >= self._trail_next:
+            self._trail_next = sim_time + TRAIL_SAMPLE
+            self._trail.append(com)
+            del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
+            nodes.trail.points = _segments(self._trail)
+        target = _round(overlay.target_foot[0], POSITION_STEP)
+        if changed("target", "x", target):
+            nodes.target.position = (target, 0.0, 0.005)
+        swing = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path)
+        if changed("swing", "points", swing):
+            nodes.swing.points = _segments(swing)
+        capture = _round(overlay.capture_point, 2 * POSITION_STEP)
+        if changed("capture", "x", capture):
+            nodes.capture.position = (capture, OVERLAY_Y, 0.1)
+        self._ground.cover(com[0])
+        if changed("/", "shift", self._shift):
+            for root in self._roots:
+                root.position = (self._shift, 0.0, 0.0)
+
+    def _add_overlays(self, overlay: Overlay) -> _OverlayNodes:
+        scene, dot = self._scene, _segments([overlay.com])
+        return _OverlayNodes(
+            leg=scene.add_line_segments("/world/lipm/leg", dot, (40, 160, 70), thickness=0.025),
+            trail=scene.add_line_segments("/world/lipm/com_trail", dot, (150, 80, 190), thickness=0.012),
+            target=scene.add_box(
+                "/world/lipm/target_footstep",
+                color=(220, 40, 40),
+                dimensions=(0.38, 0.4, 0.01),
+                opacity=0.6,
+                cast_shadow=False,
+            ),
+            swing=scene.add_line_segments("/world/lipm/swing_path", dot, (230, 170, 30), thickness=0.015),
+            capture=scene.add_box(
+                "/world/lipm/capture_point", color=(200, 40, 160), dimensions=(0.02, 0.3, 0.2), cast_shadow=False
+            ),
+        )
+
+
+def side_view(camera: viser.CameraHandle | viser.InitialCameraConfig) -> None:
+    """Point a camera at the robot from the side (the robot sits at x = 0 of the view while followed)."""
+    camera.fov = CAMERA_FOV
+    camera.position = CAMERA_LOOK + CAMERA_OFFSET  # Position first: on a CameraHandle it drags look_at along.
+    camera.look_at = CAMERA_LOOK
+    if isinstance(camera, viser.CameraHandle):
+        camera.up_direction = (0.0, 0.0, 1.0)
+    else:
+        camera.up = (0.0, 0.0, 1.0)

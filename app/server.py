@@ -1,0 +1,79 @@
+"""The Biped Lab server: viser, the real-time loop, and a session per browser (or one shared)."""
+
+from __future__ import annotations
+
+import threading
+import warnings
+from concurrent.futures import ThreadPoolExecutor
+
+import viser
+
+from .loop import RealTimeLoop
+from .scene import side_view
+from .session import Session
+
+SHARED = "shared"
+"""Key of the one session in --shared mode."""
+
+
+class App:
+    """Serves the page; per-browser sessions are built on connect and removed on disconnect."""
+
+    def __init__(self, host: str = "127.0.0.1", port: int = 8080, shared: bool = False) -> None:
+        # A tab can close while the loop draws its frame; viser then warns once about that frame.
+        warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
+        self.host = host
+        self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
+        self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
+        side_view(self.server.initial_camera)
+        self.loop: RealTimeLoop[Session] = RealTimeLoop()
+        self._lock = threading.Lock()
+        self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
+        self.server.on_client_connect(self._look_from_the_side)
+        if shared:
+            shared_session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=self._files)
+            self.loop.add(SHARED, shared_session)
+        else:
+            self.server.on_client_connect(self._connect)
+            self.server.on_client_disconnect(self._disconnect)
+        self.loop.start()
+
+    @property
+    def port(self) -> int:
+        """The port really listened on (viser moves on when the asked one is taken)."""
+        return self.server.get_port()
+
+    def url(self, host: str | None = None) -> str:
+        return f"http://{host or self.host}:{self.port}"
+
+    @property
+    def sessions(self) -> dict[object, Session]:
+        """Live sessions by client id (SHARED in --shared mode)."""
+        return self.loop.sessions()
+
+    @staticmethod
+    def _look_from_the_side(client: viser.ClientHandle) -> None:
+        side_view(client.camera)
+
+    def _connect(self, client: viser.ClientHandle) -> None:
+        try:
+            session = Session(self.server, client.gui, client.scene, owner=client, files=self._files)
+        except Exception as error:
+            client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
+            raise
+        with self._lock:
+            if client.client_id in self.server.get_clients():
+                self.loop.add(client.client_id, session)
+                return
+        session.close()  # The tab closed while its panel was being built.
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            session = self.loop.remove(client.client_id)
+        if session is not None:
+            session.close()
+
+    def stop(self) -> None:
+        self.loop.stop()
+        self._files.shutdown(wait=False, cancel_futures=True)
+        self.server.stop()

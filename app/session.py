@@ -1,0 +1,312 @@
+"""One robot: its simulation, panel, plots and scene, advanced by the loop thread only.
+
+GUI callbacks (viser's thread pool) never touch the simulation: they call the
+command methods below, which only store a slider value or queue an action.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import math
+import queue
+import sys
+import threading
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Executor
+from pathlib import Path
+
+import viser
+
+from biped.analysis import v_d_meaning
+from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
+from biped.simulation import Simulation
+from biped.telemetry import Tick
+
+from .controls import PARAMS, Controls, Value
+from .loop import SimClock
+from .plots import LivePlots
+from .recording import Recording, replay_serializer
+from .scene import RobotScene
+
+HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
+AUTO_RESET_AFTER = 2.0
+"""Wall seconds a fallen robot lies before auto-reset restarts it."""
+STATUS_PERIOD = 0.25
+"""Wall seconds between status refreshes."""
+
+
+class Session:
+    """A simulation with its own panel and scene: one per browser tab, or one shared by all."""
+
+    def __init__(
+        self,
+        server: viser.ViserServer,
+        gui: viser.GuiApi,
+        scene: viser.SceneApi,
+        owner: viser.ClientHandle | None,
+        files: Executor,
+    ) -> None:
+        self._server = server
+        self.owner = owner
+        self._atomic = server.atomic if owner is None else owner.atomic
+        self._files = files
+        self._actions: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
+        self._changes: dict[str, Value] = {}
+        self._changes_lock = threading.Lock()
+        self._update_lock = threading.Lock()
+        self._base = params_for_variant(Params().variant)
+        self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
+        self.sim = Simulation(self._base, max_ticks=0, max_steps=1)  # The app keeps its own records.
+        self.clock = SimClock(self.sim.params.sim.control_dt)
+        self.paused = False
+        self.speed = 1.0
+        self.follow = True
+        self.auto_reset = False
+        self.error: str | None = None
+        self.notice: str | None = None
+        self.recording: Recording | None = None
+        self.closed = False
+        self._last_tick: Tick | None = None
+        self._fell_at: float | None = None
+        self._dirty = True
+        self._next_status = 0.0
+        self._status = ""
+        self._drawn = -1.0
+        self._run_params = self.sim.params
+
+        self.controls = Controls(gui, self, self._values, self._base.variant)
+        side = gui.add_panel()
+        with side.add_tab("Live plots", icon=viser.Icon.CHART_LINE):
+            self.plots = LivePlots(gui)
+        with side.add_tab("How it works", icon=viser.Icon.BOOK):
+            gui.add_markdown(HELP)
+        side.dock_left()
+        side.set_width(360)
+        self.scene = RobotScene(scene)
+        self.scene.build(self.sim.body_sizes())
+
+    # -- commands: called from GUI callbacks, they only store values or queue actions --
+    def set_param(self, name: str, value: Value) -> None:
+        with self._changes_lock:
+            self._changes[name] = value
+
+    def reset(self) -> None:
+        self._actions.put(self._reset)
+
+    def toggle_pause(self) -> None:
+        self._actions.put(self._toggle_pause)
+
+    def step_once(self) -> None:
+        self._actions.put(self._step_once)
+
+    def set_speed(self, speed: float) -> None:
+        self._actions.put(lambda: setattr(self, "speed", speed))
+
+    def toggle_record(self, client: viser.ClientHandle | None) -> None:
+        self._actions.put(lambda: self._toggle_record(client))
+
+    def push(self, impulse: float) -> None:
+        self._actions.put(lambda: self.sim.push(impulse))
+
+    def choose(self, variant: str | None = None, preset: str | None = None) -> None:
+        """Switch robot version or preset, or (neither) restore the defaults; restarts the run."""
+        self._actions.put(lambda: self._choose(variant, preset))
+
+    def set_follow(self, follow: bool) -> None:
+        self._actions.put(lambda: setattr(self, "follow", follow))
+
+    def set_auto_reset(self, auto_reset: bool) -> None:
+        self._actions.put(lambda: setattr(self, "auto_reset", auto_reset))
+
+    # -- the loop's side ---------------------------------------------------------------
+    def update(self, now: float, wall_dt: float) -> None:
+        """Run queued actions, the ticks due since the last frame, and draw."""
+        with self._update_lock:
+            if self.closed:
+                return
+            while not self._actions.empty():
+                self._actions.get()()
+            if self._changes:  # Also while paused, so Step and the status see them.
+                self._apply_changes()
+            running = not (self.paused or self.sim.fall or self.error)
+            ticks = self.clock.due(wall_dt, self.speed) if running else 0
+            for _ in range(ticks):
+                self._tick()
+                if self.sim.fall is not None:
+                    break
+            if running:
+                self.clock.record(now, ticks * self.clock.control_dt)
+            self._after_fall(now)
+            if self.recording is not None and self.recording.full:
+                self._stop_recording(None)
+            self._draw(now)
+
+    def fail(self, error: Exception) -> None:
+        """Stop this session after an exception; its status says what happened."""
+        self.error = f"{type(error).__name__}: {error}"
+        traceback.print_exception(error, file=sys.stderr)
+        with contextlib.suppress(Exception):  # The loop must survive a broken session.
+            self._show_status()
+
+    def close(self) -> None:
+        """The browser left: stop for good (waits for a running update)."""
+        with self._update_lock:
+            self.closed = True
+
+    def _tick(self) -> None:
+        if self._changes:  # A fresh parameter snapshot before every tick.
+            self._apply_changes()
+        steps_before = self.sim.step_count
+        tick = self.sim.step()
+        self._last_tick = tick
+        self.plots.sample(tick)
+        if self.recording is not None:
+            completed = self.sim.telemetry.steps[-1] if self.sim.step_count != steps_before else None
+            self.recording.add(tick, completed)
+
+    def _apply_changes(self) -> None:
+        with self._changes_lock:
+            changes, self._changes = self._changes, {}
+        values = {**self._values, **changes}
+        try:
+            params = with_overrides(self._base, values)
+        except ParamError as error:
+            self.notice = f"Ignored: {error}"
+            return
+        self._values, self.notice = values, None
+        self.sim.set_params(params)
+
+    def _reset(self) -> None:
+        if self._changes:
+            self._apply_changes()
+        restart = self.recording is not None
+        if restart:
+            self._stop_recording(None)
+        self.sim.reset(with_overrides(self._base, self._values))
+        self._run_params = self.sim.params
+        self.error, self._last_tick, self._fell_at, self._dirty = None, None, None, True
+        self.clock.clear()
+        self.plots.clear()
+        self.scene.clear_trail()
+        self.scene.build(self.sim.body_sizes())
+        if restart:
+            self._start_recording(None)
+
+    def _toggle_pause(self) -> None:
+        self.paused = not self.paused
+        self.clock.clear()
+        self.controls.show_paused(self.paused)
+
+    def _step_once(self) -> None:
+        if self.paused and not (self.sim.fall or self.error):
+            self._tick()
+
+    def _choose(self, variant: str | None, preset: str | None) -> None:
+        self._base = params_for_preset(preset) if preset else params_for_variant(variant or self._base.variant)
+        self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
+        with self._changes_lock:
+            self._changes.clear()
+        self.controls.show_values(self._values, self._base.variant, preset)
+        self._reset()
+
+    def _toggle_record(self, client: viser.ClientHandle | None) -> None:
+        if self.recording is None:
+            self._start_recording(client)
+        else:
+            self._stop_recording(client)
+
+    def _start_recording(self, client: viser.ClientHandle | None) -> None:
+        replay = replay_serializer(self._server, self.owner)
+        if self.owner is not None:
+            self.scene.resend()  # A per-browser connection keeps no scene history to start from.
+            self._dirty = True
+        self.recording = Recording(replay, client or self.owner)
+        self.controls.show_recording(0.0)
+
+    def _stop_recording(self, client: viser.ClientHandle | None) -> None:
+        recording, self.recording = self.recording, None
+        self.controls.show_recording(None)
+        if recording is not None:
+            self._files.submit(self._send_files, recording, client or recording.client, self.sim.params)
+
+    def _send_files(self, recording: Recording, client: viser.ClientHandle | None, params: Params) -> None:
+        """Build the files and send them to the browser (runs on the file worker, not the loop)."""
+        try:
+            files = recording.finish(params)
+            if client is not None and not self.closed:
+                for download in files:
+                    client.send_file_download(download.name, download.content, save_immediately=True)
+        except Exception as error:  # Report it in the status, keep serving.
+            self.notice = f"Recording failed: {type(error).__name__}: {error}"
+            traceback.print_exception(error, file=sys.stderr)
+
+    def _after_fall(self, now: float) -> None:
+        if self.sim.fall is None:
+            return
+        if self._fell_at is None:
+            self._fell_at = now
+        elif self.auto_reset and now - self._fell_at >= AUTO_RESET_AFTER:
+            self._reset()
+
+    def _draw(self, now: float) -> None:
+        with self._atomic():  # The browser applies one frame's updates together.
+            self._draw_frame(now)
+
+    def _draw_frame(self, now: float) -> None:
+        if self.error is None and (self._dirty or self._drawn != self.sim.time):
+            overlay = self.sim.overlay()
+            if all(map(math.isfinite, overlay.com)):
+                if self.recording is not None:
+                    self.recording.frame(self.sim.time)
+                self.scene.draw(self.sim.time, self.sim.poses(), overlay, self.follow)
+            self._drawn, self._dirty = self.sim.time, False
+        self.plots.refresh(now)
+        if now >= self._next_status:
+            self._next_status = now + STATUS_PERIOD
+            self._show_status()
+
+    def _show_status(self) -> None:
+        text = self.status_text()
+        if text != self._status:
+            self._status = text
+            self.controls.status.content = text
+        if self.recording is not None:
+            self.controls.show_recording(self.recording.seconds)
+
+    def status_text(self) -> str:
+        """The status panel's Markdown."""
+        sim, tick = self.sim, self._last_tick
+        distance = tick.x_com - sim.start_x if tick is not None else 0.0
+        mean = distance / sim.time if sim.time > 0 else 0.0
+        rtf = self.clock.real_time_factor
+        if self.paused:
+            pace = "**paused** (Step advances one control tick)"
+        else:
+            pace = f"real-time factor **{rtf:.2f}**" if rtf is not None else "real-time factor –"
+            pace += f" at speed {self.speed:g}x"
+        lines = [
+            f"**t = {sim.time:.2f} s** · **{sim.step_count}** steps · distance **{distance:.2f} m** · "
+            f"mean velocity **{mean:.2f} m/s**",
+            pace,
+        ]
+        touchdown = f"**{sim.telemetry.steps[-1].v_touchdown:.2f} m/s**" if sim.telemetry.steps else "–"
+        v_d = sim.params.gait.v_d
+        lines.append(f"last touchdown speed {touchdown}; v_d = {v_d:.2f} m/s: {v_d_meaning(sim.params)}")
+        if sim.fall is not None:
+            lines.append(
+                f"**The robot fell at step {sim.fall.steps}** (t = {sim.fall.time:.2f} s): {sim.fall.reason}. "
+                + ("Auto-reset restarts it." if self.auto_reset else "Press **Reset** (R) to restart.")
+            )
+        if self.error is not None:
+            lines.append(f"**Simulation error:** `{self.error}`. Press **Reset** to start again.")
+        pending = [
+            f"{PARAM_SPECS[name].symbol} = {self._values[name]:g}"
+            for name in PARAMS
+            if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
+        ]
+        if pending:
+            lines.append(f"{', '.join(pending)} applies at the next **Reset**.")
+        if self.notice:
+            lines.append(self.notice)
+        return "\n\n".join(lines)

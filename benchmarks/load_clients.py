@@ -1,0 +1,197 @@
+"""Classroom load benchmark: N headless clients connect to a running Biped Lab server like browsers.
+
+Each client opens the websocket with viser's version subprotocol and sends the
+ViewerCameraMessage a browser sends on load (viser counts a client as connected
+only after that), answers every camera move the server makes with a fresh
+camera message (as a browser's orbit controls do), and decodes what it receives.
+Per client it reports the rate of scene frames (websocket messages that move
+a node of the robot or the world), the real-time factor of its simulation measured from the
+simulated time in its status panel against the wall clock, the factor the app
+itself reports, and the bytes received. JSON on stdout.
+
+    python benchmarks/load_clients.py --url http://127.0.0.1:8080 --clients 20 --seconds 20 [--pid PID]
+
+With --pid (the server's process id) it also reports the server's CPU use.
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import importlib.metadata
+import json
+import os
+import re
+import sys
+import time
+from dataclasses import dataclass, field
+
+import msgspec
+import websockets
+import zstandard
+
+SIM_TIME = re.compile(r"t = (-?[0-9.]+) s")
+APP_RTF = re.compile(r"real-time factor \*\*([0-9.]+)\*\*")
+SCENE_UPDATES = {"SetPositionMessage", "SetOrientationMessage", "SceneNodeUpdateMessage"}
+SCENE_ROOTS = ("/robot/", "/world")
+
+
+@dataclass
+class ClientStats:
+    """What one client saw during the measured window."""
+
+    frames: int = 0
+    messages: int = 0
+    bytes: int = 0
+    sim_times: list[tuple[float, float]] = field(default_factory=list)  # (wall, simulated time)
+    app_rtf: float | None = None
+    connected_at: float | None = None
+    error: str | None = None
+
+
+def camera_message(look_at: list[float], position: list[float]) -> bytes:
+    """The camera report a browser sends (viewport 1280 x 720)."""
+    return msgspec.msgpack.encode(
+        {
+            "type": "ViewerCameraMessage",
+            "wxyz": [1.0, 0.0, 0.0, 0.0],
+            "position": position,
+            "fov": 0.61,
+            "near": 0.01,
+            "far": 1000.0,
+            "image_height": 720,
+            "image_width": 1280,
+            "look_at": look_at,
+            "up_direction": [0.0, 0.0, 1.0],
+        }
+    )
+
+
+def decode(frame: bytes, unzstd: zstandard.ZstdDecompressor) -> list[dict]:
+    """The messages of one server frame: [inner size][zstd size][zstd msgpack][binary buffers]."""
+    inner_size = int.from_bytes(frame[0:8], "little")
+    packed_size = int.from_bytes(frame[8:16], "little")
+    inner = unzstd.decompress(frame[16 : 16 + packed_size], max_output_size=inner_size)
+    return msgspec.msgpack.decode(inner)["messages"]
+
+
+async def run_client(ws_url: str, version: str, stats: ClientStats, start: float, stop: float) -> None:
+    """Connect, behave like a browser until ``stop`` (perf_counter), count from ``start``."""
+    unzstd = zstandard.ZstdDecompressor()
+    look_at, position = [0.0, 0.0, 0.75], [-1.2, -6.0, 1.65]
+    try:
+        async with websockets.connect(
+            ws_url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")], max_size=None, compression=None
+        ) as ws:
+            await ws.send(camera_message(look_at, position))
+            stats.connected_at = time.perf_counter()
+            while (now := time.perf_counter()) < stop:
+                try:
+                    frame = await asyncio.wait_for(ws.recv(), timeout=stop - now)
+                except asyncio.TimeoutError:
+                    break
+                assert isinstance(frame, bytes)
+                arrived = time.perf_counter()
+                measuring = arrived >= start
+                messages = decode(frame, unzstd)
+                camera_moved = False
+                scene_frame = False
+                for message in messages:
+                    kind = message["type"]
+                    if kind == "SetCameraPositionMessage":
+                        position, camera_moved = list(message["position"]), True
+                    elif kind == "SetCameraLookAtMessage":
+                        look_at, camera_moved = list(message["look_at"]), True
+                    elif kind in SCENE_UPDATES and str(message.get("name", "")).startswith(SCENE_ROOTS):
+                        scene_frame = True
+                    elif kind == "GuiUpdateMessage" and measuring:
+                        text = str(message.get("updates", {}).get("_markdown", ""))
+                        if (t := SIM_TIME.search(text)) is not None:
+                            stats.sim_times.append((arrived, float(t.group(1))))
+                        if (rtf := APP_RTF.search(text)) is not None:
+                            stats.app_rtf = float(rtf.group(1))
+                if camera_moved:
+                    await ws.send(camera_message(look_at, position))
+                if measuring:
+                    stats.frames += scene_frame
+                    stats.messages += len(messages)
+                    stats.bytes += len(frame)
+    except (OSError, websockets.exceptions.WebSocketException) as error:
+        stats.error = f"{type(error).__name__}: {error}"
+
+
+def measured_rtf(samples: list[tuple[float, float]]) -> float | None:
+    """Simulated seconds per wall second between the first and last status samples."""
+    if len(samples) < 2 or samples[-1][0] <= samples[0][0]:
+        return None
+    (w0, s0), (w1, s1) = samples[0], samples[-1]
+    return (s1 - s0) / (w1 - w0)
+
+
+def cpu_seconds(pid: int) -> float:
+    """User + system CPU time of a process (Linux /proc)."""
+    with open(f"/proc/{pid}/stat") as f:
+        fields = f.read().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
+async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: int | None) -> dict:
+    ws_url = re.sub(r"^http", "ws", url.rstrip("/"))
+    version = importlib.metadata.version("viser")
+    begin = time.perf_counter()
+    start, stop = begin + warmup, begin + warmup + seconds
+    stats = [ClientStats() for _ in range(clients)]
+    tasks = [asyncio.create_task(run_client(ws_url, version, s, start, stop)) for s in stats]
+    cpu0 = None
+    if pid is not None:
+        await asyncio.sleep(max(start - time.perf_counter(), 0.0))
+        cpu0 = cpu_seconds(pid)
+    await asyncio.gather(*tasks)
+    cpu = (cpu_seconds(pid) - cpu0) / seconds if pid is not None and cpu0 is not None else None
+    per_client = [
+        {
+            "client": i,
+            "scene_hz": round(s.frames / seconds, 2),
+            "rtf": None if (r := measured_rtf(s.sim_times)) is None else round(r, 3),
+            "app_rtf": s.app_rtf,
+            "kbytes_per_s": round(s.bytes / seconds / 1000, 1),
+            "messages_per_s": round(s.messages / seconds, 1),
+            "connect_s": None if s.connected_at is None else round(s.connected_at - begin, 3),
+            "error": s.error,
+        }
+        for i, s in enumerate(stats)
+    ]
+    rates = [c["scene_hz"] for c in per_client]
+    rtfs = [c["rtf"] if c["rtf"] is not None else 0.0 for c in per_client]
+    return {
+        "url": url,
+        "clients": clients,
+        "seconds": seconds,
+        "min_scene_hz": min(rates),
+        "mean_scene_hz": round(sum(rates) / clients, 2),
+        "min_rtf": min(rtfs),
+        "mean_rtf": round(sum(rtfs) / clients, 3),
+        "holds": min(rtfs) >= 0.95 and min(rates) >= 25.0,
+        "server_cpu_cores": None if cpu is None else round(cpu, 3),
+        "server_cpu_per_client": None if cpu is None else round(cpu / clients, 4),
+        "per_client": per_client,
+    }
+
+
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--url", default="http://127.0.0.1:8080", help="page URL of the running server")
+    parser.add_argument("--clients", type=int, default=20, help="headless clients to open at once")
+    parser.add_argument("--seconds", type=float, default=20.0, help="length of the measured window")
+    parser.add_argument("--warmup", type=float, default=5.0, help="seconds after connecting before measuring")
+    parser.add_argument("--pid", type=int, help="server process id, to report its CPU use")
+    args = parser.parse_args(argv)
+    if args.clients < 1 or args.seconds <= 0 or args.warmup < 0:
+        parser.error("--clients must be >= 1, --seconds > 0 and --warmup >= 0")
+    result = asyncio.run(benchmark(args.url, args.clients, args.seconds, args.warmup, args.pid))
+    json.dump(result, sys.stdout, indent=2)
+    print()
+
+
+if __name__ == "__main__":
+    main()

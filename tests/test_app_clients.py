@@ -1,0 +1,48 @@
+"""Headless clients (the load benchmark) come and go: each gets a live robot, and leaves nothing behind."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from collections.abc import Iterator
+from pathlib import Path
+
+import pytest
+
+from app.server import App
+
+BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "load_clients.py"
+
+
+@pytest.fixture(scope="module")
+def app() -> Iterator[App]:
+    app = App(host="127.0.0.1", port=0)
+    yield app
+    app.stop()
+
+
+def run_benchmark(app: App, clients: int) -> dict:
+    args = ["--url", app.url(), "--clients", str(clients), "--seconds", "3", "--warmup", "1.5"]
+    result = subprocess.run([sys.executable, str(BENCHMARK), *args], capture_output=True, text=True, timeout=60)
+    assert result.returncode == 0, result.stderr
+    return json.loads(result.stdout)
+
+
+def test_each_client_gets_its_own_robot_in_real_time_and_is_torn_down(app: App) -> None:
+    for _ in range(2):  # The second round checks that the first left a clean server.
+        report = run_benchmark(app, clients=3)
+        assert [c["error"] for c in report["per_client"]] == [None] * 3
+        assert report["min_scene_hz"] >= 20.0
+        assert report["min_rtf"] == pytest.approx(1.0, abs=0.05)
+        deadline = time.monotonic() + 10.0
+        while app.sessions and time.monotonic() < deadline:
+            time.sleep(0.05)
+        assert app.sessions == {}
+
+
+def test_the_benchmark_rejects_bad_arguments() -> None:
+    result = subprocess.run([sys.executable, str(BENCHMARK), "--clients", "0"], capture_output=True, text=True)
+    assert result.returncode == 2
+    assert "error:" in result.stderr

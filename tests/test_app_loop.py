@@ -1,0 +1,272 @@
+"""The web app's real-time loop and sessions, driven without a browser (frames with a fake clock)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import subprocess
+import sys
+import urllib.request
+from collections.abc import Callable, Iterator
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+import viser
+
+from app.controls import PARAMS
+from app.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.session import AUTO_RESET_AFTER, Session
+from biped.params import PARAM_SPECS
+from biped.report import VELOCITY_TITLE
+
+FRAME = 1 / 30
+
+
+@pytest.fixture(scope="module")
+def files() -> Iterator[ThreadPoolExecutor]:
+    with ThreadPoolExecutor(max_workers=1) as executor:
+        yield executor
+
+
+@pytest.fixture
+def make_session(files: ThreadPoolExecutor) -> Iterator[Callable[[], Session]]:
+    """Makes sessions in the shared scene of their own server, which needs no browser."""
+    servers: list[viser.ViserServer] = []
+
+    def make() -> Session:
+        servers.append(viser.ViserServer(host="127.0.0.1", port=0, verbose=False))
+        return Session(servers[-1], servers[-1].gui, servers[-1].scene, owner=None, files=files)
+
+    yield make
+    for server in servers:
+        server.stop()
+
+
+@pytest.fixture
+def session(make_session: Callable[[], Session]) -> Session:
+    return make_session()
+
+
+class Frames:
+    """Calls ``session.update`` as the loop would, on a simulated wall clock."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.now = 100.0
+
+    def run(self, seconds: float, frame: float = FRAME) -> None:
+        for _ in range(round(seconds / frame)):
+            self.now += frame
+            self.session.update(self.now, frame)
+
+
+class Downloads:
+    """Stands in for a browser's ClientHandle: keeps the files sent to it."""
+
+    def __init__(self) -> None:
+        self.files: dict[str, bytes] = {}
+
+    def send_file_download(self, name: str, content: bytes, save_immediately: bool = False) -> None:
+        self.files[name] = content
+
+
+def test_clock_runs_the_ticks_the_wall_clock_owes() -> None:
+    clock = SimClock(0.01)
+    assert clock.due(0.1, 1.0) == 10
+    assert [clock.due(0.004, 1.0) for _ in range(5)] == [0, 0, 1, 0, 1]
+    assert clock.due(0.1, 0.5) == 5
+
+
+def test_clock_drops_a_backlog_instead_of_catching_up() -> None:
+    clock = SimClock(0.01)
+    assert clock.due(5.0, 1.0) == round(MAX_LAG / 0.01)
+    assert clock.due(0.0, 1.0) == 0
+
+
+def test_real_time_factor_falls_below_one_when_frames_are_late() -> None:
+    clock, now = SimClock(0.01), 0.0
+    for _ in range(20):
+        now += 0.3  # Each frame takes 0.3 s of wall time; at most MAX_LAG of it is simulated.
+        clock.record(now, clock.due(0.3, 1.0) * 0.01)
+    assert clock.real_time_factor == pytest.approx(MAX_LAG / 0.3, rel=0.05)
+
+
+def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
+    class Work:
+        """A session whose update takes ``seconds`` of the fake wall clock."""
+
+        def __init__(self) -> None:
+            self.now, self.seconds = 0.0, 0.0
+
+        def update(self, now: float, wall_dt: float) -> None:
+            self.now += self.seconds
+
+        def fail(self, error: Exception) -> None:
+            raise AssertionError(error)
+
+    work = Work()
+    loop: RealTimeLoop[Work] = RealTimeLoop(frame_hz=30.0, min_frame_hz=25.0, clock=lambda: work.now)
+    loop.add("work", work)
+    work.seconds = 1 / 30  # A whole 30 Hz frame period of work.
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 25)
+    work.seconds = 0.1 / 30
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 30)
+
+
+def test_session_keeps_pace_with_the_wall_clock_at_each_speed(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(1.0)
+    assert session.sim.time == pytest.approx(1.0, abs=0.011)
+    session.set_speed(0.25)
+    frames.run(2.0)
+    assert session.sim.time == pytest.approx(1.5, abs=0.011)
+    assert session.clock.real_time_factor == pytest.approx(0.25, rel=0.05)
+
+
+def test_a_slider_change_reaches_the_simulation_at_the_next_tick(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    session.set_param("v_d", 1.2)
+    session.set_param("strategy", "raibert")
+    frames.run(FRAME)
+    assert session.sim.params.gait.v_d == 1.2
+    assert session.sim.params.gait.strategy == "raibert"
+    assert session._last_tick is not None and session._last_tick.v_d == 1.2
+    assert "raibert law aims v_d at the mean speed" in session.status_text()
+
+
+def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(1.0)
+    first = session.sim.poses()
+    session.set_param("x0", 0.25)
+    frames.run(FRAME)
+    assert "applies at the next **Reset**" in session.status_text()
+    session.reset()
+    frames.run(FRAME)
+    assert session.sim.params.gait.x0 == 0.25
+    assert session.sim.time == pytest.approx(0.03, abs=0.011)
+    session.set_param("x0", 0.173)
+    session.reset()
+    frames.run(1.0)
+    assert session.sim.poses() == first
+
+
+def test_pause_stops_time_and_step_advances_one_tick(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    session.toggle_pause()
+    frames.run(0.5)
+    paused_at = session.sim.time
+    frames.run(0.5)
+    assert session.sim.time == paused_at
+    session.step_once()
+    frames.run(FRAME)
+    assert session.sim.time == pytest.approx(paused_at + session.clock.control_dt)
+    assert "paused" in session.status_text()
+
+
+def test_any_panel_value_is_survived_and_a_fall_is_not_an_error(session: Session) -> None:
+    frames = Frames(session)
+    for name in PARAMS:
+        spec = PARAM_SPECS[name]
+        for value in spec.choices or (spec.lo, spec.hi):
+            session.choose()
+            session.set_param(name, value)
+            session.reset()
+            frames.run(0.5)
+            assert session.error is None, (name, value, session.error)
+
+
+def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    session.choose(preset="thesis-x0-0.25")
+    frames.run(FRAME)
+    assert session.sim.params.gait.x0 == 0.25
+    assert session.controls.inputs["x0"].value == 0.25
+    assert session.controls.inputs["strategy"].value == session.sim.params.gait.strategy == "thesis"
+    assert session.sim.time < 0.05
+    session.choose(variant="point-feet")
+    frames.run(FRAME)
+    assert session.sim.params.variant == "point-feet"
+    assert "left/foot" not in session.sim.body_sizes()
+    session.set_param("kp_knee", 150.0)
+    session.choose()
+    frames.run(FRAME)
+    assert session.sim.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
+
+
+def test_a_fall_is_reported_and_auto_reset_restarts(session: Session) -> None:
+    frames = Frames(session)
+    session.set_param("kp_hip", 0.0)  # The legs fold within a few seconds.
+    while session.sim.fall is None and session.sim.time < 5.0:
+        frames.run(FRAME)
+    fell_at = frames.now
+    assert session.sim.fall is not None
+    assert f"fell at step {session.sim.fall.steps}" in session.status_text()
+    assert "Reset" in session.status_text()
+    session.set_param("kp_hip", 48.5)
+    session.set_auto_reset(True)
+    while session.sim.fall is not None and frames.now < fell_at + 5.0:
+        frames.run(FRAME)
+    assert frames.now - fell_at == pytest.approx(AUTO_RESET_AFTER, abs=0.1)
+    assert session.sim.time < 0.05
+
+
+def test_recording_delivers_csv_report_and_3d_replay(session: Session, files: ThreadPoolExecutor) -> None:
+    frames, browser = Frames(session), Downloads()
+    session.toggle_record(None)
+    frames.run(1.5)
+    session.toggle_record(browser)  # type: ignore[arg-type]
+    frames.run(FRAME)
+    files.submit(lambda: None).result(timeout=60)  # The file job ran before this one.
+    names = sorted(browser.files)
+    assert [name.rsplit("-", 1)[1] for name in names] == ["replay3d.html", "report.html", "steps.csv", "ticks.csv"]
+    rows = list(csv.DictReader(io.StringIO(browser.files[names[3]].decode())))
+    assert len(rows) >= 140 and {"t", "vx_com", "v_d", "q_left_hip"} <= set(rows[0])
+    assert VELOCITY_TITLE in browser.files[names[1]].decode()
+    assert b"__VISER_EMBED_DATA__" in browser.files[names[0]]
+
+
+def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], Session]) -> None:
+    broken, healthy = make_session(), make_session()
+
+    def explode() -> None:
+        raise RuntimeError("physics exploded")
+
+    broken.sim.step = explode  # type: ignore[method-assign]
+    clock = iter(100.0 + i * FRAME for i in range(1000))
+    loop: RealTimeLoop[Session] = RealTimeLoop(clock=lambda: next(clock))
+    loop.add("broken", broken)
+    loop.add("healthy", healthy)
+    for _ in range(30):
+        loop.run_once()
+    assert broken.error == "RuntimeError: physics exploded"
+    assert "physics exploded" in broken.status_text()
+    assert healthy.sim.time > 0.4
+
+
+def test_bad_arguments_exit_2_with_a_message() -> None:
+    for args in (["--port", "70000"], ["--port", "eighty"], ["--host", "no.such.host.invalid"], ["--nope"]):
+        result = subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, timeout=30)
+        assert result.returncode == 2, args
+        assert "error:" in result.stderr.splitlines()[-1]
+
+
+def test_main_prints_the_url_it_listens_on() -> None:
+    with subprocess.Popen(
+        [sys.executable, "-m", "app", "--port", "0"], stdout=subprocess.PIPE, text=True
+    ) as process:  # fmt: skip
+        try:
+            assert process.stdout is not None
+            line = next(line for line in process.stdout if "running at" in line)
+            url = line.split("running at ")[1].split()[0]
+            with urllib.request.urlopen(url, timeout=10) as response:
+                assert response.status == 200
+        finally:
+            process.terminate()
