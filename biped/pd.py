@@ -25,7 +25,9 @@ def pd_output(kp: float, kd: float, q_d: float, q: float, qdot_filtered: float) 
 
 def torque_motor(u: float, tau_max: float) -> float:
     """Direct joint torque: tau = clip(u, -tau_max, tau_max) (N m)."""
-    return min(max(u, -tau_max), tau_max)
+    if u > tau_max:
+        return tau_max
+    return -tau_max if u < -tau_max else u
 
 
 def box2d_motor(u: float, omega_max: float, tau_max: float) -> tuple[float, float]:
