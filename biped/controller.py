@@ -18,7 +18,12 @@ Decisions where the thesis is silent:
   the LIPM's predicted end speed), p from that prediction, v_d = touchdown speed.
 - Every other strategy: the measured hand-over (hip position relative to the new
   stance ankle and the hip's speed) and p from the LIPM prediction of that
-  measured state, v_d = mean speed. The placement is chosen once, at the step's
+  measured state, v_d = mean speed. Under `regression` (the default) the
+  prediction starts from the hand-over speed times cos(alpha), alpha the new
+  stance leg's angle from vertical (the landing of a long step takes out speed
+  the LIPM does not see), and the law changes the touchdown speed by at most
+  `_DV_MAX` a step, so a push is taken out over a few steps; the other laws
+  use the measured speed as it is. The placement is chosen once, at the step's
   start, and held: re-aiming the swing foot within a step from the measured
   state proved harmful here (the hip's speed dips mid-step under the stance
   servo, and sudden swing-leg motion pitches the light torso), so a push is
@@ -54,6 +59,22 @@ _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, inter
 _RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is not the map)
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
+_DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
+
+
+def _landing_speed_factor(x0: float, h_c: float) -> float:
+    """cos(alpha), tan(alpha) = x0 / h_c: the share of the measured hand-over speed the LIPM starts from.
+
+    The new stance foot lands x0 from under the hip, its LIPM leg at alpha from
+    vertical, and its impact takes out part of the hip's speed, the more the
+    longer the step (a rigid leg would keep cos^2(alpha)). Without it the
+    prediction overshoots the end of a long step after a push and the law
+    over-brakes. Empirical (one forward push): the speed that makes the LIPM hit the end
+    of a step was 0.90 of the hand-over speed for a 0.39 m step at 1.8 m/s and
+    0.99 for a 0.32 m step at 1.1 m/s; cos(alpha) (0.94, 0.96) lies between and
+    recovers from pushes faster than cos^2(alpha) (0.89, 0.93) or 1.
+    """
+    return h_c / math.hypot(h_c, x0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,7 +101,7 @@ class StepPlan:
     z_fs: float  # swing sole lift at the start
     x_fe: float  # swing ankle target, relative to the stance ankle
     p: float  # commanded placement of the swing ankle ahead of the hip at the step's end
-    v_s: float  # LIPM-predicted hip speed at the step's end, the law's input for p
+    v_s: float  # predicted hip speed at the step's end (`Controller._aim`), the law's input for p
     gait: GaitParams  # h_c, T_step and strategy frozen for this step
     Tc: float
     hip_x: float  # measured world x of the hip at the step's start
@@ -216,9 +237,17 @@ class Controller:
         return self._aim(plan)
 
     def _aim(self, plan: StepPlan) -> StepPlan:
-        """The plan with its swing target: the law's p ahead of the LIPM-predicted end of the step."""
+        """The plan with its swing target: the law's p ahead of the predicted end of the step.
+
+        The prediction is the LIPM's from the plan's hand-over. The regression law
+        starts it from the hand-over speed times cos(alpha), tan(alpha) = x0 / h_c
+        (`_landing_speed_factor`), and spreads a large correction over steps (`_DV_MAX`).
+        """
         gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
-        x_end, v_end = lipm_state(plan.x0, plan.xdot0, T, Tc)
+        xdot0 = plan.xdot0
+        if gait.strategy == "regression":
+            xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
+        x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
         v_d = self.params.gait.v_d
         if gait.strategy == "thesis":
             p = placement.thesis(v_end, v_d, T, Tc)
@@ -226,7 +255,8 @@ class Controller:
             if gait.strategy == "raibert":
                 p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
             elif gait.strategy == "regression":
-                p = placement.regression(self.model, v_end, v_d, -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc)
+                b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
+                p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
             else:
                 p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
             p = min(max(p, -gait.p_max), gait.p_max)

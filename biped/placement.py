@@ -132,17 +132,22 @@ def rls_update(
     return StepModel(theta=theta, P=P)
 
 
-def regression(model: StepModel, v_s: float, v_d: float, b_max: float) -> float:
+def regression(model: StepModel, v_s: float, v_d: float, b_max: float, dv_max: float = math.inf) -> float:
     """Online-regression law (You et al. 2015, the thesis's future work) on the fitted step map.
 
     With v_next = a v + b p + c and v_mean = d v + e p + f, the periodic gait
     (v*, p*) has v* = a v* + b p* + c and v_d = d v* + e p* + f; the law places
-    p = (v* - a v_s - c) / b so the next touchdown speed is v*. With the LIPM's
-    starting model this is exactly `deadbeat`. b is held at or below `b_max` (< 0)
-    so that a poor fit cannot flip or null the law's sign.
+    p = (v_next - a v_s - c) / b with the next touchdown speed v_next = v*, held
+    within v_s +- `dv_max` (m/s): a large error, such as a push leaves, is
+    corrected over several steps, whose placements stay nearer the gait's,
+    where the fitted (linear) map is closer to the robot's. While |v* - v_s| <= dv_max, and always with the
+    default dv_max = inf, the LIPM's starting model makes this exactly `deadbeat`.
+    b is held at or below `b_max` (< 0) so that a poor fit cannot flip or null the
+    law's sign.
     """
     (a, b, c), (d, e, f) = model.theta
     b = min(b, b_max)
     det = (1.0 - a) * e + b * d
     v_star = (c * e + b * (v_d - f)) / det
-    return float((v_star - a * v_s - c) / b)
+    v_next = min(max(v_star, v_s - dv_max), v_s + dv_max)
+    return float((v_next - a * v_s - c) / b)

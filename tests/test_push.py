@@ -53,7 +53,7 @@ def test_default_strategy_survives_half_a_metre_per_second(dv: float, phase: flo
     result = push_trial(PushTrial(Params(), dv, phase))
     assert result["impulse_Ns"] == pytest.approx(dv * total_mass(Params()))
     assert result["fell"] is False
-    assert result["recovery_steps"] is not None and result["recovery_steps"] <= 12
+    assert result["recovery_steps"] is not None and result["recovery_steps"] <= 8
 
 
 def test_push_summary_counts_falls_and_recovery() -> None:

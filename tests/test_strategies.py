@@ -1,7 +1,12 @@
 """The controller under each foot-placement strategy: the thesis kept, the others on measured state."""
 
+import math
+
 import pytest
 
+from biped import placement
+from biped.controller import _DV_MAX, Controller, Observation
+from biped.lipm import lipm_state
 from biped.params import STRATEGIES, Params, with_overrides
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, walk
@@ -72,3 +77,28 @@ def test_regression_model_learns_the_robot() -> None:
     while sim.step_count < 25:
         sim.step()
     assert (sim.controller.model.theta != start).any()
+
+
+def test_regression_law_takes_a_large_error_out_over_steps() -> None:
+    T, Tc = 0.4, Params().Tc
+    model = placement.lipm_step_model(T, Tc, (1e-3, 1e-3, 1.0))
+    b_max = -0.25 * math.sinh(T / Tc) / Tc
+    (a, b, c), _ = model.theta
+    for v_s in (-0.5, 0.2, 1.0, 1.8):
+        p = placement.regression(model, v_s, 0.6, b_max, _DV_MAX)
+        v_next = a * v_s + b * p + c
+        v_star = placement.touchdown_speed_for_mean(0.6, T, Tc)
+        assert v_next == pytest.approx(min(max(v_star, v_s - _DV_MAX), v_s + _DV_MAX))
+    assert placement.regression(model, 0.8, 0.6, b_max, _DV_MAX) == pytest.approx(placement.deadbeat(0.8, 0.6, T, Tc))
+
+
+def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle() -> None:
+    params = Params()
+    x0, v = -0.3, 1.5
+    obs = Observation(
+        t=0.0, hip=(x0, params.gait.h_c), hip_velocity=(v, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1))
+    )
+    for strategy, speed in (("regression", v * params.gait.h_c / math.hypot(params.gait.h_c, x0)), ("deadbeat", v)):
+        plan = Controller(with_overrides(params, {"strategy": strategy, "x0": x0, "xdot0": v}), obs).plan_
+        assert plan.xdot0 == v
+        assert plan.v_s == pytest.approx(lipm_state(x0, speed, params.gait.T_step, params.Tc)[1])
