@@ -102,6 +102,8 @@ class Simulation:
         obs = self._observe()
         self.controller = Controller(self.params, obs)
         self._last_tick = self._tick()
+        self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
+        self._path: list[tuple[float, float]] = []
         self.start_x = self._com(self._state)[0]
         self._step_start = (0.0, self.start_x)
         self._touchdown: float | None = None
@@ -168,19 +170,23 @@ class Simulation:
         return {s.name: s.size for s in segments(self.params)}
 
     def overlay(self) -> Overlay:
-        """Stance foot, CoM, target footstep, planned swing path and capture point, for drawing."""
+        """Stance foot, CoM, target footstep, planned swing path and capture point, for drawing.
+
+        Drawn from the last finite state; the swing path is computed once per plan.
+        """
         c = self.controller
         plan = c.plan_
-        hip = self._torso.position
-        T = plan.gait.T_step
-        path = [c.swing_target(T * i / 16) for i in range(17)]
+        if self._path_plan is not plan:
+            T = plan.gait.T_step
+            self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
+        _, x, z, vx, _ = self._state[0]
         return Overlay(
             stance=c.stance_leg,
             stance_foot=(plan.stance_x, 0.0),
-            com=(hip.x, hip.y),
+            com=(x, z),
             target_foot=(plan.stance_x + plan.x_fe, 0.0),
-            swing_path=path,
-            capture_point=hip.x + plan.Tc * self._torso.velocity.x,
+            swing_path=self._path,
+            capture_point=x + plan.Tc * vx,
         )
 
     # -- building ----------------------------------------------------------------------
