@@ -3,8 +3,12 @@
 from __future__ import annotations
 
 import argparse
+import signal
 import socket
+import tempfile
 from collections.abc import Sequence
+from pathlib import Path
+from typing import NoReturn
 
 from .server import App
 
@@ -14,10 +18,33 @@ def port_number(text: str) -> int:
     try:
         port = int(text)
     except ValueError:
-        raise argparse.ArgumentTypeError(f"not a port number: {text!r}") from None
+        raise argparse.ArgumentTypeError(f"not a port number: {text!r}; use 0-65535 (0: any free port)") from None
     if not 0 <= port <= 65535:
-        raise argparse.ArgumentTypeError(f"port must be between 0 and 65535, got {port}")
+        raise argparse.ArgumentTypeError(f"port must be between 0 and 65535 (0: any free port), got {port}")
     return port
+
+
+def record_dir(text: str) -> Path:
+    """A folder the server can write recordings into (it need not exist yet)."""
+    path = Path(text).expanduser()
+    existing = next(p for p in (path, *path.parents) if p.exists())  # "." and "/" always exist
+    if not existing.is_dir():
+        raise argparse.ArgumentTypeError(f"{text!r} is not a folder: {existing} is a file")
+    try:
+        tempfile.TemporaryFile(dir=existing).close()  # The only honest test of writability (root, /proc).
+    except OSError as error:
+        raise argparse.ArgumentTypeError(f"cannot write recordings to {text!r}: {error.strerror or error}") from None
+    return path
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with a one-line error that lists the options, and exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        if message.startswith("unrecognized arguments"):
+            options = ", ".join(a.option_strings[-1] for a in self._actions if a.option_strings)
+            message += f"; the options are {options}"
+        self.exit(2, f"{self.prog}: error: {message}\n")
 
 
 def host_address(text: str) -> str:
@@ -42,7 +69,7 @@ def lan_address() -> str:
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    parser = argparse.ArgumentParser(
+    parser = _Parser(
         prog="python -m app", description="Biped Lab: a walking biped under LIPM control, in your browser."
     )
     parser.add_argument(
@@ -55,13 +82,22 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     parser.add_argument(
         "--shared", action="store_true", help="one robot that every browser sees and controls (for a projector)"
     )
+    parser.add_argument(
+        "--record-dir", type=record_dir, default=Path("recordings"), metavar="DIR",
+        help="folder where the server keeps every recording, created on demand (default: %(default)s)",
+    )  # fmt: skip
     return parser.parse_args(argv)
 
 
+def _interrupt(signum: int, frame: object) -> NoReturn:
+    raise KeyboardInterrupt
+
+
 def main(argv: Sequence[str] | None = None) -> None:
-    """Run the server until Ctrl-C."""
+    """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
-    app = App(host=args.host, port=args.port, shared=args.shared)
+    signal.signal(signal.SIGTERM, _interrupt)
+    app = App(host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir)
     mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
     if args.host in ("0.0.0.0", "::"):
         print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
@@ -69,6 +105,7 @@ def main(argv: Sequence[str] | None = None) -> None:
         print(f"On this machine: {app.url('localhost')}")
     else:
         print(f"Biped Lab is running at {app.url()} ({mode}).")
+    print(f"Recordings are also kept in {args.record_dir.resolve()}.")
     print("Press Ctrl-C to stop.", flush=True)
     try:
         app.server.sleep_forever()

@@ -24,8 +24,10 @@ CHOICE_LABELS = {"strategy": "Foot placement"}
 Value = float | str
 
 SPEEDS = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
-PUSHES = {"◀ push back": -0.2, "push forward ▶": 0.2}
-"""Horizontal impulse on the torso, in N s: about 0.3 m/s for the 0.68 kg robot."""
+PUSHES = {"◀ push back": -1.0, "push forward ▶": 1.0}
+"""Direction of each push button; the impulse slider sets its size."""
+PUSH_IMPULSE, PUSH_MAX = 0.338, 1.0
+"""Default and largest horizontal impulse on the torso (N s): 0.338 is 0.5 m/s for the 0.68 kg robot."""
 CHOOSE = "(choose)"
 
 WHEN = {
@@ -44,7 +46,8 @@ class Commands(Protocol):
     def step_once(self) -> None: ...
     def set_speed(self, speed: float) -> None: ...
     def toggle_record(self, client: viser.ClientHandle | None) -> None: ...
-    def push(self, impulse: float) -> None: ...
+    def push(self, direction: float) -> None: ...
+    def set_push_impulse(self, impulse: float) -> None: ...
     def choose(self, variant: str | None = None, preset: str | None = None) -> None: ...
     def set_follow(self, follow: bool) -> None: ...
     def set_auto_reset(self, auto_reset: bool) -> None: ...
@@ -92,8 +95,17 @@ class Controls:
                 hint="Start/stop a recording (C). On stop you get a CSV, a plotly report and a 3D replay.",
             )
             self.push = gui.add_button_group(
-                "Push the torso", tuple(PUSHES), hint="A 0.2 N s shove (about 0.3 m/s) at the next tick."
+                "Push the torso", tuple(PUSHES), hint="A horizontal shove of the impulse below, at the next tick."
             )
+            self.push_impulse = gui.add_slider(
+                "Push impulse [N s]",
+                min=0.0,
+                max=PUSH_MAX,
+                step=0.001,
+                initial_value=PUSH_IMPULSE,
+                hint="Impulse J of a push; it changes the robot's velocity by J / (total mass).",
+            )
+            self.push_effect = gui.add_markdown("")
             self.follow = gui.add_checkbox("Camera follows robot", True, hint="Off: the camera stays put (F).")
             self.auto_reset = gui.add_checkbox("Auto-reset after a fall", False)
         with gui.add_folder("Robot"):
@@ -145,9 +157,10 @@ class Controls:
         on(self.reset, lambda _: commands.reset())
         on(self.pause, lambda _: commands.toggle_pause())
         on(self.step, lambda _: commands.step_once())
-        self.speed.on_click(lambda event: commands.set_speed(SPEEDS[event.target.value]))
+        self.speed.on_click(_choice(SPEEDS, commands.set_speed))
         on(self.record, lambda event: commands.toggle_record(event.client))
-        self.push.on_click(lambda event: commands.push(PUSHES[event.target.value]))
+        self.push.on_click(_choice(PUSHES, commands.push))
+        on(self.push_impulse, lambda event: commands.set_push_impulse(event.target.value))
         on(self.follow, lambda event: commands.set_follow(event.target.value))
         on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
         on(self.variant, lambda event: commands.choose(variant=event.target.value))
@@ -186,9 +199,18 @@ class Controls:
         self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
         self.step.disabled = not paused
 
+    def show_push(self, impulse: float, mass: float) -> None:
+        """Say what velocity change the push impulse gives a robot of this mass."""
+        self.push_effect.content = f"Δv = J / m = {impulse:.3f} N s / {mass:.3f} kg = **{impulse / mass:.2f} m/s**"
+
     def show_recording(self, seconds: float | None) -> None:
         self.record.label = "Record" if seconds is None else f"Stop recording ({seconds:.1f} s)"
         self.record.color = None if seconds is None else "red"
+
+
+def _choice(table: Mapping[str, float], action: Callable[[float], None]) -> Callable[[viser.GuiEvent], None]:
+    """A button-group callback that ignores a label not in ``table`` (only a hostile client sends one)."""
+    return lambda event: action(table[event.target.value]) if event.target.value in table else None
 
 
 def _setter(commands: Commands, name: str) -> Callable[[viser.GuiEvent], None]:

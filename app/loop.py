@@ -8,10 +8,11 @@ import time
 from collections.abc import Callable
 from typing import Generic, Protocol, TypeVar
 
-FRAME_HZ, MIN_FRAME_HZ = 30.0, 25.0
+FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0
 """Scene frames per second: every session is advanced and drawn once a frame. When a
-frame's work fills most of its period the loop slows towards MIN_FRAME_HZ, so the
-simulations keep real time; it speeds up again when the load falls."""
+frame's work fills most of its period the loop slows towards MIN_FRAME_HZ (a margin over
+the classroom target of 25 Hz), so the simulations keep real time; it speeds up again
+when the load falls."""
 BUSY, IDLE = 0.8, 0.5
 """Fractions of the frame period above which the frame rate falls, below which it rises."""
 

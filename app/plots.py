@@ -60,7 +60,7 @@ class _Strip:
         )
 
     def add(self, row: tuple[float, ...]) -> None:
-        self._data = np.roll(self._data, -1, axis=1)
+        self._data[:, :-1] = self._data[:, 1:]  # In place: np.roll would allocate a new array each sample.
         self._data[:, -1] = row
         self._count = min(self._count + 1, self._data.shape[1])
         self._dirty = True
@@ -80,6 +80,8 @@ class LivePlots:
     """Samples ticks by simulated time and refreshes the charts at 10 Hz of wall time."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
+        self.caption = gui.add_markdown("")
+        """What v_d means under the running strategy (set by the session)."""
         self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
         self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
         self._next_sample = -math.inf

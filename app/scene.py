@@ -17,6 +17,7 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import viser
+from viser import _messages
 
 from biped.simulation import Overlay
 
@@ -33,12 +34,19 @@ LEG_Y = {NEAR_LEG: -0.2, FAR_LEG: 0.2}
 LEG_DEPTH, TORSO_DEPTH = 0.07, 0.3
 OVERLAY_Y = -0.35
 """Overlays sit on a plane in front of the near leg so the robot never hides them."""
+BEHIND_TRAIL_Y = OVERLAY_Y + 0.02
+"""The LIPM's predicted hip path, a broad band just behind the actual trail, which shows on it."""
 
 GROUND_CHUNK = 10
 """Metres of ground (with a mark and label every metre) added at a time."""
 GROUND_AHEAD, GROUND_BEHIND, GROUND_WIDTH = 25.0, 15.0, 1.2
 
-TRAIL_SECONDS, TRAIL_SAMPLE = 4.0, 0.1
+TRAIL_SECONDS, TRAIL_SAMPLE = 4.0, 0.2
+"""The hip trail: its length and the simulated time between its points (and its updates)."""
+LANDINGS_SHOWN = 6
+"""Recent steps whose commanded and actual landing points are marked."""
+COMMANDED_HEIGHT, LANDED_HEIGHT = 0.12, 0.06
+"""Heights of the landing ticks: the commanded one is taller, so both show where they coincide."""
 
 CAMERA_OFFSET = np.array([-0.9, -7.0, 1.7])
 """Camera position relative to its look-at point: from the side, a little from the front-left and above."""
@@ -48,8 +56,9 @@ CAMERA_FOV = math.radians(35.0)
 
 ROOTS = ("/robot", "/world")
 """The two frames that following shifts: the robot's bodies, and the ground with the overlays."""
-POSITION_STEP, ANGLE_STEP = 5e-4, 1e-3
-"""Rounding of what is sent (m, rad): changes below these do not cost a message."""
+POSITION_STEP, ANGLE_STEP = 2e-3, 4e-3
+"""Rounding of what is sent (m, rad): changes below these do not cost a message. In the
+default view a pixel is 4-6 mm, and 4 mrad turns the end of a 0.5 m leg by 1 mm."""
 
 
 def body_node(body: str) -> str:
@@ -60,6 +69,19 @@ def body_node(body: str) -> str:
 def pitch_quaternion(angle: float) -> tuple[float, float, float, float]:
     """wxyz of a counter-clockwise rotation by ``angle`` in the x-z plane, as seen from -y."""
     return (math.cos(angle / 2), 0.0, -math.sin(angle / 2), 0.0)
+
+
+def _place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:
+    """``node.position = position`` without viser's per-call checks, which cost three quarters of a
+    frame's drawing (viser 1.1 internals; ``position`` must be floats and ``node`` not removed)."""
+    node._impl.position[:] = position
+    node._impl.api._queue_scene_message(_messages.SetPositionMessage(node.name, position))
+
+
+def _turn(node: viser.SceneNodeHandle, wxyz: tuple[float, float, float, float]) -> None:
+    """``node.wxyz = wxyz`` the same way as :func:`_place`."""
+    node._impl.wxyz[:] = wxyz
+    node._impl.api._queue_scene_message(_messages.SetOrientationMessage(node.name, wxyz))
 
 
 def _round(value: float, step: float) -> float:
@@ -80,6 +102,11 @@ def _segments(points: Sequence[Point], y: float = OVERLAY_Y) -> np.ndarray:
     if len(xyz) == 1:
         xyz = np.repeat(xyz, 2, axis=0)
     return np.stack([xyz[:-1], xyz[1:]], axis=1)
+
+
+def _ticks(xs: Sequence[float], height: float) -> np.ndarray:
+    """(N, 2, 3) upright ticks from the ground at each x (one at x = 0 for none: hide the node then)."""
+    return np.array([[(x, OVERLAY_Y, 0.0), (x, OVERLAY_Y, height)] for x in xs or (0.0,)], dtype=np.float32)
 
 
 class _Sent:
@@ -108,6 +135,9 @@ class _OverlayNodes:
     target: viser.BoxHandle
     swing: viser.LineSegmentsHandle
     capture: viser.BoxHandle
+    predicted: viser.LineSegmentsHandle
+    commanded: viser.LineSegmentsHandle
+    landed: viser.LineSegmentsHandle
 
 
 class Ground:
@@ -190,12 +220,29 @@ class RobotScene:
         self._sent.forget()
         self.build(dict(self._sizes))
 
+    @property
+    def overlays(self) -> _OverlayNodes | None:
+        """The LIPM overlay nodes (None until the first frame)."""
+        return self._overlays
+
     def clear_trail(self) -> None:
         self._trail.clear()
         self._trail_next = 0.0
 
-    def draw(self, sim_time: float, poses: Mapping[str, Pose], overlay: Overlay, follow: bool) -> None:
-        """Put bodies and overlays in this state; unchanged nodes send nothing."""
+    def draw(
+        self,
+        sim_time: float,
+        poses: Mapping[str, Pose],
+        overlay: Overlay,
+        follow: bool,
+        predicted: Sequence[Point],
+        landings: Sequence[tuple[float, float]],
+    ) -> None:
+        """Put bodies and overlays in this state; unchanged nodes send nothing.
+
+        ``predicted`` is the LIPM's hip path for the current step; ``landings`` the
+        (commanded, actual) landing x of recent steps.
+        """
         changed = self._sent.changed
         if follow:
             self._shift = -_round(overlay.com[0], POSITION_STEP)
@@ -205,10 +252,10 @@ class RobotScene:
                 continue
             position = (_round(x, POSITION_STEP), _style(name)[0], _round(z, POSITION_STEP))
             if changed(handle.name, "position", position):
-                handle.position = position
+                _place(handle, position)
             angle = _round(angle, ANGLE_STEP)
             if changed(handle.name, "angle", angle):
-                handle.wxyz = pitch_quaternion(angle)
+                _turn(handle, pitch_quaternion(angle))
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, com = self._overlays, overlay.com
@@ -222,17 +269,25 @@ class RobotScene:
             nodes.trail.points = _segments(self._trail)
         target = _round(overlay.target_foot[0], POSITION_STEP)
         if changed("target", "x", target):
-            nodes.target.position = (target, 0.0, 0.005)
+            _place(nodes.target, (target, 0.0, 0.005))
         swing = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path)
         if changed("swing", "points", swing):
             nodes.swing.points = _segments(swing)
         capture = _round(overlay.capture_point, 2 * POSITION_STEP)
         if changed("capture", "x", capture):
-            nodes.capture.position = (capture, OVERLAY_Y, 0.1)
+            _place(nodes.capture, (capture, OVERLAY_Y, 0.1))
+        predicted = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted)
+        if changed("predicted", "points", predicted):
+            nodes.predicted.points = _segments(predicted, BEHIND_TRAIL_Y)
+        landings = tuple(landings[-LANDINGS_SHOWN:])
+        if changed("landings", "x", landings):
+            nodes.commanded.points = _ticks([commanded for commanded, _ in landings], COMMANDED_HEIGHT)
+            nodes.landed.points = _ticks([landed for _, landed in landings], LANDED_HEIGHT)
+            nodes.commanded.visible = nodes.landed.visible = bool(landings)
         self._ground.cover(com[0])
         if changed("/", "shift", self._shift):
             for root in self._roots:
-                root.position = (self._shift, 0.0, 0.0)
+                _place(root, (self._shift, 0.0, 0.0))
 
     def _add_overlays(self, overlay: Overlay) -> _OverlayNodes:
         scene, dot = self._scene, _segments([overlay.com])
@@ -249,6 +304,13 @@ class RobotScene:
             swing=scene.add_line_segments("/world/lipm/swing_path", dot, (230, 170, 30), thickness=0.015),
             capture=scene.add_box(
                 "/world/lipm/capture_point", color=(200, 40, 160), dimensions=(0.02, 0.3, 0.2), cast_shadow=False
+            ),
+            predicted=scene.add_line_segments("/world/lipm/predicted_path", dot, (120, 200, 240), thickness=0.035),
+            commanded=scene.add_line_segments(
+                "/world/lipm/landing_commanded", _ticks([], 0.0), (220, 40, 40), thickness=0.02, visible=False
+            ),
+            landed=scene.add_line_segments(
+                "/world/lipm/landing_actual", _ticks([], 0.0), (20, 120, 60), thickness=0.03, visible=False
             ),
         )
 

@@ -2,9 +2,12 @@
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
 
 import viser
 
@@ -16,10 +19,18 @@ SHARED = "shared"
 """Key of the one session in --shared mode."""
 
 
+def release_memory() -> None:
+    """Hand freed heap back to the system (glibc keeps what a closed tab's session freed)."""
+    with contextlib.suppress(OSError, AttributeError):
+        ctypes.CDLL(None).malloc_trim(0)
+
+
 class App:
     """Serves the page; per-browser sessions are built on connect and removed on disconnect."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8080, shared: bool = False) -> None:
+    def __init__(
+        self, host: str = "127.0.0.1", port: int = 8080, shared: bool = False, record_dir: Path | None = None
+    ) -> None:
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         self.host = host
@@ -29,9 +40,12 @@ class App:
         self.loop: RealTimeLoop[Session] = RealTimeLoop()
         self._lock = threading.Lock()
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
+        self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
         if shared:
-            shared_session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=self._files)
+            shared_session = Session(
+                self.server, self.server.gui, self.server.scene, owner=None, files=self._files, record_dir=record_dir
+            )
             self.loop.add(SHARED, shared_session)
         else:
             self.server.on_client_connect(self._connect)
@@ -57,7 +71,7 @@ class App:
 
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
-            session = Session(self.server, client.gui, client.scene, owner=client, files=self._files)
+            session = Session(self.server, client.gui, client.scene, client, self._files, self._record_dir)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
             raise
@@ -72,8 +86,12 @@ class App:
             session = self.loop.remove(client.client_id)
         if session is not None:
             session.close()
+            self._files.submit(release_memory)
 
     def stop(self) -> None:
+        """Stop the loop, keep any running recordings (waits for the file worker), stop serving."""
         self.loop.stop()
-        self._files.shutdown(wait=False, cancel_futures=True)
+        for session in self.loop.sessions().values():
+            session.close()
+        self._files.shutdown(wait=True)
         self.server.stop()

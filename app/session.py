@@ -19,14 +19,17 @@ from pathlib import Path
 import viser
 
 from biped.analysis import v_d_meaning
+from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
+from biped.robot import total_mass
 from biped.simulation import Simulation
 from biped.telemetry import Tick
 
-from .controls import PARAMS, Controls, Value
+from .analysis_panel import STEPS_SHOWN, AnalysisPanel
+from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from .loop import SimClock
 from .plots import LivePlots
-from .recording import Recording, replay_serializer
+from .recording import MIN_SECONDS, Recording, keep, replay_serializer
 from .scene import RobotScene
 
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
@@ -46,9 +49,12 @@ class Session:
         scene: viser.SceneApi,
         owner: viser.ClientHandle | None,
         files: Executor,
+        record_dir: Path | None = None,
     ) -> None:
+        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
         self._server = server
         self.owner = owner
+        self._record_dir = record_dir
         self._atomic = server.atomic if owner is None else owner.atomic
         self._files = files
         self._actions: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
@@ -57,12 +63,13 @@ class Session:
         self._update_lock = threading.Lock()
         self._base = params_for_variant(Params().variant)
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
-        self.sim = Simulation(self._base, max_ticks=0, max_steps=1)  # The app keeps its own records.
+        self.sim = Simulation(self._base, max_ticks=0, max_steps=STEPS_SHOWN)  # The app keeps its own ticks.
         self.clock = SimClock(self.sim.params.sim.control_dt)
         self.paused = False
         self.speed = 1.0
         self.follow = True
         self.auto_reset = False
+        self.push_impulse = PUSH_IMPULSE
         self.error: str | None = None
         self.notice: str | None = None
         self.recording: Recording | None = None
@@ -79,12 +86,15 @@ class Session:
         side = gui.add_panel()
         with side.add_tab("Live plots", icon=viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui)
+        with side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
+            self.analysis = AnalysisPanel(gui, files)
         with side.add_tab("How it works", icon=viser.Icon.BOOK):
             gui.add_markdown(HELP)
         side.dock_left()
         side.set_width(360)
         self.scene = RobotScene(scene)
         self.scene.build(self.sim.body_sizes())
+        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -106,8 +116,12 @@ class Session:
     def toggle_record(self, client: viser.ClientHandle | None) -> None:
         self._actions.put(lambda: self._toggle_record(client))
 
-    def push(self, impulse: float) -> None:
-        self._actions.put(lambda: self.sim.push(impulse))
+    def push(self, direction: float) -> None:
+        """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
+        self._actions.put(lambda: self.sim.push(direction * self.push_impulse))
+
+    def set_push_impulse(self, impulse: float) -> None:
+        self._actions.put(lambda: self._set_push_impulse(impulse))
 
     def choose(self, variant: str | None = None, preset: str | None = None) -> None:
         """Switch robot version or preset, or (neither) restore the defaults; restarts the run."""
@@ -138,8 +152,8 @@ class Session:
             if running:
                 self.clock.record(now, ticks * self.clock.control_dt)
             self._after_fall(now)
-            if self.recording is not None and self.recording.full:
-                self._stop_recording(None)
+            if self.recording is not None and (limit := self.recording.full):
+                self._stop_recording(None, limit)
             self._draw(now)
 
     def fail(self, error: Exception) -> None:
@@ -150,9 +164,12 @@ class Session:
             self._show_status()
 
     def close(self) -> None:
-        """The browser left: stop for good (waits for a running update)."""
+        """The browser left: stop for good (waits for a running update); a recording is kept on the server."""
         with self._update_lock:
             self.closed = True
+            recording, self.recording = self.recording, None
+        if recording is not None:
+            self._files.submit(self._send_files, recording, None, self.sim.params, "the tab was closed")
 
     def _tick(self) -> None:
         if self._changes:  # A fresh parameter snapshot before every tick.
@@ -171,8 +188,9 @@ class Session:
         values = {**self._values, **changes}
         try:
             params = with_overrides(self._base, values)
-        except ParamError as error:
+        except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
             self.notice = f"Ignored: {error}"
+            self.controls.show_values(self._values, self._base.variant, None)
             return
         self._values, self.notice = values, None
         self.sim.set_params(params)
@@ -190,8 +208,17 @@ class Session:
         self.plots.clear()
         self.scene.clear_trail()
         self.scene.build(self.sim.body_sizes())
+        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
         if restart:
             self._start_recording(None)
+
+    def _set_push_impulse(self, impulse: float) -> None:
+        try:
+            value = float(impulse)
+        except (TypeError, ValueError):
+            value = math.nan
+        self.push_impulse = min(max(value, 0.0), PUSH_MAX) if math.isfinite(value) else PUSH_IMPULSE
+        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -203,7 +230,13 @@ class Session:
             self._tick()
 
     def _choose(self, variant: str | None, preset: str | None) -> None:
-        self._base = params_for_preset(preset) if preset else params_for_variant(variant or self._base.variant)
+        try:
+            base = params_for_preset(preset) if preset else params_for_variant(variant or self._base.variant)
+        except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
+            self.notice = f"Ignored: {error}"
+            self.controls.show_values(self._values, self._base.variant, None)
+            return
+        self._base = base
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         with self._changes_lock:
             self._changes.clear()
@@ -221,24 +254,37 @@ class Session:
         if self.owner is not None:
             self.scene.resend()  # A per-browser connection keeps no scene history to start from.
             self._dirty = True
-        self.recording = Recording(replay, client or self.owner)
+        session = "shared" if self.owner is None else f"c{self.owner.client_id}"
+        self.recording = Recording(replay, client or self.owner, session)
         self.controls.show_recording(0.0)
 
-    def _stop_recording(self, client: viser.ClientHandle | None) -> None:
+    def _stop_recording(self, client: viser.ClientHandle | None, limit: str | None = None) -> None:
         recording, self.recording = self.recording, None
         self.controls.show_recording(None)
-        if recording is not None:
-            self._files.submit(self._send_files, recording, client or recording.client, self.sim.params)
+        if recording is not None and recording.seconds < MIN_SECONDS:  # A double click, or a click storm.
+            self.notice = f"Recording dropped: shorter than {MIN_SECONDS:g} s."
+        elif recording is not None:
+            if limit is not None:
+                self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
+            self._files.submit(self._send_files, recording, client or recording.client, self.sim.params, limit)
 
-    def _send_files(self, recording: Recording, client: viser.ClientHandle | None, params: Params) -> None:
-        """Build the files and send them to the browser (runs on the file worker, not the loop)."""
+    def _send_files(
+        self, recording: Recording, client: viser.ClientHandle | None, params: Params, limit: str | None
+    ) -> None:
+        """Build the files, keep them on the server and send them to the browser (on the file worker)."""
+        why, done = f"stopped by itself: {limit}; " if limit else "", []
         try:
             files = recording.finish(params)
             if client is not None and not self.closed:
                 for download in files:
                     client.send_file_download(download.name, download.content, save_immediately=True)
+                done.append("sent to the browser")
+            if self._record_dir is not None:
+                done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
+            self.notice = f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}."
         except Exception as error:  # Report it in the status, keep serving.
-            self.notice = f"Recording failed: {type(error).__name__}: {error}"
+            done.append(f"**failed**: {type(error).__name__}: {error}")
+            self.notice = f"Recording `{recording.stem}` {why}{', then '.join(done)}."
             traceback.print_exception(error, file=sys.stderr)
 
     def _after_fall(self, now: float) -> None:
@@ -259,9 +305,12 @@ class Session:
             if all(map(math.isfinite, overlay.com)):
                 if self.recording is not None:
                     self.recording.frame(self.sim.time)
-                self.scene.draw(self.sim.time, self.sim.poses(), overlay, self.follow)
+                landings = [(step.x_target, step.x_touchdown) for step in self.sim.telemetry.steps]
+                predicted = self.sim.controller.lipm_path()
+                self.scene.draw(self.sim.time, self.sim.poses(), overlay, self.follow, predicted, landings)
             self._drawn, self._dirty = self.sim.time, False
         self.plots.refresh(now)
+        self.analysis.update(self.sim.telemetry.steps, self.sim.params)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
             self._show_status()
@@ -271,6 +320,8 @@ class Session:
         if text != self._status:
             self._status = text
             self.controls.status.content = text
+        v_d = self.sim.params.gait.v_d
+        self.plots.caption.content = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.sim.params)}."
         if self.recording is not None:
             self.controls.show_recording(self.recording.seconds)
 
@@ -290,9 +341,16 @@ class Session:
             f"mean velocity **{mean:.2f} m/s**",
             pace,
         ]
-        touchdown = f"**{sim.telemetry.steps[-1].v_touchdown:.2f} m/s**" if sim.telemetry.steps else "–"
-        v_d = sim.params.gait.v_d
-        lines.append(f"last touchdown speed {touchdown}; v_d = {v_d:.2f} m/s: {v_d_meaning(sim.params)}")
+        lines.append(f"v_d = {sim.params.gait.v_d:.2f} m/s: {v_d_meaning(sim.params)}")
+        if sim.telemetry.steps:
+            step = sim.telemetry.steps[-1]
+            lines.append(
+                f"last step: mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**"
+            )
+        if tick is not None:
+            plan = sim.controller.plan_
+            energy = orbital_energy(tick.x_hip - plan.stance_x, tick.vx_hip, plan.gait.h_c, sim.params.robot.g)
+            lines.append(f"orbital energy of the hip over the stance ankle E = **{energy:.3f} J/kg**")
         if sim.fall is not None:
             lines.append(
                 f"**The robot fell at step {sim.fall.steps}** (t = {sim.fall.time:.2f} s): {sim.fall.reason}. "

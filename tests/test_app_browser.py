@@ -253,3 +253,12 @@ def test_two_browsers_do_not_affect_each_other(tab: Tab, open_tab: Callable[...,
     other.page.close()
     wait_until(lambda: other.session not in app.sessions.values(), what="the closed tab's session to go")
     assert other.session.closed
+
+
+def test_the_analysis_tab_renders_plotly_figures(tab: Tab) -> None:
+    tab.play()
+    tab.page.get_by_role("tab", name="Analysis").click()
+    tab.page.get_by_label("Show analysis figures").check()
+    wait_until(lambda: tab.session.analysis.updates >= 2, timeout=30.0, what="two redraws, a step apart")
+    tab.page.locator(".js-plotly-plot .main-svg").first.wait_for(timeout=30_000)
+    assert tab.page.locator(".js-plotly-plot").count() == 3

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import io
+import math
 import subprocess
 import sys
 import urllib.request
@@ -13,7 +14,7 @@ from concurrent.futures import ThreadPoolExecutor
 import pytest
 import viser
 
-from app.controls import PARAMS
+from app.controls import PARAMS, PUSH_MAX
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
 from app.session import AUTO_RESET_AFTER, Session
 from biped.params import PARAM_SPECS
@@ -270,3 +271,61 @@ def test_main_prints_the_url_it_listens_on() -> None:
                 assert response.status == 200
         finally:
             process.terminate()
+
+
+def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    assert "**0.50 m/s**" in session.controls.push_effect.content  # The default 0.338 N s on 0.676 kg.
+    session.set_push_impulse(0.676)
+    session.push(-1.0)
+    frames.run(FRAME)
+    assert "**1.00 m/s**" in session.controls.push_effect.content
+    assert session._last_tick is not None and session._last_tick.vx_hip < -0.2
+    for bad in (math.nan, -5.0, 1e9, "lots"):
+        session.set_push_impulse(bad)
+        frames.run(FRAME)
+        assert 0.0 <= session.push_impulse <= PUSH_MAX
+
+
+def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(FRAME)
+    nodes = session.scene.overlays
+    assert nodes is not None and not nodes.commanded.visible
+    predicted = nodes.predicted.points.copy()
+    while session.sim.step_count < 3:
+        frames.run(FRAME)
+    assert nodes.commanded.visible and nodes.landed.visible
+    assert nodes.predicted.points[0, 0, 0] > predicted[0, 0, 0] + 0.1  # The prediction moved on with the robot.
+    step = session.sim.telemetry.steps[-1]
+    assert nodes.commanded.points[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
+    assert nodes.landed.points[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
+    status = session.status_text()
+    assert "orbital energy" in status and "J/kg" in status
+    assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
+    assert "aims v_d at the mean speed" in session.plots.caption.content
+
+
+def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, files: ThreadPoolExecutor) -> None:
+    frames = Frames(session)
+    frames.run(1.0)
+    assert session.analysis.updates == 0  # Hidden: no plotly, no figures.
+
+    def run_steps(count: int) -> None:
+        target = session.sim.step_count + count
+        while session.sim.step_count < target:
+            frames.run(FRAME)
+            files.submit(lambda: None).result(timeout=30)  # Each redraw finishes before the next frame.
+
+    session.analysis.wanted = True  # What ticking its checkbox does.
+    run_steps(0)
+    frames.run(FRAME)
+    files.submit(lambda: None).result(timeout=30)
+    assert session.analysis.updates == 1
+    run_steps(4)
+    assert session.analysis.updates == 5
+    session.toggle_pause()
+    frames.run(1.0)
+    files.submit(lambda: None).result(timeout=30)
+    assert session.analysis.updates == 5

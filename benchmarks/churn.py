@@ -1,0 +1,160 @@
+"""Churn: headless tabs connect and disconnect, closing while recording, pushed, paused or abruptly.
+
+Serves the app in this process on a free 127.0.0.1 port with a temporary --record-dir,
+keeps one witness tab open throughout, and runs the cycles one after the other, each
+tab doing one of SCENARIOS before it goes. Afterwards it checks that every closed tab's
+session is gone from the loop, stopped and garbage-collected, that the recordings of
+tabs closed mid-recording were kept whole on the server, that the witness still walks,
+and compares the process's threads and memory with the start (after a warm-up). JSON
+on stdout; exit status 1 when a check failed.
+
+    python benchmarks/churn.py [--cycles 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import asyncio
+import contextlib
+import gc
+import json
+import sys
+import tempfile
+import threading
+import time
+import weakref
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from headless import Tab
+from soak_app import rss_mib
+
+from app.server import App
+from app.session import Session
+
+SCENARIOS = ("plain", "recording", "push", "paused", "at_once", "killed")
+"""What a tab does before it goes: nothing, Record, a push, Pause; or it closes before its panel
+arrives, or its connection is cut without a websocket close (a killed browser)."""
+WARMUP = 6
+"""Cycles before the start figures are taken (viser's thread pool and caches fill up)."""
+
+
+async def cycle(app: App, scenario: str) -> Session | None:
+    """One tab's life; returns its session (None if it closed before it had one)."""
+    known = set(app.sessions)
+    tab = await Tab.open(app.url())
+    if scenario == "at_once":
+        await tab.close()
+        return None
+    deadline = time.perf_counter() + 10.0
+    while tab.sim_time is None and time.perf_counter() < deadline:
+        await tab.pump(0.1)
+    session = next((s for key, s in app.sessions.items() if key not in known), None)
+    if scenario == "recording":
+        await tab.click("Record")
+    elif scenario == "push":
+        await tab.update("Push the torso", "push forward ▶")
+    elif scenario == "paused":
+        await tab.click("Pause")
+    await tab.pump(0.4)
+    if scenario == "killed":
+        tab.ws.transport.abort()
+    else:
+        await tab.close()
+    return session
+
+
+async def churn(app: App, cycles: int, record_dir: Path) -> dict:
+    witness = await Tab.open(app.url())
+    await witness.pump(2.0)
+    keep_pumping = asyncio.create_task(witness.pump(1e9))
+    gone: list[weakref.ref[Session]] = []
+    closed: list[Session] = []
+    recordings = 0
+    start: dict = {}
+    for index in range(cycles):
+        if index == min(WARMUP, cycles - 1):
+            await asyncio.sleep(1.0)
+            gc.collect()
+            start = {"threads": threading.active_count(), "rss_mib": rss_mib(), "names": thread_names()}
+        scenario = SCENARIOS[index % len(SCENARIOS)]
+        session = await cycle(app, scenario)
+        recordings += scenario == "recording"
+        if session is not None:
+            gone.append(weakref.ref(session))
+            closed.append(session)
+        del session
+    deadline = time.perf_counter() + 15.0
+    while len(app.sessions) > 1 and time.perf_counter() < deadline:
+        await asyncio.sleep(0.1)
+    times = [s.sim.time for s in closed]
+    await asyncio.sleep(1.0)
+    still_running = sum(s.sim.time != t or not s.closed for s, t in zip(closed, times))
+    closed.clear()
+    before = witness.sim_time or 0.0
+    await asyncio.sleep(1.0)
+    witness_walking = (witness.sim_time or 0.0) > before
+    keep_pumping.cancel()
+    await witness.close()
+    await asyncio.sleep(1.0)
+    app._files.submit(lambda: None).result(timeout=120)  # The file worker has written everything.
+    gc.collect()
+    end = {"threads": threading.active_count(), "rss_mib": rss_mib(), "names": thread_names()}
+    kept = sorted(record_dir.glob("*-replay3d.html"))
+    return {
+        "cycles": cycles,
+        "scenarios": {name: len(range(i, cycles, len(SCENARIOS))) for i, name in enumerate(SCENARIOS)},
+        "sessions_left": len(app.sessions),
+        "closed_sessions_still_running": still_running,
+        "closed_sessions_not_freed": sum(ref() is not None for ref in gone),
+        "witness_kept_walking": witness_walking,
+        "recordings_expected": recordings,
+        "recordings_kept": len(kept),
+        "torn_files": len(list(record_dir.glob(".*.part"))),
+        "threads_start": start["threads"],
+        "threads_end": end["threads"],
+        "new_threads": sorted(set(end["names"]) - set(start["names"])),
+        "rss_mib_start": round(start["rss_mib"], 1),
+        "rss_mib_end": round(end["rss_mib"], 1),
+    }
+
+
+def thread_names() -> list[str]:
+    return [thread.name for thread in threading.enumerate()]
+
+
+def verdict(report: dict) -> bool:
+    """The checks: nothing left, nothing running, files whole, threads and memory back near the start."""
+    return (
+        report["sessions_left"] == 0
+        and report["closed_sessions_still_running"] == 0
+        and report["closed_sessions_not_freed"] == 0
+        and report["witness_kept_walking"]
+        and report["recordings_kept"] == report["recordings_expected"]
+        and report["torn_files"] == 0
+        and report["threads_end"] <= report["threads_start"] + 2
+        and report["rss_mib_end"] <= report["rss_mib_start"] + 40.0
+    )
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--cycles", type=int, default=200, help="connect / disconnect cycles")
+    args = parser.parse_args(argv)
+    if args.cycles < 1:
+        parser.error("--cycles must be >= 1")
+    # viser prints a banner and a goodbye: stdout is for the JSON.
+    with tempfile.TemporaryDirectory(prefix="biped-lab-churn-") as folder, contextlib.redirect_stdout(sys.stderr):
+        app = App(host="127.0.0.1", port=0, record_dir=Path(folder))
+        try:
+            report = asyncio.run(churn(app, args.cycles, Path(folder)))
+        finally:
+            app.stop()
+    report["ok"] = verdict(report)
+    json.dump(report, sys.stdout, indent=2)
+    print()
+    return 0 if report["ok"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,236 @@
+"""Classroom hardening of the web app: hostile input, churn, a short soak, recordings, reach, bad command lines.
+
+The long runs are scripts in benchmarks/ (JSON on stdout); here they run at CI size.
+Network traffic only to 127.0.0.1.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import json
+import subprocess
+import sys
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+import viser
+from test_app_loop import FRAME, Downloads, Frames
+
+import app.__main__ as cli
+from app import recording
+from app.analysis_panel import STEPS_SHOWN
+from app.scene import TRAIL_SAMPLE, TRAIL_SECONDS
+from app.server import App
+from app.session import Session
+
+BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+sys.path.insert(0, str(BENCHMARKS))
+from headless import Tab  # noqa: E402
+
+
+def run_script(name: str, *args: str, timeout: float = 240) -> dict:
+    result = subprocess.run(
+        [sys.executable, str(BENCHMARKS / name), *args], capture_output=True, text=True, timeout=timeout
+    )
+    report = json.loads(result.stdout)
+    assert result.returncode == 0, (report, result.stderr[-3000:])
+    return report
+
+
+def test_hostile_gui_updates_over_the_websocket_are_survived() -> None:
+    report = run_script("fuzz_app.py", "--tabs", "2", "--inputs", "400", "--seed", "5")
+    assert report["inputs_tried"] >= 400 and set(report["by_kind"]) >= {"Slider", "Dropdown", "Button"}
+    assert report["faults"] == [] and report["gui_callback_errors"] == []
+    assert all(line.startswith("walking") for line in report["recovered_walking"])
+    assert report["garbage_tab_left_others_running"]
+    assert any(notice.startswith("Ignored:") for notice in report["notice_examples"])
+
+
+def test_tabs_that_come_and_go_leave_nothing_running_behind() -> None:
+    report = run_script("churn.py", "--cycles", "30")
+    assert report["sessions_left"] == report["closed_sessions_still_running"] == 0
+    assert report["closed_sessions_not_freed"] == 0
+    assert report["recordings_kept"] == report["recordings_expected"] == 5
+    assert report["threads_end"] <= report["threads_start"] + 2
+
+
+def test_a_short_soak_reports_memory_rates_and_real_time() -> None:
+    report = run_script("soak_app.py", "--minutes", "0.4", "--clients", "2", "--sample", "8")
+    assert report["threads_end"] <= report["threads_start"] + 2  # viser's thread pool grows on demand
+    assert min(report["rtf_end"]) > 0.5 and min(report["scene_hz_end"]) > 10.0
+    assert report["rss_mib_end"] < report["rss_mib_start"] + 60
+
+
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def files() -> Iterator[ThreadPoolExecutor]:
+    with ThreadPoolExecutor(max_workers=1) as executor:
+        yield executor
+
+
+def recorded(server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path) -> Session:
+    return Session(server, server.gui, server.scene, None, files, record_dir)
+
+
+def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
+    server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(recording, "MAX_SECONDS", 0.5)
+    session = recorded(server, files, tmp_path / "new" / "recordings")
+    frames = Frames(session)
+    for _ in range(2):
+        session.toggle_record(Downloads())  # type: ignore[arg-type]
+        frames.run(1.0)
+        assert session.recording is None
+        assert "stopped by itself" in session.status_text() and "0.5 s limit" in session.status_text()
+        files.submit(lambda: None).result(timeout=60)
+    frames.run(FRAME)
+    kept = sorted(p.name for p in (tmp_path / "new" / "recordings").iterdir())
+    assert len(kept) == 8 and not [name for name in kept if name.startswith(".")]
+    assert len({name.rsplit("-", 1)[0] for name in kept}) == 2  # Two stems: nothing overwritten.
+    assert "kept on the server" in session.status_text()
+
+
+def test_a_recording_past_its_size_limit_stops(
+    server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.setattr(recording, "MAX_MEGABYTES", 0.2)
+    session = recorded(server, files, tmp_path)
+    frames = Frames(session)
+    session.toggle_record(None)
+    frames.run(3.0)
+    assert session.recording is None and "0.2 MB size limit" in session.status_text()
+
+
+def test_a_tab_closed_while_recording_keeps_the_recording_on_the_server(
+    server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path
+) -> None:
+    session = recorded(server, files, tmp_path)
+    frames = Frames(session)
+    session.toggle_record(None)
+    frames.run(0.5)
+    session.close()
+    files.submit(lambda: None).result(timeout=60)
+    assert len(list(tmp_path.glob("*-shared-*-ticks.csv"))) == 1
+
+
+def test_an_unwritable_record_dir_is_reported_and_the_browser_still_gets_its_files(
+    server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path
+) -> None:
+    (tmp_path / "file").write_text("")
+    session, browser = recorded(server, files, tmp_path / "file"), Downloads()
+    frames = Frames(session)
+    session.toggle_record(None)
+    frames.run(0.3)
+    session.toggle_record(browser)  # type: ignore[arg-type]
+    frames.run(FRAME)
+    files.submit(lambda: None).result(timeout=60)
+    assert "failed" in session.status_text() and session.error is None
+    frames.run(0.3)
+    assert session.sim.time > 0.5
+
+
+def test_a_browser_can_only_address_its_own_robot() -> None:
+    app = App(host="127.0.0.1", port=0)
+
+    async def attack() -> None:
+        victim, attacker = await Tab.open(app.url()), await Tab.open(app.url())
+        await asyncio.gather(victim.pump(2.0), attacker.pump(2.0))
+        assert victim.elements["v_d [m/s]"].uuid != attacker.elements["v_d [m/s]"].uuid
+        for label, value in (("v_d [m/s]", 1.3), ("Pause", True), ("Robot version", "point-feet")):
+            uuid = victim.elements[label].uuid
+            await attacker.send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": value}})
+        await attacker.update("v_d [m/s]", 0.9)  # The same message on its own slider does work.
+        mine, theirs = (app.sessions[key] for key in sorted(app.sessions))  # The victim connected first.
+        for _ in range(100):  # Until the attacker's own change has landed (a loaded CI machine is slow).
+            await asyncio.gather(victim.pump(0.1), attacker.pump(0.1))
+            if theirs.sim.params.gait.v_d == 0.9:
+                break
+        assert (mine.sim.params.gait.v_d, theirs.sim.params.gait.v_d) == (0.6, 0.9)
+        assert not mine.paused and mine.sim.params.variant == "feet-ankle-control"
+        assert victim.theme["show_share_button"] is False
+        await attacker.close()
+        await victim.close()
+
+    try:
+        asyncio.run(attack())
+    finally:
+        app.stop()
+
+
+@pytest.mark.parametrize(
+    ("args", "names"),
+    [
+        (["--port", "abc"], "0-65535"),
+        (["--port", "70000"], "between 0 and 65535"),
+        (["--nope"], "--record-dir"),
+        (["--record-dir", __file__], "is not a folder"),
+        (["--record-dir", "/proc/no/such"], "cannot write recordings"),
+    ],
+)
+def test_bad_command_lines_exit_2_with_one_line(args: list[str], names: str) -> None:
+    result = subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, timeout=30)
+    assert result.returncode == 2 and result.stdout == ""
+    assert result.stderr.count("\n") == 1 and names in result.stderr and "Traceback" not in result.stderr
+
+
+def test_default_bind_is_local_and_all_interfaces_are_announced(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    assert cli.parse_args([]).host == "127.0.0.1"
+    assert cli.parse_args([]).record_dir == Path("recordings")
+
+    class Server:
+        def sleep_forever(self) -> None:
+            raise KeyboardInterrupt
+
+    class FakeApp:
+        """Stands in for App: nothing listens, so nothing is exposed to the network."""
+
+        def __init__(self, **kwargs: object) -> None:
+            self.port, self.server = 8080, Server()
+
+        def url(self, host: str | None = None) -> str:
+            return f"http://{host}:{self.port}"
+
+        def stop(self) -> None:
+            pass
+
+    monkeypatch.setattr(cli, "App", FakeApp)
+    monkeypatch.setattr(cli, "host_address", lambda text: text)
+    cli.main(["--host", "0.0.0.0", "--record-dir", str(tmp_path)])
+    out = capsys.readouterr().out
+    assert "Anyone on this network can open http://" in out and str(tmp_path) in out
+
+
+def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: ThreadPoolExecutor) -> None:
+    session = recorded(server, files, Path("unused"))
+    frames = Frames(session)
+    session.set_speed(2.0)
+    frames.run(15.0)  # 30 simulated seconds
+    assert session.sim.fall is None and session.sim.time > 29.0
+    assert len(session.sim.telemetry.ticks) == 0 and len(session.sim.telemetry.steps) <= STEPS_SHOWN
+    assert session.plots._velocity._count == session.plots._velocity._data.shape[1] == 200
+    assert len(session.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
+    assert len(session.scene._ground._chunks) <= 6 and len(session.clock._history) <= 2 / FRAME + 2
+
+
+def test_a_click_storm_on_record_builds_no_files(
+    server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path
+) -> None:
+    session = recorded(server, files, tmp_path)
+    frames = Frames(session)
+    for _ in range(20):
+        session.toggle_record(None)
+    frames.run(FRAME)
+    files.submit(lambda: None).result(timeout=60)
+    assert session.recording is None and list(tmp_path.iterdir()) == []
+    assert "Recording dropped: shorter than 0.2 s" in session.status_text()
