@@ -249,16 +249,14 @@ class Controller:
             xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
         v_d = self.params.gait.v_d
-        if gait.strategy == "thesis":
-            p = placement.thesis(v_end, v_d, T, Tc)
+        if gait.strategy == "raibert":
+            p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
+        elif gait.strategy == "regression":
+            b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
+            p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
         else:
-            if gait.strategy == "raibert":
-                p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
-            elif gait.strategy == "regression":
-                b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
-                p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
-            else:
-                p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
+            p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
+        if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
             p = min(max(p, -gait.p_max), gait.p_max)
         return replace(plan, x_fe=x_end + p, p=p, v_s=v_end)
 
