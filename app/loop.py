@@ -8,6 +8,9 @@ import time
 from collections.abc import Callable
 from typing import Generic, Protocol, TypeVar
 
+from .engine import Engine, LocalEngine
+from .sim_host import Batch, Close, Command, Result
+
 FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0
 """Scene frames per second: every session is advanced and drawn once a frame. When a
 frame's work fills most of its period the loop slows towards MIN_FRAME_HZ (a margin over
@@ -69,32 +72,51 @@ class SimClock:
 
 
 class Steppable(Protocol):
-    """What the loop drives: anything that advances and draws itself."""
+    """What the loop drives: a session that asks for simulation work, then draws what came back."""
 
-    def update(self, now: float, wall_dt: float) -> None: ...
+    key: int
+    """The engine's key for this session's simulation, unique in the process."""
+
+    def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
+        """Run queued actions; the commands for this session's simulation this frame."""
+
+    def receive(self, result: Result | None) -> None:
+        """Take the engine's answer to the commands (None: none came)."""
+
+    def draw(self, now: float) -> None:
+        """Show the state received last."""
 
     def fail(self, error: Exception) -> None:
-        """``update`` raised: stop and say so (must not raise)."""
+        """A method above raised: stop and say so (must not raise)."""
 
 
 S = TypeVar("S", bound=Steppable)
+T = TypeVar("T")
 
 
 class RealTimeLoop(Generic[S]):
-    """Owns the frame schedule; calls ``update`` of every registered session."""
+    """Owns the frame schedule: every frame, one batch of every session's commands goes to the engine.
+
+    While the engine steps the simulations (in a worker process for the server) this
+    thread draws the frame before, so drawing shows each simulation one frame late and
+    the two run on two cores.
+    """
 
     def __init__(
         self,
+        engine: Engine | None = None,
         frame_hz: float = FRAME_HZ,
         min_frame_hz: float = MIN_FRAME_HZ,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
+        self.engine: Engine = engine or LocalEngine()
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
         self._clock = clock
         self._sleep = sleep
         self._sessions: dict[object, S] = {}
+        self._closed: list[int] = []
         self._lock = threading.Lock()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -107,8 +129,12 @@ class RealTimeLoop(Generic[S]):
             self._sessions[key] = session
 
     def remove(self, key: object) -> S | None:
+        """Stop driving a session; the engine frees its simulation with the next batch."""
         with self._lock:
-            return self._sessions.pop(key, None)
+            session = self._sessions.pop(key, None)
+            if session is not None:
+                self._closed.append(session.key)
+            return session
 
     def sessions(self) -> dict[object, S]:
         """A snapshot of the registered sessions by key."""
@@ -116,21 +142,35 @@ class RealTimeLoop(Generic[S]):
             return dict(self._sessions)
 
     def run_once(self) -> None:
-        """One frame: advance and render every session by the wall time since the last."""
+        """One frame: send every session's commands, draw the last frame meanwhile, take the results."""
         now = self._clock()
         wall_dt = 0.0 if self._last is None else now - self._last
         self._last = now
-        for session in self.sessions().values():
-            try:
-                session.update(now, wall_dt)
-            except Exception as error:  # One broken session must not stop the others.
-                session.fail(error)
+        with self._lock:
+            sessions, closed, self._closed = dict(self._sessions), self._closed, []
+        batch: Batch = dict.fromkeys(closed, (Close(),))
+        for session in sessions.values():
+            batch[session.key] = self._guard(session, session.prepare, now, wall_dt) or ()
+        self.engine.submit(batch)
+        for session in sessions.values():
+            self._guard(session, session.draw, now)
+        results = self.engine.collect()
+        for session in sessions.values():
+            self._guard(session, session.receive, results.get(session.key))
         self.frame_seconds = self._clock() - now
         load = self.frame_seconds / self.period
         if load > BUSY:
             self.period = min(self.period * 1.02, self._slowest)
         elif load < IDLE:
             self.period = max(self.period / 1.02, self._fastest)
+
+    @staticmethod
+    def _guard(session: S, method: Callable[..., T], *args: object) -> T | None:
+        try:
+            return method(*args)
+        except Exception as error:  # One broken session must not stop the others.
+            session.fail(error)
+            return None
 
     def _run(self) -> None:
         deadline = self._clock()
@@ -148,6 +188,8 @@ class RealTimeLoop(Generic[S]):
         self._thread.start()
 
     def stop(self) -> None:
+        """Stop the frames and the engine (the worker process exits)."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+        self.engine.close()

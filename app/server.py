@@ -11,6 +11,7 @@ from pathlib import Path
 
 import viser
 
+from .engine import WorkerEngine
 from .loop import RealTimeLoop
 from .scene import side_view
 from .session import Session
@@ -37,7 +38,9 @@ class App:
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
         side_view(self.server.initial_camera)
-        self.loop: RealTimeLoop[Session] = RealTimeLoop()
+        self.engine = WorkerEngine()
+        """The worker process that runs every session's simulation."""
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine)
         self._lock = threading.Lock()
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         self._record_dir = record_dir
@@ -89,7 +92,7 @@ class App:
             self._files.submit(release_memory)
 
     def stop(self) -> None:
-        """Stop the loop, keep any running recordings (waits for the file worker), stop serving."""
+        """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""
         self.loop.stop()
         for session in self.loop.sessions().values():
             session.close()

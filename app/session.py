@@ -1,12 +1,16 @@
-"""One robot: its simulation, panel, plots and scene, advanced by the loop thread only.
+"""One robot: its panel, plots and scene, and the commands for its simulation, driven by the loop thread only.
 
-GUI callbacks (viser's thread pool) never touch the simulation: they call the
-command methods below, which only store a slider value or queue an action.
+GUI callbacks (viser's thread pool) never touch the session's state: they call the
+command methods below, which only store a slider value or queue an action. The
+simulation itself runs in the loop's engine (the server's worker process): each
+frame the session sends it commands (:meth:`Session.prepare`), draws what it has
+(:meth:`Session.draw`) and takes the resulting frame (:meth:`Session.receive`).
 """
 
 from __future__ import annotations
 
 import contextlib
+import itertools
 import math
 import queue
 import sys
@@ -22,8 +26,6 @@ from biped.analysis import v_d_meaning
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
 from biped.robot import total_mass
-from biped.simulation import Simulation
-from biped.telemetry import Tick
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
@@ -31,12 +33,16 @@ from .loop import SimClock
 from .plots import LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
 from .scene import RobotScene
+from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
+from .sim_view import SimView
 
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.25
 """Wall seconds between status refreshes."""
+_KEYS = itertools.count(1)
+"""Numbers the sessions of this server process: the engine's key for each one's simulation."""
 
 
 class Session:
@@ -53,18 +59,20 @@ class Session:
     ) -> None:
         """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
         self._server = server
+        self.key = next(_KEYS)
         self.owner = owner
         self._record_dir = record_dir
         self._atomic = server.atomic if owner is None else owner.atomic
         self._files = files
+        self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
+        self._commands: list[Command] = [Reset(self._base)]
         self._changes: dict[str, Value] = {}
         self._changes_lock = threading.Lock()
         self._update_lock = threading.Lock()
-        self._base = params_for_variant(Params().variant)
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
-        self.sim = Simulation(self._base, max_ticks=0, max_steps=STEPS_SHOWN)  # The app keeps its own ticks.
-        self.clock = SimClock(self.sim.params.sim.control_dt)
+        self.sim = SimView(self._base, STEPS_SHOWN)
+        self.clock = SimClock(self._base.sim.control_dt)
         self.paused = False
         self.speed = 1.0
         self.follow = True
@@ -74,13 +82,12 @@ class Session:
         self.notice: str | None = None
         self.recording: Recording | None = None
         self.closed = False
-        self._last_tick: Tick | None = None
         self._fell_at: float | None = None
         self._dirty = True
         self._next_status = 0.0
         self._status = ""
         self._drawn = -1.0
-        self._run_params = self.sim.params
+        self._run_params = self._base
 
         self.controls = Controls(gui, self, self._values, self._base.variant)
         side = gui.add_panel()
@@ -118,7 +125,7 @@ class Session:
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
-        self._actions.put(lambda: self.sim.push(direction * self.push_impulse))
+        self._actions.put(lambda: self._commands.append(Push(direction * self.push_impulse)))
 
     def set_push_impulse(self, impulse: float) -> None:
         self._actions.put(lambda: self._set_push_impulse(impulse))
@@ -134,27 +141,48 @@ class Session:
         self._actions.put(lambda: setattr(self, "auto_reset", auto_reset))
 
     # -- the loop's side ---------------------------------------------------------------
-    def update(self, now: float, wall_dt: float) -> None:
-        """Run queued actions, the ticks due since the last frame, and draw."""
+    def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
+        """Run queued actions; this frame's commands for the simulation: changes, pushes, the ticks due."""
         with self._update_lock:
             if self.closed:
-                return
+                return ()
             while not self._actions.empty():
                 self._actions.get()()
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
             running = not (self.paused or self.sim.fall or self.error)
             ticks = self.clock.due(wall_dt, self.speed) if running else 0
-            for _ in range(ticks):
-                self._tick()
-                if self.sim.fall is not None:
-                    break
+            if ticks:
+                self._commands.append(Run(ticks))
             if running:
                 self.clock.record(now, ticks * self.clock.control_dt)
             self._after_fall(now)
+            commands, self._commands = tuple(self._commands), []
+            return commands
+
+    def draw(self, now: float) -> None:
+        """Send the scene, plots and status of the last frame received to the browser(s), all at once."""
+        with self._update_lock:
+            if not self.closed:
+                with self._atomic():  # The browser applies one frame's updates together.
+                    self._draw_frame(now)
+
+    def receive(self, result: Result | None) -> None:
+        """Take the simulation's new frame: its ticks feed the plots and any recording."""
+        with self._update_lock:
+            if self.closed or result is None:
+                return
+            if isinstance(result, Failure):
+                self.error = self.error or result.error
+                return
+            self.sim.update(result)
+            completed = {step.index: step for step in result.steps}
+            for tick in result.ticks:
+                self.plots.sample(tick)
+                if self.recording is not None:
+                    self.recording.add(tick, completed.pop(tick.step, None))
             if self.recording is not None and (limit := self.recording.full):
                 self._stop_recording(None, limit)
-            self._draw(now)
 
     def fail(self, error: Exception) -> None:
         """Stop this session after an exception; its status says what happened."""
@@ -171,17 +199,6 @@ class Session:
         if recording is not None:
             self._files.submit(self._send_files, recording, None, self.sim.params, "the tab was closed")
 
-    def _tick(self) -> None:
-        if self._changes:  # A fresh parameter snapshot before every tick.
-            self._apply_changes()
-        steps_before = self.sim.step_count
-        tick = self.sim.step()
-        self._last_tick = tick
-        self.plots.sample(tick)
-        if self.recording is not None:
-            completed = self.sim.telemetry.steps[-1] if self.sim.step_count != steps_before else None
-            self.recording.add(tick, completed)
-
     def _apply_changes(self) -> None:
         with self._changes_lock:
             changes, self._changes = self._changes, {}
@@ -193,7 +210,7 @@ class Session:
             self.controls.show_values(self._values, self._base.variant, None)
             return
         self._values, self.notice = values, None
-        self.sim.set_params(params)
+        self._commands.append(SetParams(params))
 
     def _reset(self) -> None:
         if self._changes:
@@ -201,9 +218,11 @@ class Session:
         restart = self.recording is not None
         if restart:
             self._stop_recording(None)
-        self.sim.reset(with_overrides(self._base, self._values))
-        self._run_params = self.sim.params
-        self.error, self._last_tick, self._fell_at, self._dirty = None, None, None, True
+        params = with_overrides(self._base, self._values)
+        self._commands.append(Reset(params))
+        self.sim = SimView(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
+        self._run_params = params
+        self.error, self._fell_at, self._dirty = None, None, True
         self.clock.clear()
         self.plots.clear()
         self.scene.clear_trail()
@@ -227,7 +246,7 @@ class Session:
 
     def _step_once(self) -> None:
         if self.paused and not (self.sim.fall or self.error):
-            self._tick()
+            self._commands.append(Run(1))
 
     def _choose(self, variant: str | None, preset: str | None) -> None:
         try:
@@ -295,22 +314,17 @@ class Session:
         elif self.auto_reset and now - self._fell_at >= AUTO_RESET_AFTER:
             self._reset()
 
-    def _draw(self, now: float) -> None:
-        with self._atomic():  # The browser applies one frame's updates together.
-            self._draw_frame(now)
-
     def _draw_frame(self, now: float) -> None:
-        if self.error is None and (self._dirty or self._drawn != self.sim.time):
-            overlay = self.sim.overlay()
-            if all(map(math.isfinite, overlay.com)):
+        view = self.sim.view
+        if view is not None and self.error is None and (self._dirty or self._drawn != self.sim.time):
+            if all(map(math.isfinite, view.overlay.com)):
                 if self.recording is not None:
                     self.recording.frame(self.sim.time)
-                landings = [(step.x_target, step.x_touchdown) for step in self.sim.telemetry.steps]
-                predicted = self.sim.controller.lipm_path()
-                self.scene.draw(self.sim.time, self.sim.poses(), overlay, self.follow, predicted, landings)
+                landings = [(step.x_target, step.x_touchdown) for step in self.sim.steps]
+                self.scene.draw(self.sim.time, view.poses, view.overlay, self.follow, view.lipm_path, landings)
             self._drawn, self._dirty = self.sim.time, False
         self.plots.refresh(now)
-        self.analysis.update(self.sim.telemetry.steps, self.sim.params)
+        self.analysis.update(self.sim.steps, self.sim.params)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
             self._show_status()
@@ -327,7 +341,7 @@ class Session:
 
     def status_text(self) -> str:
         """The status panel's Markdown."""
-        sim, tick = self.sim, self._last_tick
+        sim, tick = self.sim, self.sim.last_tick
         distance = tick.x_com - sim.start_x if tick is not None else 0.0
         mean = distance / sim.time if sim.time > 0 else 0.0
         rtf = self.clock.real_time_factor
@@ -342,14 +356,14 @@ class Session:
             pace,
         ]
         lines.append(f"v_d = {sim.params.gait.v_d:.2f} m/s: {v_d_meaning(sim.params)}")
-        if sim.telemetry.steps:
-            step = sim.telemetry.steps[-1]
+        if sim.steps:
+            step = sim.steps[-1]
             lines.append(
                 f"last step: mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**"
             )
-        if tick is not None:
-            plan = sim.controller.plan_
-            energy = orbital_energy(tick.x_hip - plan.stance_x, tick.vx_hip, plan.gait.h_c, sim.params.robot.g)
+        if tick is not None and sim.view is not None:
+            x = tick.x_hip - sim.view.stance_x
+            energy = orbital_energy(x, tick.vx_hip, sim.params.gait.h_c, sim.params.robot.g)
             lines.append(f"orbital energy of the hip over the stance ankle E = **{energy:.3f} J/kg**")
         if sim.fall is not None:
             lines.append(

@@ -80,10 +80,11 @@ def finite(values: Any) -> bool:
 def check(session: Session) -> list[str]:
     """What is wrong with a session now: an error, or a non-finite number anywhere it shows."""
     faults = [f"session error: {session.error}"] if session.error else []
-    tick = session._last_tick
+    tick = session.sim.last_tick
     if tick is not None and not finite((tick.x_com, tick.vx_com, tick.v_ref, tick.torso_pitch, *tick.q, *tick.tau)):
         faults.append(f"non-finite tick at t={tick.t}")
-    if not finite(v for pose in session.sim.poses().values() for v in pose):
+    view = session.sim.view
+    if view is not None and not finite(v for pose in view.poses.values() for v in pose):
         faults.append("non-finite pose")
     for strip in (session.plots._velocity, session.plots._angles):
         if not finite(strip._data[:, strip._data.shape[1] - strip._count :].ravel()):

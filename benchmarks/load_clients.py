@@ -11,7 +11,8 @@ itself reports, and the bytes received. JSON on stdout.
 
     python benchmarks/load_clients.py --url http://127.0.0.1:8080 --clients 20 --seconds 20 [--pid PID]
 
-With --pid (the server's process id) it also reports the server's CPU use.
+With --pid (the server's process id) it also reports the CPU use of the server and of
+its simulation worker process.
 """
 
 from __future__ import annotations
@@ -135,6 +136,20 @@ def cpu_seconds(pid: int) -> float:
     return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
 
 
+def children(pid: int) -> list[int]:
+    """Child process ids of a process (the server's simulation worker)."""
+    found: list[int] = []
+    for task in os.listdir(f"/proc/{pid}/task"):
+        with open(f"/proc/{pid}/task/{task}/children") as f:
+            found += [int(child) for child in f.read().split()]
+    return found
+
+
+def cpu_by_process(pid: int) -> dict[int, float]:
+    """CPU seconds of the server and of each of its children, by process id."""
+    return {p: cpu_seconds(p) for p in (pid, *children(pid))}
+
+
 async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: int | None) -> dict:
     ws_url = re.sub(r"^http", "ws", url.rstrip("/"))
     version = importlib.metadata.version("viser")
@@ -142,12 +157,15 @@ async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: 
     start, stop = begin + warmup, begin + warmup + seconds
     stats = [ClientStats() for _ in range(clients)]
     tasks = [asyncio.create_task(run_client(ws_url, version, s, start, stop)) for s in stats]
-    cpu0 = None
+    cpu0: dict[int, float] = {}
     if pid is not None:
         await asyncio.sleep(max(start - time.perf_counter(), 0.0))
-        cpu0 = cpu_seconds(pid)
+        cpu0 = cpu_by_process(pid)
     await asyncio.gather(*tasks)
-    cpu = (cpu_seconds(pid) - cpu0) / seconds if pid is not None and cpu0 is not None else None
+    cpu = worker_cpu = None
+    if pid is not None:
+        used = {p: (t - cpu0[p]) / seconds for p, t in cpu_by_process(pid).items() if p in cpu0}
+        cpu, worker_cpu = used.pop(pid), sum(used.values())
     per_client = [
         {
             "client": i,
@@ -173,7 +191,8 @@ async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: 
         "mean_rtf": round(sum(rtfs) / clients, 3),
         "holds": min(rtfs) >= 0.95 and min(rates) >= 25.0,
         "server_cpu_cores": None if cpu is None else round(cpu, 3),
-        "server_cpu_per_client": None if cpu is None else round(cpu / clients, 4),
+        "worker_cpu_cores": None if worker_cpu is None else round(worker_cpu, 3),
+        "cpu_per_client": None if cpu is None or worker_cpu is None else round((cpu + worker_cpu) / clients, 4),
         "per_client": per_client,
     }
 

@@ -172,7 +172,7 @@ def test_moving_the_v_d_slider_changes_this_sessions_simulation(tab: Tab) -> Non
     thumb.focus()
     thumb.press("End")
     latency = wait_until(lambda: tab.session.sim.params.gait.v_d == 1.5, timeout=5.0, what="v_d = 1.5")
-    wait_until(lambda: tab.session._last_tick is not None and tab.session._last_tick.v_d == 1.5, what="a tick")
+    wait_until(lambda: tab.session.sim.last_tick is not None and tab.session.sim.last_tick.v_d == 1.5, what="a tick")
     print(f"slider-to-simulation latency {latency * 1000:.0f} ms")
     thumb.press("ArrowLeft")
     wait_until(lambda: tab.session.sim.params.gait.v_d == pytest.approx(1.49), what="v_d = 1.49")

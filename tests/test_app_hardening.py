@@ -217,7 +217,7 @@ def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: T
     session.set_speed(2.0)
     frames.run(15.0)  # 30 simulated seconds
     assert session.sim.fall is None and session.sim.time > 29.0
-    assert len(session.sim.telemetry.ticks) == 0 and len(session.sim.telemetry.steps) <= STEPS_SHOWN
+    assert len(session.sim.steps) <= STEPS_SHOWN
     assert session.plots._velocity._count == session.plots._velocity._data.shape[1] == 200
     assert len(session.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
     assert len(session.scene._ground._chunks) <= 6 and len(session.clock._history) <= 2 / FRAME + 2

@@ -15,6 +15,7 @@ import pytest
 import viser
 
 from app.controls import PARAMS, PUSH_MAX
+from app.engine import LocalEngine
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
 from app.session import AUTO_RESET_AFTER, Session
 from biped.params import PARAM_SPECS
@@ -49,16 +50,20 @@ def session(make_session: Callable[[], Session]) -> Session:
 
 
 class Frames:
-    """Calls ``session.update`` as the loop would, on a simulated wall clock."""
+    """Runs the frames of a loop that holds ``session``, on a simulated wall clock, all in this process."""
 
     def __init__(self, session: Session) -> None:
         self.session = session
         self.now = 100.0
+        self.engine = LocalEngine()
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, clock=lambda: self.now)
+        self.loop.add(session.key, session)
+        self.loop.run_once()  # Starts the simulation at time 0.
 
     def run(self, seconds: float, frame: float = FRAME) -> None:
         for _ in range(round(seconds / frame)):
             self.now += frame
-            self.session.update(self.now, frame)
+            self.loop.run_once()
 
 
 class Downloads:
@@ -96,11 +101,20 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
     class Work:
         """A session whose update takes ``seconds`` of the fake wall clock."""
 
+        key = 1
+
         def __init__(self) -> None:
             self.now, self.seconds = 0.0, 0.0
 
-        def update(self, now: float, wall_dt: float) -> None:
+        def prepare(self, now: float, wall_dt: float) -> tuple[()]:
             self.now += self.seconds
+            return ()
+
+        def draw(self, now: float) -> None:
+            pass
+
+        def receive(self, result: object) -> None:
+            pass
 
         def fail(self, error: Exception) -> None:
             raise AssertionError(error)
@@ -136,14 +150,14 @@ def test_a_slider_change_reaches_the_simulation_at_the_next_tick(session: Sessio
     frames.run(FRAME)
     assert session.sim.params.gait.v_d == 1.2
     assert session.sim.params.gait.strategy == "raibert"
-    assert session._last_tick is not None and session._last_tick.v_d == 1.2
+    assert session.sim.last_tick is not None and session.sim.last_tick.v_d == 1.2
     assert "raibert law aims v_d at the mean speed" in session.status_text()
 
 
 def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) -> None:
     frames = Frames(session)
     frames.run(1.0)
-    first = session.sim.poses()
+    first = session.sim.view.poses
     session.set_param("x0", 0.25)
     frames.run(FRAME)
     assert "applies at the next **Reset**" in session.status_text()
@@ -154,7 +168,7 @@ def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) ->
     session.set_param("x0", 0.173)
     session.reset()
     frames.run(1.0)
-    assert session.sim.poses() == first
+    assert session.sim.view.poses == first
 
 
 def test_pause_stops_time_and_step_advances_one_tick(session: Session) -> None:
@@ -236,20 +250,39 @@ def test_recording_delivers_csv_report_and_3d_replay(session: Session, files: Th
 
 def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], Session]) -> None:
     broken, healthy = make_session(), make_session()
+    engine = LocalEngine()
+    clock = iter(100.0 + i * FRAME for i in range(1000))
+    loop: RealTimeLoop[Session] = RealTimeLoop(engine, clock=lambda: next(clock))
+    loop.add("broken", broken)
+    loop.add("healthy", healthy)
+    loop.run_once()
 
     def explode() -> None:
         raise RuntimeError("physics exploded")
 
-    broken.sim.step = explode  # type: ignore[method-assign]
-    clock = iter(100.0 + i * FRAME for i in range(1000))
-    loop: RealTimeLoop[Session] = RealTimeLoop(clock=lambda: next(clock))
-    loop.add("broken", broken)
-    loop.add("healthy", healthy)
+    simulation = engine.host.simulation(broken.key)
+    assert simulation is not None
+    simulation.step = explode  # type: ignore[method-assign]
     for _ in range(30):
         loop.run_once()
     assert broken.error == "RuntimeError: physics exploded"
     assert "physics exploded" in broken.status_text()
     assert healthy.sim.time > 0.4
+    broken.reset()
+    for _ in range(15):
+        loop.run_once()
+    assert broken.error is None and broken.sim.time > 0.4  # Reset builds a new simulation.
+
+
+def test_a_closed_session_frees_its_simulation(make_session: Callable[[], Session]) -> None:
+    session, engine = make_session(), LocalEngine()
+    loop: RealTimeLoop[Session] = RealTimeLoop(engine, clock=lambda: 0.0)
+    loop.add("tab", session)
+    loop.run_once()
+    assert len(engine.host) == 1
+    loop.remove("tab")
+    loop.run_once()
+    assert len(engine.host) == 0
 
 
 def test_bad_arguments_exit_2_with_a_message() -> None:
@@ -281,7 +314,7 @@ def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: 
     session.push(-1.0)
     frames.run(FRAME)
     assert "**1.00 m/s**" in session.controls.push_effect.content
-    assert session._last_tick is not None and session._last_tick.vx_hip < -0.2
+    assert session.sim.last_tick is not None and session.sim.last_tick.vx_hip < -0.2
     for bad in (math.nan, -5.0, 1e9, "lots"):
         session.set_push_impulse(bad)
         frames.run(FRAME)
@@ -296,9 +329,10 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     predicted = nodes.predicted.points.copy()
     while session.sim.step_count < 3:
         frames.run(FRAME)
+    step = session.sim.steps[-1]
+    frames.run(FRAME)  # A frame is drawn while the engine steps the next one: the scene is a frame behind.
     assert nodes.commanded.visible and nodes.landed.visible
     assert nodes.predicted.points[0, 0, 0] > predicted[0, 0, 0] + 0.1  # The prediction moved on with the robot.
-    step = session.sim.telemetry.steps[-1]
     assert nodes.commanded.points[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
     assert nodes.landed.points[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
     status = session.status_text()
@@ -317,6 +351,8 @@ def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, fi
         while session.sim.step_count < target:
             frames.run(FRAME)
             files.submit(lambda: None).result(timeout=30)  # Each redraw finishes before the next frame.
+        frames.run(FRAME)  # The panel draws the last frame received while the engine steps the next.
+        files.submit(lambda: None).result(timeout=30)
 
     session.analysis.wanted = True  # What ticking its checkbox does.
     run_steps(0)

@@ -1,0 +1,176 @@
+"""The simulations of every session, stepped by command batches: in the server's worker process, or in-process.
+
+The loop sends one batch a frame (session key -> commands, in the order the browser
+asked for them) and gets one :class:`Frame` per session back. Everything that crosses
+is a small picklable value, so the host can live in another process
+(:mod:`app.sim_worker`); it imports ``biped`` only, never viser.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from biped.params import Params
+from biped.simulation import Fall, Overlay, Simulation
+from biped.telemetry import StepRecord, Tick
+
+
+@dataclass(frozen=True, slots=True)
+class Reset:
+    """Start the run again with ``params`` (a new simulation if the session had none)."""
+
+    params: Params
+
+
+@dataclass(frozen=True, slots=True)
+class SetParams:
+    """Use ``params`` from the next control tick on (what waits for a step or Reset waits)."""
+
+    params: Params
+
+
+@dataclass(frozen=True, slots=True)
+class Push:
+    """An impulse on the torso (N s; negative pushes backwards)."""
+
+    impulse: float
+
+
+@dataclass(frozen=True, slots=True)
+class Run:
+    """Advance ``ticks`` control ticks (fewer if the robot falls)."""
+
+    ticks: int
+
+
+@dataclass(frozen=True, slots=True)
+class Close:
+    """The session is gone: free its simulation."""
+
+
+Command = Reset | SetParams | Push | Run | Close
+Batch = dict[int, tuple[Command, ...]]
+
+
+@dataclass(frozen=True, slots=True)
+class View:
+    """What the scene draws of a simulation now."""
+
+    poses: dict[str, tuple[float, float, float]]  # body name -> (x m, z m, pitch rad)
+    overlay: Overlay
+    lipm_path: list[tuple[float, float]]  # (x m, z m) the LIPM predicts for the hip this step
+    stance_x: float  # m, world x of the stance ankle
+
+
+@dataclass(frozen=True, slots=True)
+class Frame:
+    """A session's simulation after one batch."""
+
+    time: float  # s, simulated
+    step_count: int
+    start_x: float  # m, CoM x at the start of the run
+    fall: Fall | None
+    ticks: tuple[Tick, ...]  # the ticks this batch ran, in order
+    steps: tuple[StepRecord, ...]  # the steps completed during them
+    restarted: bool  # the batch held a Reset
+    params: Params | None = None  # the parameters in use, when the batch changed them
+    view: View | None = None  # None when the simulation did not move
+
+
+@dataclass(frozen=True, slots=True)
+class Failure:
+    """The session's simulation raised; it stays stopped until a Reset."""
+
+    error: str
+
+
+Result = Frame | Failure
+
+
+class SimHost:
+    """Owns one :class:`Simulation` per session key and applies command batches to them."""
+
+    def __init__(self) -> None:
+        self._sims: dict[int, Simulation] = {}
+        self._failures: dict[int, Failure] = {}
+
+    def __len__(self) -> int:
+        return len(self._sims)
+
+    def handle(self, batch: Batch) -> dict[int, Result]:
+        """Apply every session's commands in order; one session's exception fails that session only."""
+        results: dict[int, Result] = {}
+        for key, commands in batch.items():
+            try:
+                result = self._apply(key, commands)
+            except Exception as error:  # Its simulation is dropped; Reset builds a new one.
+                self._sims.pop(key, None)
+                result = self._failures[key] = Failure(f"{type(error).__name__}: {error}")
+            if result is not None:
+                results[key] = result
+        return results
+
+    def simulation(self, key: int) -> Simulation | None:
+        """The session's simulation (for tests in the same process)."""
+        return self._sims.get(key)
+
+    def _apply(self, key: int, commands: tuple[Command, ...]) -> Result | None:
+        ticks: list[Tick] = []
+        steps: list[StepRecord] = []
+        restarted = changed = False
+        for command in commands:
+            if isinstance(command, Close):
+                self._sims.pop(key, None)
+                self._failures.pop(key, None)
+                return None
+            if isinstance(command, Reset):
+                self._failures.pop(key, None)
+                if key not in self._sims:
+                    self._sims[key] = Simulation(command.params, max_ticks=0, max_steps=1)
+                else:
+                    self._sims[key].reset(command.params)
+                ticks.clear()
+                steps.clear()
+                restarted = changed = True
+            elif key in self._failures:
+                return self._failures[key]
+            elif key not in self._sims:
+                return Failure("this session has no simulation: press Reset")
+            elif isinstance(command, SetParams):
+                self._sims[key].set_params(command.params)
+                changed = True
+            elif isinstance(command, Push):
+                self._sims[key].push(command.impulse)
+            elif isinstance(command, Run):
+                _run(self._sims[key], command.ticks, ticks, steps)
+        if key in self._failures:
+            return self._failures[key]
+        sim = self._sims.get(key)
+        if sim is None:
+            return Failure("this session has no simulation: press Reset")
+        moved = restarted or bool(ticks)
+        return Frame(
+            time=sim.time,
+            step_count=sim.step_count,
+            start_x=sim.start_x,
+            fall=sim.fall,
+            ticks=tuple(ticks),
+            steps=tuple(steps),
+            restarted=restarted,
+            params=sim.params if changed else None,
+            view=_view(sim) if moved else None,
+        )
+
+
+def _run(sim: Simulation, count: int, ticks: list[Tick], steps: list[StepRecord]) -> None:
+    for _ in range(count):
+        if sim.fall is not None:
+            return
+        before = sim.step_count
+        ticks.append(sim.step())
+        if sim.step_count != before:
+            steps.append(sim.telemetry.steps[-1])
+
+
+def _view(sim: Simulation) -> View:
+    return View(sim.poses(), sim.overlay(), sim.controller.lipm_path(), sim.controller.plan_.stance_x)

@@ -1,0 +1,45 @@
+"""What a session knows of its simulation, which runs elsewhere: the state of the last frame received."""
+
+from __future__ import annotations
+
+from collections import deque
+
+from biped.params import Params
+from biped.robot import segments
+from biped.simulation import Fall
+from biped.telemetry import StepRecord, Tick
+
+from .sim_host import Frame, View
+
+
+class SimView:
+    """The last :class:`Frame` of one simulation, with the steps the panels show."""
+
+    def __init__(self, params: Params, steps_kept: int) -> None:
+        self.params = params
+        """Parameters in use (those that wait for a step or Reset are not in them yet)."""
+        self.time = 0.0
+        self.step_count = 0
+        self.start_x = 0.0
+        self.fall: Fall | None = None
+        self.last_tick: Tick | None = None
+        self.view: View | None = None
+        """What to draw; None until the run's first frame arrived."""
+        self.steps: deque[StepRecord] = deque(maxlen=steps_kept)
+
+    def body_sizes(self) -> dict[str, tuple[float, float]]:
+        """Box size (along body x, along body z) of every body of the robot in use (m)."""
+        return {s.name: s.size for s in segments(self.params)}
+
+    def update(self, frame: Frame) -> None:
+        if frame.restarted:
+            self.steps.clear()
+            self.last_tick = None
+        if frame.params is not None:
+            self.params = frame.params
+        self.time, self.step_count, self.start_x, self.fall = frame.time, frame.step_count, frame.start_x, frame.fall
+        self.steps.extend(frame.steps)
+        if frame.ticks:
+            self.last_tick = frame.ticks[-1]
+        if frame.view is not None:
+            self.view = frame.view

@@ -1,0 +1,35 @@
+"""The server's worker process: ``python -m app.sim_worker FD`` serves a SimHost over the socket FD.
+
+It imports ``biped`` and :mod:`app.sim_host` only (no viser), and exits when the
+server closes its end of the socket, so it never outlives the server.
+"""
+
+from __future__ import annotations
+
+import signal
+import socket
+import sys
+from multiprocessing.connection import Connection
+
+from app.sim_host import SimHost
+
+
+def serve(connection: Connection) -> None:
+    """Answer batches until the other end closes the connection."""
+    host = SimHost()
+    while True:
+        try:
+            batch = connection.recv()
+        except (EOFError, OSError):
+            return
+        connection.send(host.handle(batch))
+
+
+def main(argv: list[str]) -> None:
+    """Serve the socket whose descriptor is ``argv[0]``; Ctrl-C is the server's to handle."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    serve(Connection(socket.socket(fileno=int(argv[0])).detach()))
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,71 @@
+"""The engines that run the sessions' simulations: in this process, or in the server's worker process."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+
+import pytest
+
+from app.engine import LocalEngine, WorkerEngine
+from app.sim_host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
+from biped.params import Params, with_overrides
+
+PARAMS = Params()
+
+
+def frame(result: object) -> Frame:
+    assert isinstance(result, Frame), result
+    return result
+
+
+def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
+    faster = with_overrides(PARAMS, {"v_d": 0.9})
+    batches = [
+        {1: (Reset(PARAMS), Run(50)), 2: (Reset(PARAMS),)},
+        {1: (SetParams(faster), Run(20), Push(0.2), Run(30)), 2: (Run(5),)},
+    ]
+    local, worker = LocalEngine(), WorkerEngine()
+    try:
+        for batch in batches:
+            local.submit(batch)
+            worker.submit(batch)
+            assert worker.collect() == local.collect()
+    finally:
+        worker.close()
+    assert worker._process.returncode == 0  # It exits when the server closes its socket.
+
+
+def test_a_frame_says_what_the_batch_did() -> None:
+    host = SimHost()
+    first = frame(host.handle({7: (Reset(PARAMS), Run(40))})[7])
+    assert first.restarted and first.params == PARAMS and first.view is not None
+    assert len(first.ticks) == 40 and first.time == pytest.approx(0.4)
+    assert [step.index for step in first.steps] == list(range(1, first.step_count + 1))
+    idle = frame(host.handle({7: ()})[7])
+    assert not idle.restarted and idle.ticks == () and idle.view is None and idle.params is None
+    assert idle.time == first.time
+    assert host.handle({7: (Close(),)}) == {} and len(host) == 0
+    assert isinstance(host.handle({7: (Run(1),)})[7], Failure)
+
+
+def test_a_killed_worker_is_replaced_and_reset_brings_the_robot_back() -> None:
+    engine = WorkerEngine()
+    try:
+        engine.submit({1: (Reset(PARAMS), Run(10))})
+        assert frame(engine.collect()[1]).time == pytest.approx(0.1)
+        engine._process.kill()
+        engine._process.wait()
+        engine.submit({1: (Run(10),)})
+        lost = engine.collect()[1]
+        assert isinstance(lost, Failure) and "restarted" in lost.error and engine.restarts == 1
+        engine.submit({1: (Reset(PARAMS), Run(10))})
+        assert frame(engine.collect()[1]).time == pytest.approx(0.1)
+    finally:
+        engine.close()
+
+
+def test_the_worker_process_imports_no_viser() -> None:
+    code = "import sys, app.sim_worker; print(sorted(m for m in sys.modules if m.split('.')[0] == 'viser'))"
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
+    assert result.stdout.strip() == "[]"
