@@ -4,21 +4,33 @@ Height: inverse kinematics keeps the hip at the LIPM height h_c. Forward speed:
 the stance hip follows the LIPM reference x(t) of the current step, and the swing
 foot follows the PTA trajectory to the foot placement p chosen by the strategy's
 law (`biped.placement`). Balance: the upright posture PD's output is integrated
-into the stance hip's desired angle and cleared at each leg exchange. Joint PD on
+into the stance hip's desired angle (`posture_reset`). Joint PD on
 low-pass-filtered velocity turns desired angles into motor commands (`servo`),
 once per physics step.
 
-Decisions where the thesis is silent:
-- Leg exchange is timed: a step lasts T_step, as the LIPM and PTA assume; the
-  simulation records the swing foot's actual touchdown beside it.
+Decisions where the thesis is silent or can be read two ways (thesis line
+numbers refer to /work/shared/reference/dynamic-walking-thesis.tex):
+- Leg exchange (`exchange`): timed by default, a step lasts T_step as the LIPM
+  and PTA assume, and the simulation records the swing foot's touchdown beside
+  it; "contact" exchanges at the touchdown instead (l. 406). Here the swing foot
+  touches down up to 0.15 s late, and a law that predicts over T_step then
+  misjudges the step, so the timed exchange is the default for every law.
 - h_c, T_step and the foot-placement strategy are read at each leg exchange, so a
   step always runs on one consistent LIPM; gains, theta_d, a and v_d act at once
   (for the laws, v_d is read when a step's placement is chosen).
-- `thesis` strategy, as the thesis: the ideal LIPM hand-over (x0' = -p, xdot0' =
-  the LIPM's predicted end speed), p from that prediction, v_d = touchdown speed.
-- Every other strategy: the measured hand-over (hip position relative to the new
-  stance ankle and the hip's speed) and p from the LIPM prediction of that
-  measured state, v_d = mean speed. Under `regression` (the default) the
+- Hand-over (`handover`): the measured hip state relative to the new stance
+  ankle by default, for every law, and p from the LIPM prediction of that
+  state; "ideal" hands over x0' = -p, xdot0' = the predicted end speed.
+- `thesis` strategy: v_d is the touchdown (peak) speed (l. 776), and by default
+  the posture integral runs over the whole walk (`posture_reset`). With both,
+  the torso holds theta_d = 0.1 rad, the upright-torso IK of the swing leg sets
+  the foot down about 5 cm short of its command (a step closer under the hip
+  speeds the next one up, dv/dp = -sinh(tau)/Tc = -4.4 /s), and the law, fed the
+  measured state, settles with touchdown speed about 0.35 m/s above v_d: the
+  thesis's own explanation of its overshoot, the forward inclination with the
+  IK joint angles "tilted" towards it (l. 1169). With the swing leg's IK on the
+  measured torso angle (`swing_ik`) the overshoot is gone.
+- Every other strategy: v_d = mean speed. Under `regression` (the default) the
   prediction starts from the hand-over speed times cos(alpha), alpha the new
   stance leg's angle from vertical (the landing of a long step takes out speed
   the LIPM does not see), and the law changes the touchdown speed by at most
@@ -86,6 +98,7 @@ class Observation:
     hip_velocity: tuple[float, float]
     torso_angle: float  # counter-clockwise; the forward lean theta is -torso_angle
     ankles: tuple[tuple[float, float], tuple[float, float]]  # (x, z) of each leg's ankle, LEGS order
+    contacts: tuple[bool, bool] = (False, False)  # each leg's foot touches the ground, LEGS order
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,12 +151,13 @@ class Controller:
         self._kp = (g.kp_hip, g.kp_knee, ankle[0]) * 2
         self._kd = (g.kd_hip, g.kd_knee, ankle[1]) * 2
         exchanged = False
-        if self.phase >= self.plan_.gait.T_step - 1e-9:
+        if self._exchange_due(obs):
             self._learn(obs)
             self.plan_ = self._next_plan(obs)
             self.steps += 1
             self.phase = 0.0
-            self.posture = 0.0
+            if self._posture_resets():
+                self.posture = 0.0
             exchanged = True
         plan = self.plan_
         x_ref, _ = lipm_state(plan.x0, plan.xdot0, self.phase, plan.Tc)
@@ -153,6 +167,33 @@ class Controller:
         self._set_targets(x_ref, self.phase)
         self.phase += dt
         return exchanged
+
+    def _exchange_due(self, obs: Observation) -> bool:
+        """True when the legs are to be exchanged now (`exchange`).
+
+        clock: T_step after the step began. contact: "once the swing leg touches the
+        ground, it becomes the stance leg" (thesis l. 406), counted on the foot's way
+        down, after the PTA's peak at T_m; until then the step runs on past T_step.
+        """
+        plan = self.plan_
+        if plan.gait.exchange == "clock":
+            return self.phase >= plan.gait.T_step - 1e-9
+        return self.phase > plan.gait.T_m and obs.contacts[1 - plan.stance]
+
+    def _posture_resets(self) -> bool:
+        """True when the posture integral restarts at this leg exchange (`posture_reset`).
+
+        Thesis l. 711: the stance hip's adjustment is cleared when that leg starts
+        to swing and the accumulation begins on the new stance leg. "exchange"
+        restarts the integral from zero there, so the torso cannot reach theta_d
+        within a step (Kp = 1.5 /s against T_step = 0.4 s; it leans about 0.02
+        rad). "never" hands the running integral to the new stance hip, as in Li
+        et al.'s phi_d(i) = phi_d(i-1) + omega_d(i) T, a numerical integration of
+        the body orientation (l. 503-506); the torso then holds theta_d, as the
+        thesis reports of its final robot (l. 1139). "auto": never for `thesis`.
+        """
+        mode = self.params.gains.posture_reset
+        return mode == "exchange" or (mode == "auto" and self.plan_.gait.strategy != "thesis")
 
     def reference(self) -> tuple[float, float]:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
@@ -200,14 +241,18 @@ class Controller:
         return self._plan(obs, 0, g.x0, g.xdot0, (math.nan, math.nan))
 
     def _next_plan(self, obs: Observation) -> StepPlan:
-        """Hand over to the new stance leg.
+        """Hand over to the new stance leg (`handover`).
 
-        `thesis`: the ideal LIPM hand-over x0' = -p, xdot0' = the LIPM's predicted
-        end speed. Every other law: the measured hip state relative to the new stance ankle.
+        measured: the hip's position relative to the new stance ankle and its speed,
+        the initial conditions "updated after each step" (thesis l. 420); the law's
+        v_s is then the LIPM's prediction from them (l. 468). ideal: x0' = -p,
+        xdot0' = the LIPM's predicted end speed, "fully" relying on the ideal
+        relation xdot_s^(n+1) = xdot_e^n (l. 466); the law's p is then the same
+        every step, whatever the robot does.
         """
         old = self.plan_
         stance = 1 - old.stance
-        if self.params.gait.strategy != "thesis":
+        if self.params.gait.handover == "measured":
             x0 = obs.hip[0] - obs.ankles[stance][0]
             return self._plan(obs, stance, x0, obs.hip_velocity[0], (old.v_s, old.p))
         _, v_end = lipm_state(old.x0, old.xdot0, old.gait.T_step, old.Tc)

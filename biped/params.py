@@ -20,6 +20,9 @@ VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-
 MOTORS: tuple[str, ...] = ("torque", "box2d")
 STRATEGIES: tuple[str, ...] = ("regression", "thesis", "deadbeat", "raibert", "capture_point")
 SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
+EXCHANGES: tuple[str, ...] = ("clock", "contact")
+HANDOVERS: tuple[str, ...] = ("measured", "ideal")
+POSTURE_RESETS: tuple[str, ...] = ("auto", "exchange", "never")
 
 
 class ParamError(ValueError):
@@ -104,6 +107,20 @@ class GaitParams:
         "swing-leg IK torso angle: upright (thesis), measured, auto (upright for thesis only)",
         "tick",
     )
+    exchange: str = _choice(
+        "clock",
+        EXCHANGES,
+        "-",
+        "leg exchange: clock (after T_step) or contact (at the swing foot's touchdown, thesis l. 406)",
+        "step",
+    )
+    handover: str = _choice(
+        "measured",
+        HANDOVERS,
+        "x(0), xdot(0)",
+        "LIPM state at leg exchange: measured hip (thesis l. 420) or ideal x0' = -p, xdot0' = v_s (l. 466)",
+        "step",
+    )
 
     @property
     def T_m(self) -> float:
@@ -130,6 +147,14 @@ class GainParams:
     kd_posture: float = _p(0.1, "-", "K_d posture", 0.0, 10.0, "torso-rate gain")  # 1
     theta_d: float = _p(0.1, "rad", "theta_d", -0.5, 0.5, "desired forward torso lean")  # rad
     a: float = _p(0.075, "-", "a", 0.001, 1.0, "low-pass filter weight per servo step")  # 1
+    posture_reset: str = _choice(
+        "auto",
+        POSTURE_RESETS,
+        "q_hip",
+        "posture integral: restarted at each leg exchange, or never (one running integral, thesis l. 503);"
+        " auto: never for strategy=thesis",
+        "step",
+    )
 
 
 @dataclass(frozen=True)
@@ -286,9 +311,19 @@ _VARIANT_OVERRIDES: dict[str, dict[str, Any]] = {
     "feet-ankle-control": {},
 }
 
+# The thesis's final robot from its two initial positions (section "Feet with correct
+# ankle control"): its law on the measured state at each leg exchange (l. 420, 468) and
+# one running posture integral (l. 503, 711), so that the torso holds theta_d (l. 1139)
+# and the robot walks faster than v_d, as the thesis's did (l. 1090, 1169).
+_THESIS_FINAL: dict[str, Any] = {
+    "variant": "feet-ankle-control",
+    "strategy": "thesis",
+    "handover": "measured",
+    "posture_reset": "never",
+}
 PRESETS: dict[str, dict[str, Any]] = {
-    "thesis-final": {"variant": "feet-ankle-control", "x0": 0.173, "strategy": "thesis"},
-    "thesis-x0-0.25": {"variant": "feet-ankle-control", "x0": 0.25, "strategy": "thesis"},
+    "thesis-final": {**_THESIS_FINAL, "x0": 0.173},
+    "thesis-x0-0.25": {**_THESIS_FINAL, "x0": 0.25},
 }
 
 

@@ -351,7 +351,12 @@ class Simulation:
             ankles.append((x + half * math.sin(angle), z - half * math.cos(angle)))
         angle, x, z, vx, vz = state[0]
         return Observation(
-            t=self.time, hip=(x, z), hip_velocity=(vx, vz), torso_angle=angle, ankles=(ankles[0], ankles[1])
+            t=self.time,
+            hip=(x, z),
+            hip_velocity=(vx, vz),
+            torso_angle=angle,
+            ankles=(ankles[0], ankles[1]),
+            contacts=(self._contacts[0] > 0, self._contacts[1] > 0),
         )
 
     def _com(self, state: list[tuple[float, ...]]) -> tuple[float, float, float]:

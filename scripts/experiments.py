@@ -1,19 +1,28 @@
-"""Regenerate docs/experiments.md: the thesis's robot versions run headless beside its reported numbers.
+"""Regenerate docs/experiments.md: the thesis's robot versions run headless beside its reported numbers,
+and the thesis's final robot with each candidate cause of its overshoot switched on or off.
 
-Usage: python scripts/experiments.py [--steps N] [--out docs/experiments.md]
+Usage: python scripts/experiments.py [--steps N] [--out docs/experiments.md] [--jobs N]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import statistics
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from biped.files import write_atomic
 from biped.params import params_for_variant, with_overrides
+from biped.telemetry import SUMMARY_FROM_STEP
 from biped.walk import walk
+
+# The thesis's controller as its equations read most literally: the ideal hand-over and a
+# posture integral restarted at every leg exchange (the `thesis` strategy's defaults are the
+# measured hand-over and one running integral).
+AS_WRITTEN: tuple[tuple[str, str], ...] = (("handover", "ideal"), ("posture_reset", "exchange"))
 
 
 @dataclass(frozen=True)
@@ -27,6 +36,15 @@ class Experiment:
     thesis_velocity: str
 
 
+@dataclass(frozen=True)
+class Candidate:
+    """One row of the overshoot table: overrides of the final robot and the thesis lines behind them."""
+
+    name: str
+    lines: str
+    overrides: tuple[tuple[str, float | str], ...]
+
+
 EXPERIMENTS = (
     Experiment("Point feet (four joints), theta_d = 0.3", "point-feet", (), "4, then falls", "rising until the fall"),
     Experiment(
@@ -38,6 +56,13 @@ EXPERIMENTS = (
     ),
     Experiment(
         "Feet, no ankle control, feet held at 0.40 rad", "feet-no-ankle-control", (("xi_fixed", 0.4),), "-", "-"
+    ),
+    Experiment(
+        "Feet, no ankle control, feet held at 0.40 rad, as written",
+        "feet-no-ankle-control",
+        (("xi_fixed", 0.4), *AS_WRITTEN),
+        "-",
+        "-",
     ),
     Experiment(
         "Feet with ankle control, x0 = 0.173 (final)",
@@ -61,55 +86,99 @@ EXPERIMENTS = (
     ),
 )
 
+CANDIDATES = (
+    Candidate("As written: ideal hand-over, posture integral restarted each step", "420, 466, 711", AS_WRITTEN),
+    Candidate("Measured hand-over only", "420, 468", (("posture_reset", "exchange"),)),
+    Candidate("Running posture integral only", "503-506, 711, 1139", (("handover", "ideal"),)),
+    Candidate("Both (the `thesis` strategy's defaults, presets thesis-final, thesis-x0-0.25)", "as above", ()),
+    Candidate("Both, swing-leg IK on the measured torso angle", "536-556 (upright IK)", (("swing_ik", "measured"),)),
+    Candidate("Both, leg exchange at the swing foot's touchdown", "406", (("exchange", "contact"),)),
+    Candidate("Both, Box2D's friction sqrt(0.1 x 2.5) = 0.5", "602-611, 742", (("mu", 0.5),)),
+    Candidate("Both, Box2D motor model", "629, 742-748", (("motor", "box2d"),)),
+    Candidate("Both, planner at Gym's 50 Hz (servo at 1 kHz)", "562 (Gym's Box2D)", (("substeps", 20),)),
+    Candidate("As written, leg exchange at touchdown", "406", (*AS_WRITTEN, ("exchange", "contact"))),
+    Candidate("As written, Box2D's friction 0.5", "602-611, 742", (*AS_WRITTEN, ("mu", 0.5))),
+    Candidate("As written, Box2D motor model", "629, 742-748", (*AS_WRITTEN, ("motor", "box2d"))),
+)
 
-def run(experiment: Experiment, steps: int) -> dict:
-    """Walk one experiment headless with the thesis's foot-placement law."""
-    params = with_overrides(
-        params_for_variant(experiment.variant), {"strategy": "thesis", **dict(experiment.overrides)}
-    )
-    return walk(params, steps=steps).summary
+
+def run(variant: str, overrides: tuple[tuple[str, float | str], ...], steps: int) -> dict[str, Any]:
+    """Walk headless with the thesis's foot-placement law; the summary with the mean lean and landing shortfall."""
+    params = with_overrides(params_for_variant(variant), {"strategy": "thesis", **dict(overrides)})
+    result = walk(params, steps=steps)
+    ticks = [t for t in result.telemetry.ticks if t.step >= SUMMARY_FROM_STEP]
+    late = [s for s in result.telemetry.steps if s.index > SUMMARY_FROM_STEP]
+    summary = dict(result.summary)
+    summary["torso_lean_rad"] = statistics.mean(t.torso_pitch for t in ticks) if ticks and late else None
+    summary["landing_short_m"] = statistics.mean(s.p_cmd - s.p_act for s in late) if late else None
+    return summary
 
 
-def _fmt(value: float | None, digits: int = 2) -> str:
-    return "-" if value is None else f"{value:.{digits}f}"
+def _fmt(value: float | None, digits: int = 2, scale: float = 1.0) -> str:
+    return "-" if value is None else f"{scale * value:.{digits}f}"
 
 
-def render(rows: list[tuple[Experiment, dict]], steps: int) -> str:
+def _fell(s: dict[str, Any]) -> str:
+    return f"yes, {s['fall_reason']} at {s['fall_time_s']:.2f} s" if s["fell"] else "no"
+
+
+def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate, dict]], steps: int) -> str:
     """The Markdown page."""
     lines = [
         "# Experiments: the thesis's robot versions in pymunk",
         "",
         f"Generated by `python scripts/experiments.py --steps {steps}`; every run is headless and deterministic,"
-        " with the thesis's foot-placement law (`strategy=thesis`) unless the row says otherwise, the thesis's"
-        " gains for each version and"
+        " with the thesis's foot-placement law (`strategy=thesis`, its defaults: the measured hand-over and one"
+        " running posture integral) unless the row says otherwise, the thesis's gains for each version and"
         " v_d = 0.6 m/s. *Mean velocity* is the forward CoM velocity averaged from step 10 to the end;"
         " *touchdown velocity* is the hip's speed at each leg exchange, averaged over the same steps, which is"
-        " the number the thesis's law regulates to v_d.",
+        " the number the thesis's law regulates to v_d. *As written* is the thesis's controller read most"
+        " literally: the ideal hand-over and the posture integral restarted at every leg exchange.",
         "",
         "| robot version | steps walked (ours) | fell | mean velocity (m/s) | touchdown velocity (m/s)"
         " | thesis: steps | thesis: velocity (m/s) |",
         "|---|---|---|---|---|---|---|",
     ]
     for e, s in rows:
-        fell = f"yes, {s['fall_reason']} at {s['fall_time_s']:.2f} s" if s["fell"] else "no"
         lines.append(
-            f"| {e.name} | {s['steps']} | {fell} | {_fmt(s['mean_velocity_mps'])} |"
+            f"| {e.name} | {s['steps']} | {_fell(s)} | {_fmt(s['mean_velocity_mps'])} |"
             f" {_fmt(s['mean_touchdown_velocity_mps'])} | {e.thesis_steps} | {e.thesis_velocity} |"
+        )
+    lines += [
+        "",
+        "## Where the overshoot comes from: the final robot (x0 = 0.173), one candidate at a time",
+        "",
+        "Thesis lines refer to `dynamic-walking-thesis.tex`. *Torso lean* is the mean forward pitch from step 10"
+        " on (theta_d = 0.1 rad); *landing short* is how far behind its commanded offset p the swing foot"
+        " lands, relative to the hip, at each leg exchange.",
+        "",
+        "| candidate | thesis lines | steps | fell | mean velocity (m/s) | touchdown velocity (m/s)"
+        " | torso lean (rad) | landing short (cm) |",
+        "|---|---|---|---|---|---|---|---|",
+    ]
+    for c, s in candidates:
+        lines.append(
+            f"| {c.name} | {c.lines} | {s['steps']} | {_fell(s)} | {_fmt(s['mean_velocity_mps'])} |"
+            f" {_fmt(s['mean_touchdown_velocity_mps'])} | {_fmt(s['torso_lean_rad'], 3)} |"
+            f" {_fmt(s['landing_short_m'], 1, 100.0)} |"
         )
     lines += ["", Path(__file__).with_name("experiments_notes.md").read_text().strip(), ""]
     return "\n".join(lines)
 
 
 def main() -> None:
-    """Run every experiment on all cores and write the page."""
+    """Run every experiment in worker processes and write the page."""
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--steps", type=int, default=250)
     parser.add_argument("--out", default="docs/experiments.md")
+    parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: every core)")
     parser.add_argument("--json", action="store_true", help="also print the summaries as JSON")
     args = parser.parse_args()
-    with ProcessPoolExecutor() as pool:
-        summaries = list(pool.map(run, EXPERIMENTS, [args.steps] * len(EXPERIMENTS)))
-    write_atomic(args.out, render(list(zip(EXPERIMENTS, summaries)), args.steps))
+    tasks = [(e.variant, e.overrides) for e in EXPERIMENTS] + [("feet-ankle-control", c.overrides) for c in CANDIDATES]
+    with ProcessPoolExecutor(args.jobs) as pool:
+        summaries = list(pool.map(run, *zip(*tasks), [args.steps] * len(tasks)))
+    rows, candidates = summaries[: len(EXPERIMENTS)], summaries[len(EXPERIMENTS) :]
+    write_atomic(args.out, render(list(zip(EXPERIMENTS, rows)), list(zip(CANDIDATES, candidates)), args.steps))
     if args.json:
         print(json.dumps([{k: v for k, v in s.items() if k != "params"} for s in summaries], indent=2))
 

@@ -22,10 +22,17 @@ def test_default_robot_walks_200_steps_without_falling(walk200: dict) -> None:
     assert 0.3 < walk200["mean_velocity_mps"] < 1.0
 
 
-def test_thesis_law_regulates_touchdown_speed() -> None:
-    summary = walk(with_overrides(Params(), {"strategy": "thesis"}), steps=60).summary
+def test_thesis_law_as_written_regulates_touchdown_speed() -> None:
+    params = with_overrides(Params(), {"strategy": "thesis", "handover": "ideal", "posture_reset": "exchange"})
+    summary = walk(params, steps=60).summary
     assert summary["mean_touchdown_velocity_mps"] == pytest.approx(0.6, abs=0.1)
-    assert summary["mean_velocity_mps"] < 0.54  # below the ideal LIPM's mean, no overshoot here
+    assert summary["mean_velocity_mps"] < 0.54  # below the ideal LIPM's mean: no overshoot without the lean
+
+
+def test_thesis_law_overshoots_v_d() -> None:
+    summary = walk(with_overrides(Params(), {"strategy": "thesis"}), steps=60).summary
+    assert summary["fell"] is False
+    assert summary["mean_velocity_mps"] > 0.64 and summary["mean_touchdown_velocity_mps"] > 0.85
 
 
 def test_same_parameters_and_seed_give_the_same_run() -> None:

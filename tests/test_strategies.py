@@ -1,15 +1,16 @@
-"""The controller under each foot-placement strategy: the thesis kept, the others on measured state."""
+"""The controller under each foot-placement strategy: the thesis's overshoot, the others on measured state."""
 
 import math
+import statistics
 
 import pytest
 
 from biped import placement
 from biped.controller import _DV_MAX, Controller, Observation
 from biped.lipm import lipm_state
-from biped.params import STRATEGIES, Params, with_overrides
+from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
 from biped.simulation import Simulation
-from biped.walk import WALL_CLOCK_FIELDS, walk
+from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
 
 
 def thesis(**overrides) -> Params:
@@ -22,12 +23,49 @@ def test_every_strategy_walks(strategy: str) -> None:
     assert summary["fell"] is False and summary["steps"] == 30
 
 
-def test_thesis_strategy_keeps_the_ideal_hand_over_and_touchdown_speed() -> None:
-    result = walk(thesis(), steps=40)
+def test_thesis_with_the_ideal_hand_over_and_a_per_step_posture_integral_keeps_touchdown_speed() -> None:
+    result = walk(thesis(handover="ideal", posture_reset="exchange"), steps=40)
     steps = list(result.telemetry.steps)[10:]
     assert all(s.p_cmd == pytest.approx(0.1074, abs=1e-3) for s in steps)  # 0.405 v_d - 0.226 v_d, every step
     assert result.summary["mean_touchdown_velocity_mps"] == pytest.approx(0.57, abs=0.03)
     assert result.summary["mean_velocity_mps"] == pytest.approx(0.41, abs=0.03)
+
+
+def _lean_and_landing(result: WalkResult) -> tuple[float, float]:
+    """Mean torso lean (rad) from step 10 on, and how far short of its command the swing foot lands (m)."""
+    ticks = [t for t in result.telemetry.ticks if t.step >= 10]
+    steps = [s for s in result.telemetry.steps if s.index > 10]
+    return statistics.mean(t.torso_pitch for t in ticks), statistics.mean(s.p_cmd - s.p_act for s in steps)
+
+
+@pytest.mark.parametrize("preset", ["thesis-final", "thesis-x0-0.25"])
+def test_thesis_presets_overshoot_v_d_like_the_thesis(preset: str) -> None:
+    result = walk(params_for_preset(preset), steps=120)
+    s = result.summary
+    assert s["fell"] is False and s["steps"] == 120
+    assert s["mean_velocity_mps"] > 1.08 * s["v_d"]  # the thesis: about 1.0 m/s for v_d = 0.6
+    assert s["mean_touchdown_velocity_mps"] > 1.4 * s["v_d"]
+    lean, short = _lean_and_landing(result)
+    assert lean == pytest.approx(0.1, abs=0.01)  # the torso holds theta_d, as the thesis reports
+    assert short > 0.03  # the upright-torso IK sets the leaning robot's swing foot down short
+
+
+def test_thesis_overshoot_comes_from_the_held_lean_and_the_upright_torso_ik() -> None:
+    per_step = walk(thesis(posture_reset="exchange"), steps=60)
+    assert _lean_and_landing(per_step)[0] < 0.03  # restarted at each exchange, the integral never reaches theta_d
+    assert per_step.summary["mean_touchdown_velocity_mps"] < 0.8
+    measured_ik = walk(thesis(swing_ik="measured"), steps=60)
+    assert abs(_lean_and_landing(measured_ik)[1]) < 0.01
+    assert measured_ik.summary["mean_touchdown_velocity_mps"] == pytest.approx(0.6, abs=0.05)
+
+
+def test_contact_exchange_ends_each_step_at_the_swing_foots_touchdown() -> None:
+    result = walk(with_overrides(Params(), {"exchange": "contact"}), steps=40)
+    assert result.summary["fell"] is False
+    steps = list(result.telemetry.steps)[1:]
+    assert all(s.t_end == s.t_touchdown for s in steps)
+    assert len({round(s.t_end - s.t_start, 3) for s in steps}) > 1  # not the clock's T_step every time
+    assert result.summary["mean_velocity_mps"] == pytest.approx(0.6, abs=0.03)
 
 
 def test_thesis_strategy_ignores_p_max_and_auto_ik_but_not_measured_ik() -> None:

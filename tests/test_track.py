@@ -24,10 +24,10 @@ def test_default_strategy_tracks_mean_speed_at_both_ends(rows: list[dict]) -> No
         assert abs(row["velocity_error_pct"]) < 5.0
 
 
-def test_thesis_law_misses_mean_speed_as_it_regulates_touchdown_speed(rows: list[dict]) -> None:
-    slow, fast = rows[2:]
-    assert slow["velocity_error_pct"] < -20.0 and fast["velocity_error_pct"] < -10.0
-    assert fast["touchdown_speed_mps"] == pytest.approx(1.0, abs=0.1)
+def test_thesis_law_overshoots_as_the_thesis_robot_did(rows: list[dict]) -> None:
+    slow = rows[2]  # v_d = 0.3: the law regulates touchdown speed, and the leaning torso lands the foot short.
+    assert slow["strategy"] == "thesis" and slow["fell"] is False
+    assert slow["velocity_error_pct"] > 30.0 and slow["touchdown_speed_mps"] > 1.3 * 0.3
 
 
 def test_cli_prints_json_for_each_strategy_and_speed(capsys: pytest.CaptureFixture[str]) -> None:
