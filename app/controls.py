@@ -16,11 +16,17 @@ FOLDERS = {
     "Hip gains": ("kp_hip", "kd_hip"),
     "Knee gains": ("kp_knee", "kd_knee"),
     "Ankle gains": ("kp_ankle", "kd_ankle"),
+    "Leg exchange": ("handover", "posture_reset", "exchange"),
 }
 """The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
 choices, units and texts come from PARAM_SPECS."""
 PARAMS = tuple(name for names in FOLDERS.values() for name in names)
-CHOICE_LABELS = {"strategy": "Foot placement"}
+CHOICE_LABELS = {
+    "strategy": "Foot placement",
+    "handover": "LIPM hand-over",
+    "posture_reset": "Posture integral",
+    "exchange": "Exchange legs by",
+}
 Value = float | str
 
 SPEEDS = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
