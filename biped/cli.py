@@ -17,7 +17,7 @@ from .files import write_atomic
 from .params import STRATEGIES, VARIANTS, ParamError, Params, params_for_variant, with_overrides
 from .report import html_report
 from .sweep import FROM_STEP, atlas_html, parse_axis, rows_csv, sweep
-from .track import TRACK_SPEEDS, push_recovery, push_summary, track
+from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import Push, walk
 
 
@@ -130,6 +130,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--dv", type=_speeds, default=(0.5, -0.5), metavar="DV,DV,...", help="velocity changes in m/s (- backward)"
     )
     u.add_argument("--phases", type=_positive_int, default=10, help="pushes per step, evenly over its phase")
+    u.add_argument(
+        "--largest", action="store_true", help="also search the largest push survived at every phase, each direction"
+    )
     u.add_argument("--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
     u.add_argument("--json", action="store_true", help="print one JSON object")
     g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
@@ -216,12 +219,24 @@ def _run_track(args: argparse.Namespace) -> None:
 
 
 def _run_pushes(args: argparse.Namespace) -> None:
-    rows = push_recovery(params_from_args(args), args.dv, args.phases, args.jobs, sys.stderr)
-    summary = push_summary(rows)
+    params = params_from_args(args)
+    rows = push_recovery(params, args.dv, args.phases, args.jobs, sys.stderr)
+    result: dict[str, Any] = {"summary": push_summary(rows), "trials": rows}
+    if args.largest:
+        result["largest"] = [largest_push(params, direction, args.phases, args.jobs) for direction in (1, -1)]
     if args.json:
-        print(json.dumps({"summary": summary, "trials": rows}, indent=2, sort_keys=True))
+        print(json.dumps(result, indent=2, sort_keys=True))
         return
-    _print_table(summary, ("dv_mps", "impulse_Ns", "phases", "falls", "worst_recovery_steps", "mean_recovery_steps"))
+    print("steps after the push (the pushed step is 0) until the mean speed of a step is within 5 % of v_d:")
+    print("first_in_band: the first such step; recovery: from it on, every step watched (15) stays within")
+    _print_table(
+        result["summary"],
+        ("dv_mps", "impulse_Ns", "falls", "worst_first_in_band_steps", "worst_recovery_steps", "mean_recovery_steps"),
+    )
+    if args.largest:
+        print(f"largest push survived at all {args.phases} phases:")
+        columns = ("direction", "dv_mps", "impulse_Ns", "felled_at_dv_mps", "worst_recovery_steps")
+        _print_table(result["largest"], columns)
 
 
 def _run_sweep(args: argparse.Namespace) -> None:

@@ -35,8 +35,11 @@ numbers refer to /work/shared/reference/dynamic-walking-thesis.tex):
   stance leg's angle from vertical (the landing of a long step takes out speed
   the LIPM does not see), and the law changes the touchdown speed by at most
   `_DV_MAX` a step, so a push is taken out over a few steps; the other laws
-  use the measured speed as it is. The placement is chosen once, at the step's
-  start, and held: re-aiming the swing foot within a step from the measured
+  use the measured speed as it is. Under `regression` the stance reference also
+  moves its centre of pressure u ahead of the ankle (|u| <= `_U_MAX`, ankle
+  strategy, `placement.cop_offset`) to take the predicted error of the
+  touchdown speed out within the step; the placement answers the rest. The
+  placement is chosen once, at the step's start, and held: re-aiming the swing foot within a step from the measured
   state proved harmful here (the hip's speed dips mid-step under the stance
   servo, and sudden swing-leg motion pitches the light torso), so a push is
   answered at the next leg exchange. |p| is held to `p_max`, a step the legs
@@ -72,6 +75,8 @@ _RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is no
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
 _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
+_U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
+_COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
 
 
 def _landing_speed_factor(x0: float, h_c: float) -> float:
@@ -119,6 +124,7 @@ class StepPlan:
     Tc: float
     hip_x: float  # measured world x of the hip at the step's start
     placed: tuple[float, float]  # (v_s, p) of the step that placed the stance foot; nan for the first
+    u: float = 0.0  # CoP offset ahead of the stance ankle the LIPM reference assumes (regression only)
 
 
 class Controller:
@@ -160,7 +166,7 @@ class Controller:
                 self.posture = 0.0
             exchanged = True
         plan = self.plan_
-        x_ref, _ = lipm_state(plan.x0, plan.xdot0, self.phase, plan.Tc)
+        x_ref, _ = placement.lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
@@ -198,16 +204,14 @@ class Controller:
     def reference(self) -> tuple[float, float]:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
         plan = self.plan_
-        return lipm_state(plan.x0, plan.xdot0, self.phase, plan.Tc)
+        return placement.lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
 
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
         """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
         plan = self.plan_
-        T = plan.gait.T_step
-        return [
-            (plan.stance_x + lipm_state(plan.x0, plan.xdot0, T * i / n, plan.Tc)[0], plan.gait.h_c)
-            for i in range(n + 1)
-        ]
+        T, h_c = plan.gait.T_step, plan.gait.h_c
+        xs = (placement.lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
+        return [(plan.stance_x + x, h_c) for x in xs]
 
     def swing_target(self, t: float) -> tuple[float, float]:
         """Planned swing-ankle (x, z) in world coordinates at phase time t."""
@@ -286,7 +290,10 @@ class Controller:
 
         The prediction is the LIPM's from the plan's hand-over. The regression law
         starts it from the hand-over speed times cos(alpha), tan(alpha) = x0 / h_c
-        (`_landing_speed_factor`), and spreads a large correction over steps (`_DV_MAX`).
+        (`_landing_speed_factor`), moves the stance CoP by u to take the predicted
+        error of the touchdown speed out within the step (`placement.cop_offset`,
+        predicted with `placement.cop_end_state`), and spreads the rest of a large
+        correction over steps (`_DV_MAX`).
         """
         gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
         xdot0 = plan.xdot0
@@ -294,16 +301,20 @@ class Controller:
             xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
         v_d = self.params.gait.v_d
+        u = 0.0
         if gait.strategy == "raibert":
             p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
         elif gait.strategy == "regression":
             b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
+            v_star = placement.periodic_speed(self.model, v_d, b_max)
+            u = placement.cop_offset(v_end, v_star, T, Tc, _U_MAX, _COP_EFFICIENCY)
+            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T, Tc, u, _COP_EFFICIENCY)
             p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
         else:
             p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
         if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
             p = min(max(p, -gait.p_max), gait.p_max)
-        return replace(plan, x_fe=x_end + p, p=p, v_s=v_end)
+        return replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u)
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)

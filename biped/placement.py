@@ -10,6 +10,10 @@ The periodic LIPM gait with mean speed v has step length s = v T, starts each
 step at x = -s/2 and touches down at x = +s/2 with speed
 v_touch = (s/2) / (Tc tanh(tau/2)) (`touchdown_speed_for_mean`); its placement
 is p* = s/2. The laws below differ in how they steer back to it.
+
+`cop_offset` and `cop_end_state` are the ankle strategy the regression law's
+stance reference adds: a centre-of-pressure offset within the foot that takes
+out part of an error within the current step, before the next placement.
 """
 
 from __future__ import annotations
@@ -19,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lipm import thesis_foot_placement
+from .lipm import lipm_state, thesis_foot_placement
 
 
 def touchdown_speed_for_mean(v_mean: float, T: float, Tc: float) -> float:
@@ -116,15 +120,19 @@ def rls_update(
     """One recursive-least-squares step with exponential forgetting (Ljung 1987).
 
     K = P phi / (lambda + phi' P phi); theta += e K' with the residual
-    e = y - theta phi clipped to +-`clip` (a push is a rare outlier, not the map);
-    P = (P - K phi' P) / lambda, scaled down if its trace exceeds `trace_max` (bounds
-    covariance wind-up while the gait repeats and excites nothing new).
+    e = y - theta phi clipped to +-`clip`; P = (P - K phi' P) / lambda, scaled down
+    if its trace exceeds `trace_max` (bounds covariance wind-up while the gait
+    repeats and excites nothing new). A step whose residual exceeds 2 `clip` is
+    skipped: a push and the steps that take it out are disturbances, not the map,
+    and learning from them shifts the gait the law aims at for many steps after.
     """
     phi = np.array([v, p, 1.0])
+    error = np.array([v_next, v_mean]) - model.theta @ phi
+    if np.abs(error).max() > 2.0 * clip:
+        return model
     Pphi = model.P @ phi
     gain = Pphi / (forgetting + phi @ Pphi)
-    error = np.clip(np.array([v_next, v_mean]) - model.theta @ phi, -clip, clip)
-    theta = model.theta + np.outer(error, gain)
+    theta = model.theta + np.outer(np.clip(error, -clip, clip), gain)
     P = (model.P - np.outer(gain, Pphi)) / forgetting
     trace = float(np.trace(P))
     if trace > trace_max:
@@ -132,22 +140,63 @@ def rls_update(
     return StepModel(theta=theta, P=P)
 
 
-def regression(model: StepModel, v_s: float, v_d: float, b_max: float, dv_max: float = math.inf) -> float:
-    """Online-regression law (You et al. 2015, the thesis's future work) on the fitted step map.
+def periodic_speed(model: StepModel, v_d: float, b_max: float) -> float:
+    """Touchdown speed v* of the fitted model's periodic gait with mean speed v_d.
 
-    With v_next = a v + b p + c and v_mean = d v + e p + f, the periodic gait
-    (v*, p*) has v* = a v* + b p* + c and v_d = d v* + e p* + f; the law places
-    p = (v_next - a v_s - c) / b with the next touchdown speed v_next = v*, held
-    within v_s +- `dv_max` (m/s): a large error, such as a push leaves, is
-    corrected over several steps, whose placements stay nearer the gait's,
-    where the fitted (linear) map is closer to the robot's. While |v* - v_s| <= dv_max, and always with the
-    default dv_max = inf, the LIPM's starting model makes this exactly `deadbeat`.
-    b is held at or below `b_max` (< 0) so that a poor fit cannot flip or null the
-    law's sign.
+    With v_next = a v + b p + c and v_mean = d v + e p + f (b held at or below
+    `b_max`), (v*, p*) solves v* = a v* + b p* + c and v_d = d v* + e p* + f.
     """
     (a, b, c), (d, e, f) = model.theta
     b = min(b, b_max)
-    det = (1.0 - a) * e + b * d
-    v_star = (c * e + b * (v_d - f)) / det
+    return float((c * e + b * (v_d - f)) / ((1.0 - a) * e + b * d))
+
+
+def cop_offset(v_end: float, v_target: float, T: float, Tc: float, u_max: float, efficiency: float) -> float:
+    """Ankle strategy: the CoP offset u (m, + forward of the ankle) that takes v_end - v_target out within the step.
+
+    With the centre of pressure held u ahead of the stance ankle, the LIPM runs
+    xddot = (x - u) / Tc^2 (Kajita et al. 2003, the ZMP form of the LIPM), so the
+    end-of-step speed falls by u sinh(tau) / Tc; of that the robot delivers the
+    share `efficiency` (`cop_end_state`). u = (v_end - v_target) Tc / (efficiency sinh(tau)),
+    held within +-`u_max`, a share of the foot's half length (Stephens 2007,
+    "Humanoid push recovery": ankle strategy before the stepping strategy).
+    """
+    u = (v_end - v_target) * Tc / (efficiency * math.sinh(T / Tc))
+    return min(max(u, -u_max), u_max)
+
+
+def lipm_state_cop(x0: float, xdot0: float, t: float, Tc: float, u: float) -> tuple[float, float]:
+    """(x(t), xdot(t)) of the LIPM with its CoP u ahead of the ankle: `lipm_state` about x = u."""
+    x, v = lipm_state(x0 - u, xdot0, t, Tc)
+    return x + u, v
+
+
+def cop_end_state(x0: float, xdot0: float, T: float, Tc: float, u: float, efficiency: float) -> tuple[float, float]:
+    """Predicted end-of-step (x, xdot) under a stance reference with CoP offset u.
+
+    The LIPM without the offset, moved by `efficiency` times the change the
+    offset makes in the ideal LIPM: the stance servo follows the offset
+    reference only in part (a fit over pushes here gave 0.64 of the speed change).
+    """
+    x_free, v_free = lipm_state(x0, xdot0, T, Tc)
+    x_cop, v_cop = lipm_state_cop(x0, xdot0, T, Tc, u)
+    return x_free + efficiency * (x_cop - x_free), v_free + efficiency * (v_cop - v_free)
+
+
+def regression(model: StepModel, v_s: float, v_d: float, b_max: float, dv_max: float = math.inf) -> float:
+    """Online-regression law (You et al. 2015, the thesis's future work) on the fitted step map.
+
+    With v_next = a v + b p + c, the law places p = (v_next - a v_s - c) / b with
+    the next touchdown speed v_next = v* of the periodic gait (`periodic_speed`),
+    held within v_s +- `dv_max` (m/s): a large error, such as a push leaves, is
+    corrected over several steps, whose placements stay nearer the gait's, where
+    the fitted (linear) map is closer to the robot's. While |v* - v_s| <= dv_max,
+    and always with the default dv_max = inf, the LIPM's starting model makes
+    this exactly `deadbeat`. b is held at or below `b_max` (< 0) so that a poor
+    fit cannot flip or null the law's sign.
+    """
+    (a, b, c), _ = model.theta
+    b = min(b, b_max)
+    v_star = periodic_speed(model, v_d, b_max)
     v_next = min(max(v_star, v_s - dv_max), v_s + dv_max)
     return float((v_next - a * v_s - c) / b)

@@ -122,11 +122,43 @@ def test_rls_recovers_a_linear_map_from_excited_data() -> None:
     assert model.theta == pytest.approx(truth, abs=1e-3)
 
 
-def test_rls_clips_an_outlier_and_bounds_its_covariance() -> None:
+def test_rls_skips_a_disturbed_step_clips_a_residual_and_bounds_its_covariance() -> None:
     model = placement.lipm_step_model(T, TC, (1e-3, 1e-3, 1.0))
     pushed = placement.rls_update(model, 0.7, 0.12, 5.0, 5.0, 0.9, 0.05, 10.0)
-    shift = pushed.theta - model.theta
-    assert np.abs(shift @ [0.7, 0.12, 1.0]).max() <= 0.05
+    assert (pushed.theta == model.theta).all() and (pushed.P == model.P).all()
+    v_next, v_mean = model.theta @ [0.7, 0.12, 1.0]
+    nudged = placement.rls_update(model, 0.7, 0.12, v_next + 0.09, v_mean, 0.9, 0.05, 10.0)
+    shift = (nudged.theta - model.theta) @ [0.7, 0.12, 1.0]
+    assert 0.0 < shift[0] <= 0.05 and shift[1] == pytest.approx(0.0)
     for _ in range(500):
         model = placement.rls_update(model, 0.7, 0.12, 0.7, 0.6, 0.9, 0.05, 10.0)
     assert np.trace(model.P) <= 10.0 + 1e-9
+
+
+def test_periodic_speed_of_the_lipm_model_is_the_periodic_gaits() -> None:
+    model = placement.lipm_step_model(T, TC, (1e-3, 1e-3, 1.0))
+    for v_d in (0.3, 0.6, 1.0):
+        expected = placement.touchdown_speed_for_mean(v_d, T, TC)
+        assert placement.periodic_speed(model, v_d, B_MAX) == pytest.approx(expected)
+
+
+def test_cop_offset_takes_a_touchdown_speed_error_out_within_the_step() -> None:
+    x0, v0, target = -0.12, 0.9, 0.72
+    _, v_end = lipm_state(x0, v0, T, TC)
+    u = placement.cop_offset(v_end, target, T, TC, 0.19, 1.0)
+    assert u > 0.0  # too fast: the CoP moves ahead of the ankle and brakes
+    assert placement.lipm_state_cop(x0, v0, T, TC, u)[1] == pytest.approx(target)
+    assert placement.cop_offset(v_end, target, T, TC, 0.01, 1.0) == 0.01
+    assert placement.cop_offset(-v_end, target, T, TC, 0.05, 1.0) == -0.05
+
+
+def test_cop_end_state_delivers_a_share_of_the_offsets_effect() -> None:
+    x0, v0, u = -0.12, 0.9, 0.08
+    free = lipm_state(x0, v0, T, TC)
+    ideal = placement.lipm_state_cop(x0, v0, T, TC, u)
+    assert placement.cop_end_state(x0, v0, T, TC, u, 0.0) == pytest.approx(free)
+    assert placement.cop_end_state(x0, v0, T, TC, u, 1.0) == pytest.approx(ideal)
+    half = placement.cop_end_state(x0, v0, T, TC, u, 0.5)
+    assert half == pytest.approx(((free[0] + ideal[0]) / 2, (free[1] + ideal[1]) / 2))
+    u_full = placement.cop_offset(free[1], 0.7, T, TC, 1.0, 0.75)
+    assert placement.cop_end_state(x0, v0, T, TC, u_full, 0.75)[1] == pytest.approx(0.7)

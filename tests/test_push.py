@@ -1,14 +1,15 @@
-"""Pushes: queued on the torso for the next tick, from the CLI, and survived by the default strategy."""
+"""Pushes: queued on the torso for the next tick, from the CLI, survived and taken out by the default strategy."""
 
 import json
 
 import pytest
 
+from biped import track
 from biped.cli import main
 from biped.params import Params
 from biped.robot import total_mass
 from biped.simulation import Simulation
-from biped.track import PushTrial, push_summary, push_trial
+from biped.track import PushTrial, largest_push, push_summary, push_trial, recovery
 from biped.walk import Push, walk
 
 
@@ -48,19 +49,35 @@ def test_cli_rejects_a_bad_push_with_one_line(text: str, capsys: pytest.CaptureF
     assert "\n" not in err and "TIME:IMPULSE" in err
 
 
-@pytest.mark.parametrize(("dv", "phase"), [(0.5, 0.0), (0.5, 0.6), (-0.5, 0.3), (-0.5, 0.9)])
-def test_default_strategy_survives_half_a_metre_per_second(dv: float, phase: float) -> None:
+@pytest.mark.parametrize(("dv", "phase"), [(0.5, 0.0), (0.5, 0.4), (0.5, 0.85), (-0.5, 0.3), (-0.5, 0.75), (-0.5, 0.9)])
+def test_default_strategy_takes_half_a_metre_per_second_out_within_five_steps(dv: float, phase: float) -> None:
     result = push_trial(PushTrial(Params(), dv, phase))
     assert result["impulse_Ns"] == pytest.approx(dv * total_mass(Params()))
     assert result["fell"] is False
-    assert result["recovery_steps"] is not None and result["recovery_steps"] <= 8
+    assert 1 <= result["first_in_band_steps"] <= result["recovery_steps"] <= 5
+    assert len(result["step_means_mps"]) == track.PUSH_WATCH_STEPS + 1
+
+
+def test_recovery_counts_the_first_step_back_and_the_step_it_stays_from() -> None:
+    v_d = 0.6
+    assert recovery([0.9, 1.0, 0.61, 0.7, 0.6, 0.59, 0.6, 0.6], v_d) == (2, 4)
+    assert recovery([0.6, 0.61, 0.59, 0.6, 0.6], v_d) == (0, 0)  # never out of the band
+    assert recovery([0.9, 0.6, 0.6, 0.6], v_d) == (1, None)  # too few steps left to call it settled
+    assert recovery([0.9, 0.8, 0.7, 0.66], v_d) == (None, None)
 
 
 def test_push_summary_counts_falls_and_recovery() -> None:
     rows = [
-        {"dv_mps": 0.5, "impulse_Ns": 0.34, "phase": 0.0, "fell": False, "recovery_steps": 4},
-        {"dv_mps": 0.5, "impulse_Ns": 0.34, "phase": 0.5, "fell": False, "recovery_steps": 6},
-        {"dv_mps": -0.9, "impulse_Ns": -0.61, "phase": 0.0, "fell": True, "recovery_steps": None},
+        {"dv_mps": 0.5, "impulse_Ns": 0.34, "phase": 0.0, "fell": False, "first_in_band_steps": 2, "recovery_steps": 4},
+        {"dv_mps": 0.5, "impulse_Ns": 0.34, "phase": 0.5, "fell": False, "first_in_band_steps": 3, "recovery_steps": 6},
+        {
+            "dv_mps": -0.9,
+            "impulse_Ns": -0.61,
+            "phase": 0.0,
+            "fell": True,
+            "first_in_band_steps": None,
+            "recovery_steps": None,
+        },
     ]
     forward, backward = push_summary(rows)
     assert forward == {
@@ -68,7 +85,43 @@ def test_push_summary_counts_falls_and_recovery() -> None:
         "impulse_Ns": 0.34,
         "phases": 2,
         "falls": 0,
+        "worst_first_in_band_steps": 3,
+        "mean_first_in_band_steps": 2.5,
         "worst_recovery_steps": 6,
         "mean_recovery_steps": 5.0,
     }
     assert backward["falls"] == 1 and backward["worst_recovery_steps"] is None
+
+
+def _fake_trial(limit: float):
+    """A push trial without physics: the robot falls beyond `limit` m/s, else settles in 3 steps."""
+
+    def trial(t: PushTrial) -> dict:
+        fell = abs(t.dv) > limit
+        steps = None if fell else 3
+        row = {"dv_mps": t.dv, "impulse_Ns": t.dv, "phase": t.phase, "fell": fell}
+        return row | {"first_in_band_steps": steps, "recovery_steps": steps}
+
+    return trial
+
+
+def test_largest_push_brackets_the_first_fall(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(track, "push_trial", _fake_trial(0.83))
+    forward = largest_push(Params(), 1, phases=3, jobs=1, step=0.25, resolution=0.025)
+    assert 0.83 - 0.025 <= forward["dv_mps"] <= 0.83 < forward["felled_at_dv_mps"] <= forward["dv_mps"] + 0.025
+    assert forward["impulse_Ns"] == pytest.approx(forward["dv_mps"] * total_mass(Params()))
+    backward = largest_push(Params(), -1, phases=3, jobs=1)
+    assert backward["direction"] == "backward" and -0.83 <= backward["dv_mps"] < 0.0
+    monkeypatch.setattr(track, "push_trial", _fake_trial(10.0))
+    assert largest_push(Params(), 1, jobs=1, limit=1.0)["felled_at_dv_mps"] is None
+
+
+def test_cli_pushes_reports_the_largest_push(
+    monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    monkeypatch.setattr(track, "push_trial", _fake_trial(0.6))
+    assert main(["pushes", "--dv", "0.5,-0.5", "--phases", "2", "--jobs", "1", "--largest", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    assert [row["falls"] for row in out["summary"]] == [0, 0]
+    assert [row["direction"] for row in out["largest"]] == ["forward", "backward"]
+    assert 0.575 <= out["largest"][0]["dv_mps"] <= 0.6

@@ -6,7 +6,7 @@ import statistics
 import pytest
 
 from biped import placement
-from biped.controller import _DV_MAX, Controller, Observation
+from biped.controller import _COP_EFFICIENCY, _DV_MAX, _U_MAX, Controller, Observation
 from biped.lipm import lipm_state
 from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
 from biped.simulation import Simulation
@@ -130,13 +130,19 @@ def test_regression_law_takes_a_large_error_out_over_steps() -> None:
     assert placement.regression(model, 0.8, 0.6, b_max, _DV_MAX) == pytest.approx(placement.deadbeat(0.8, 0.6, T, Tc))
 
 
-def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle() -> None:
+def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle_and_brakes_on_the_foot() -> None:
     params = Params()
+    T, Tc = params.gait.T_step, params.Tc
     x0, v = -0.3, 1.5
     obs = Observation(
         t=0.0, hip=(x0, params.gait.h_c), hip_velocity=(v, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1))
     )
-    for strategy, speed in (("regression", v * params.gait.h_c / math.hypot(params.gait.h_c, x0)), ("deadbeat", v)):
-        plan = Controller(with_overrides(params, {"strategy": strategy, "x0": x0, "xdot0": v}), obs).plan_
-        assert plan.xdot0 == v
-        assert plan.v_s == pytest.approx(lipm_state(x0, speed, params.gait.T_step, params.Tc)[1])
+    speed = v * params.gait.h_c / math.hypot(params.gait.h_c, x0)
+    regression = Controller(with_overrides(params, {"x0": x0, "xdot0": v}), obs)
+    plan = regression.plan_
+    assert plan.xdot0 == v and plan.u == _U_MAX  # far too fast: the CoP goes forward on the foot as far as allowed
+    assert plan.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, _U_MAX, _COP_EFFICIENCY)[1])
+    assert plan.v_s < lipm_state(x0, speed, T, Tc)[1]
+    assert regression.reference() == pytest.approx(placement.lipm_state_cop(x0, v, 0.0, Tc, _U_MAX))
+    plan = Controller(with_overrides(params, {"strategy": "deadbeat", "x0": x0, "xdot0": v}), obs).plan_
+    assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
