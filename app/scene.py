@@ -259,7 +259,7 @@ class RobotScene:
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, com = self._overlays, overlay.com
-        leg = tuple(_round(v, POSITION_STEP) for v in (*overlay.stance_foot, *com))
+        leg = tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *com))
         if changed("leg", "points", leg):
             nodes.leg.points = _segments([leg[:2], leg[2:]])
         if sim_time >= self._trail_next:

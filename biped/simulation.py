@@ -64,6 +64,7 @@ class Overlay:
 
     stance: str
     stance_foot: tuple[float, float]
+    pivot: tuple[float, float]  # the LIPM's centre of pressure: the stance ankle plus the ankle strategy's offset u
     com: tuple[float, float]
     target_foot: tuple[float, float]
     swing_path: list[tuple[float, float]]
@@ -170,7 +171,7 @@ class Simulation:
         return {s.name: s.size for s in segments(self.params)}
 
     def overlay(self) -> Overlay:
-        """Stance foot, CoM, target footstep, planned swing path and capture point, for drawing.
+        """Stance foot, LIPM pivot, CoM, target footstep, planned swing path and capture point, for drawing.
 
         Drawn from the last finite state; the swing path is computed once per plan.
         """
@@ -183,6 +184,7 @@ class Simulation:
         return Overlay(
             stance=c.stance_leg,
             stance_foot=(plan.stance_x, 0.0),
+            pivot=(plan.stance_x + plan.u, 0.0),
             com=(x, z),
             target_foot=(plan.stance_x + plan.x_fe, 0.0),
             swing_path=self._path,
