@@ -23,6 +23,9 @@ WORKER_STOP_SECONDS = 5.0
 
 
 class Engine(Protocol):
+    simulations: int
+    """Simulations the engine held after the last batch collected."""
+
     def submit(self, batch: Batch) -> None:
         """Start running ``batch`` (at most one is outstanding)."""
 
@@ -38,9 +41,11 @@ class LocalEngine:
     def __init__(self) -> None:
         self.host = SimHost()
         self._results: dict[int, Result] = {}
+        self.simulations = 0
 
     def submit(self, batch: Batch) -> None:
         self._results = self.host.handle(batch)
+        self.simulations = len(self.host)
 
     def collect(self) -> dict[int, Result]:
         results, self._results = self._results, {}
@@ -61,6 +66,7 @@ class WorkerEngine:
         self._process, self._connection = self._start()
         self._pending: Batch | None = None
         self.restarts = 0
+        self.simulations = 0
 
     @property
     def pid(self) -> int:
@@ -76,9 +82,10 @@ class WorkerEngine:
         if batch is None:
             return {}
         try:
-            return self._connection.recv()
+            results, self.simulations = self._connection.recv()
         except (EOFError, OSError):
             return self._restart(batch)
+        return results
 
     def close(self) -> None:
         self._connection.close()
@@ -96,6 +103,7 @@ class WorkerEngine:
         code = self._process.wait()
         self._process, self._connection = self._start()
         self.restarts += 1
+        self.simulations = 0
         failure = Failure(f"the simulation process stopped (exit code {code}) and was restarted")
         return dict.fromkeys(batch, failure)
 

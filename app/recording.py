@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 import time
+import weakref
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -51,6 +52,14 @@ def replay_serializer(server: viser.ViserServer, client: viser.ClientHandle | No
     return serializer
 
 
+def _unregister(replay: viser.infra.StateSerializer) -> None:
+    """Stop viser feeding a replay that was never serialized (viser 1.1 internals, like replay_serializer)."""
+    handler = replay._handler
+    with handler._record_lock:
+        if replay in handler._record_handles:
+            handler._record_handles.remove(replay)
+
+
 @dataclass(frozen=True)
 class Download:
     name: str
@@ -65,6 +74,9 @@ class Recording:
         """The browser that started the recording: it gets the files unless another one stops it."""
         self.telemetry = Telemetry()
         self._replay = replay
+        # A dropped recording (too short, or replaced on Reset) is never serialized; viser would feed its
+        # replay every later message of the connection (of the server in --shared mode) for good.
+        weakref.finalize(self, _unregister, replay)
         self._replay_time: float | None = None
         self._buffers_seen, self._buffer_bytes = 0, 0
         self.stem = f"biped-lab-{time.strftime('%Y%m%d-%H%M%S')}-{session}-{next(_NUMBERS):04d}"

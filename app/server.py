@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import contextlib
-import ctypes
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -13,17 +11,12 @@ import viser
 
 from .engine import WorkerEngine
 from .loop import RealTimeLoop
+from .memory import release_memory
 from .scene import side_view
 from .session import Session
 
 SHARED = "shared"
 """Key of the one session in --shared mode."""
-
-
-def release_memory() -> None:
-    """Hand freed heap back to the system (glibc keeps what a closed tab's session freed)."""
-    with contextlib.suppress(OSError, AttributeError):
-        ctypes.CDLL(None).malloc_trim(0)
 
 
 class App:

@@ -1,7 +1,8 @@
 """The server's worker process: ``python -m app.sim_worker FD`` serves a SimHost over the socket FD.
 
-It imports ``biped`` and :mod:`app.sim_host` only (no viser), and exits when the
-server closes its end of the socket, so it never outlives the server.
+Each batch is answered with its results and the number of simulations the worker
+holds. It imports ``biped`` and :mod:`app.sim_host` only (no viser), and exits when
+the server closes its end of the socket, so it never outlives the server.
 """
 
 from __future__ import annotations
@@ -11,7 +12,8 @@ import socket
 import sys
 from multiprocessing.connection import Connection
 
-from app.sim_host import SimHost
+from app.memory import release_memory
+from app.sim_host import Close, SimHost
 
 
 def serve(connection: Connection) -> None:
@@ -22,7 +24,9 @@ def serve(connection: Connection) -> None:
             batch = connection.recv()
         except (EOFError, OSError):
             return
-        connection.send(host.handle(batch))
+        connection.send((host.handle(batch), len(host)))
+        if any(Close() in commands for commands in batch.values()):
+            release_memory()  # After the answer: the loop draws meanwhile.
 
 
 def main(argv: list[str]) -> None:

@@ -52,6 +52,7 @@ def test_tabs_that_come_and_go_leave_nothing_running_behind() -> None:
     report = run_script("churn.py", "--cycles", "30")
     assert report["sessions_left"] == report["closed_sessions_still_running"] == 0
     assert report["closed_sessions_not_freed"] == 0
+    assert (report["worker_simulations_with_witness"], report["worker_simulations_end"]) == (1, 0)
     assert report["recordings_kept"] == report["recordings_expected"] == 5
     assert report["threads_end"] <= report["threads_start"] + 2
 
@@ -234,3 +235,4 @@ def test_a_click_storm_on_record_builds_no_files(
     files.submit(lambda: None).result(timeout=60)
     assert session.recording is None and list(tmp_path.iterdir()) == []
     assert "Recording dropped: shorter than 0.2 s" in session.status_text()
+    assert server._websock_server._record_handles == []  # No dropped replay is fed for good.
