@@ -161,7 +161,7 @@ def test_page_loads_and_shows_the_robot_walking(tab: Tab) -> None:
     assert tab.session.sim.step_count >= 8 and tab.session.sim.fall is None
     tab.page.get_by_text(re.compile(r"t = \d+\.\d\d s")).wait_for()
     png = tab.page.screenshot()
-    assert near_leg_pixels(png) > 300, "the near (orange) leg is not on screen"
+    assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"  # 200-900 as the legs swing
     SCREENSHOT.parent.mkdir(exist_ok=True)
     SCREENSHOT.write_bytes(png)
 
