@@ -30,6 +30,7 @@ from biped.robot import total_mass
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from .loop import SimClock
+from .memory import release_memory
 from .plots import LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
 from .scene import RobotScene
@@ -286,6 +287,7 @@ class Session:
             if limit is not None:
                 self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
             self._files.submit(self._send_files, recording, client or recording.client, self.sim.params, limit)
+            self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.
 
     def _send_files(
         self, recording: Recording, client: viser.ClientHandle | None, params: Params, limit: str | None
