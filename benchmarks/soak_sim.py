@@ -9,9 +9,11 @@ from __future__ import annotations
 import argparse
 import json
 import resource
+import sys
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from biped.params import Params
 from biped.simulation import Simulation
 
