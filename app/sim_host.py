@@ -87,8 +87,15 @@ class Failure:
 Result = Frame | Failure
 
 
+NO_SIMULATION = Failure("this session has no simulation: press Reset")
+
+
 class SimHost:
-    """Owns one :class:`Simulation` per session key and applies command batches to them."""
+    """Owns one :class:`Simulation` per session key and applies command batches to them.
+
+    A session that failed has no simulation (it is dropped with the failure), so
+    a missing simulation alone says the session must be Reset.
+    """
 
     def __init__(self) -> None:
         self._sims: dict[int, Simulation] = {}
@@ -114,6 +121,10 @@ class SimHost:
         """The session's simulation (for tests in the same process)."""
         return self._sims.get(key)
 
+    def _stopped(self, key: int) -> Failure:
+        """Why a session has no simulation: the failure that dropped it, or none was ever started."""
+        return self._failures.get(key, NO_SIMULATION)
+
     def _apply(self, key: int, commands: tuple[Command, ...]) -> Result | None:
         ticks: list[Tick] = []
         steps: list[StepRecord] = []
@@ -132,22 +143,18 @@ class SimHost:
                 ticks.clear()
                 steps.clear()
                 restarted = changed = True
-            elif key in self._failures:
-                return self._failures[key]
-            elif key not in self._sims:
-                return Failure("this session has no simulation: press Reset")
+            elif (sim := self._sims.get(key)) is None:
+                return self._stopped(key)
             elif isinstance(command, SetParams):
-                self._sims[key].set_params(command.params)
+                sim.set_params(command.params)
                 changed = True
             elif isinstance(command, Push):
-                self._sims[key].push(command.impulse)
+                sim.push(command.impulse)
             elif isinstance(command, Run):
-                _run(self._sims[key], command.ticks, ticks, steps)
-        if key in self._failures:
-            return self._failures[key]
+                _run(sim, command.ticks, ticks, steps)
         sim = self._sims.get(key)
         if sim is None:
-            return Failure("this session has no simulation: press Reset")
+            return self._stopped(key)
         moved = restarted or bool(ticks)
         return Frame(
             time=sim.time,

@@ -5,7 +5,7 @@ from __future__ import annotations
 from collections import deque
 
 from biped.params import Params
-from biped.robot import segments
+from biped.robot import body_sizes
 from biped.simulation import Fall
 from biped.telemetry import StepRecord, Tick
 
@@ -29,7 +29,7 @@ class SimView:
 
     def body_sizes(self) -> dict[str, tuple[float, float]]:
         """Box size (along body x, along body z) of every body of the robot in use (m)."""
-        return {s.name: s.size for s in segments(self.params)}
+        return body_sizes(self.params)
 
     def update(self, frame: Frame) -> None:
         if frame.restarted:

@@ -63,7 +63,7 @@ from dataclasses import dataclass, replace
 
 from . import placement
 from .kinematics import joint_angles, leg_ik
-from .lipm import lipm_state, time_constant
+from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
 from .robot import LEGS, has_feet, sole_height
@@ -166,7 +166,7 @@ class Controller:
                 self.posture = 0.0
             exchanged = True
         plan = self.plan_
-        x_ref, _ = placement.lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        x_ref, _ = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
@@ -204,13 +204,13 @@ class Controller:
     def reference(self) -> tuple[float, float]:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
         plan = self.plan_
-        return placement.lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        return lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
 
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
         """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
         plan = self.plan_
         T, h_c = plan.gait.T_step, plan.gait.h_c
-        xs = (placement.lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
+        xs = (lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
         return [(plan.stance_x + x, h_c) for x in xs]
 
     def swing_target(self, t: float) -> tuple[float, float]:

@@ -25,6 +25,15 @@ def lipm_state(x0: float, xdot0: float, t: float, Tc: float) -> tuple[float, flo
     return x0 * c + Tc * xdot0 * s, x0 / Tc * s + xdot0 * c
 
 
+def lipm_state_cop(x0: float, xdot0: float, t: float, Tc: float, u: float) -> tuple[float, float]:
+    """(x(t), xdot(t)) of the LIPM with its centre of pressure u ahead of the ankle (Kajita et al. 2003).
+
+    xddot = (x - u) / Tc^2, the ZMP form of the LIPM: `lipm_state` about x = u.
+    """
+    x, v = lipm_state(x0 - u, xdot0, t, Tc)
+    return x + u, v
+
+
 def thesis_foot_placement(v_s: float, v_e: float, T_step: float, Tc: float) -> float:
     """Foot placement p ahead of the CoM (m) (thesis, section "Foot Placement").
 

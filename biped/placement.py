@@ -23,7 +23,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .lipm import lipm_state, thesis_foot_placement
+from .lipm import lipm_state, lipm_state_cop, thesis_foot_placement
 
 
 def touchdown_speed_for_mean(v_mean: float, T: float, Tc: float) -> float:
@@ -163,12 +163,6 @@ def cop_offset(v_end: float, v_target: float, T: float, Tc: float, u_max: float,
     """
     u = (v_end - v_target) * Tc / (efficiency * math.sinh(T / Tc))
     return min(max(u, -u_max), u_max)
-
-
-def lipm_state_cop(x0: float, xdot0: float, t: float, Tc: float, u: float) -> tuple[float, float]:
-    """(x(t), xdot(t)) of the LIPM with its CoP u ahead of the ankle: `lipm_state` about x = u."""
-    x, v = lipm_state(x0 - u, xdot0, t, Tc)
-    return x + u, v
 
 
 def cop_end_state(x0: float, xdot0: float, T: float, Tc: float, u: float, efficiency: float) -> tuple[float, float]:

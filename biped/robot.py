@@ -55,6 +55,11 @@ def segments(params: Params) -> list[Segment]:
     return parts
 
 
+def body_sizes(params: Params) -> dict[str, tuple[float, float]]:
+    """Box size (along body x, along body z) of every body by name (m)."""
+    return {s.name: s.size for s in segments(params)}
+
+
 def total_mass(params: Params) -> float:
     """Mass of the whole robot (kg)."""
     return sum(s.mass for s in segments(params))

@@ -27,7 +27,7 @@ from pymunk import batch
 from .controller import Controller, Observation, StepPlan
 from .params import Params, live_params
 from .pd import box2d_motor, torque_motor
-from .robot import LEGS, has_feet, initial_pose, point_foot_radius, segments
+from .robot import LEGS, body_sizes, has_feet, initial_pose, point_foot_radius, segments
 from .telemetry import StepRecord, Telemetry, Tick
 
 _GROUND, _FOOT, _PART = 1, 2, 3
@@ -168,7 +168,7 @@ class Simulation:
 
     def body_sizes(self) -> dict[str, tuple[float, float]]:
         """Box size (along body x, along body z) of every body by name (m)."""
-        return {s.name: s.size for s in segments(self.params)}
+        return body_sizes(self.params)
 
     def overlay(self) -> Overlay:
         """Stance foot, LIPM pivot, CoM, target footstep, planned swing path and capture point, for drawing.

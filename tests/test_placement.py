@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from biped import placement
-from biped.lipm import lipm_state, step_mean_velocity
+from biped.lipm import lipm_state, lipm_state_cop, step_mean_velocity
 from biped.params import STRATEGIES, Params
 
 T, TC = 0.4, math.sqrt(1.11 / 9.81)
@@ -147,7 +147,7 @@ def test_cop_offset_takes_a_touchdown_speed_error_out_within_the_step() -> None:
     _, v_end = lipm_state(x0, v0, T, TC)
     u = placement.cop_offset(v_end, target, T, TC, 0.19, 1.0)
     assert u > 0.0  # too fast: the CoP moves ahead of the ankle and brakes
-    assert placement.lipm_state_cop(x0, v0, T, TC, u)[1] == pytest.approx(target)
+    assert lipm_state_cop(x0, v0, T, TC, u)[1] == pytest.approx(target)
     assert placement.cop_offset(v_end, target, T, TC, 0.01, 1.0) == 0.01
     assert placement.cop_offset(-v_end, target, T, TC, 0.05, 1.0) == -0.05
 
@@ -155,7 +155,7 @@ def test_cop_offset_takes_a_touchdown_speed_error_out_within_the_step() -> None:
 def test_cop_end_state_delivers_a_share_of_the_offsets_effect() -> None:
     x0, v0, u = -0.12, 0.9, 0.08
     free = lipm_state(x0, v0, T, TC)
-    ideal = placement.lipm_state_cop(x0, v0, T, TC, u)
+    ideal = lipm_state_cop(x0, v0, T, TC, u)
     assert placement.cop_end_state(x0, v0, T, TC, u, 0.0) == pytest.approx(free)
     assert placement.cop_end_state(x0, v0, T, TC, u, 1.0) == pytest.approx(ideal)
     half = placement.cop_end_state(x0, v0, T, TC, u, 0.5)

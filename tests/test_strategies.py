@@ -7,7 +7,7 @@ import pytest
 
 from biped import placement
 from biped.controller import _COP_EFFICIENCY, _DV_MAX, _U_MAX, Controller, Observation
-from biped.lipm import lipm_state
+from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
@@ -143,6 +143,6 @@ def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle
     assert plan.xdot0 == v and plan.u == _U_MAX  # far too fast: the CoP goes forward on the foot as far as allowed
     assert plan.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, _U_MAX, _COP_EFFICIENCY)[1])
     assert plan.v_s < lipm_state(x0, speed, T, Tc)[1]
-    assert regression.reference() == pytest.approx(placement.lipm_state_cop(x0, v, 0.0, Tc, _U_MAX))
+    assert regression.reference() == pytest.approx(lipm_state_cop(x0, v, 0.0, Tc, _U_MAX))
     plan = Controller(with_overrides(params, {"strategy": "deadbeat", "x0": x0, "xdot0": v}), obs).plan_
     assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
