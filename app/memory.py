@@ -7,8 +7,13 @@ import ctypes
 import gc
 
 
+def trim_heap() -> None:
+    """Hand the heap glibc keeps after frees back to the system (``malloc_trim``)."""
+    with contextlib.suppress(OSError, AttributeError):  # Not glibc: nothing to trim.
+        ctypes.CDLL(None).malloc_trim(0)
+
+
 def release_memory() -> None:
     """Free what closed tabs left now (sessions sit in reference cycles), then hand freed heap back to the system."""
     gc.collect()
-    with contextlib.suppress(OSError, AttributeError):  # Not glibc: nothing to trim.
-        ctypes.CDLL(None).malloc_trim(0)
+    trim_heap()

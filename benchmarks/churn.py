@@ -41,6 +41,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from headless import Tab
 from soak_app import rss_mib
 
+from app.memory import trim_heap
 from app.server import App
 from app.session import Session
 
@@ -92,8 +93,7 @@ def settled_memory(app: App) -> dict:
     blocks in use; and the RSS of the worker process that runs the simulations."""
     gc.collect()
     untrimmed = rss_mib()
-    with contextlib.suppress(AttributeError):
-        _LIBC.malloc_trim(0)
+    trim_heap()
     heap = heap_in_use_mib()
     return {
         "rss_mib": round(rss_mib(), 1),
