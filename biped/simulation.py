@@ -1,10 +1,10 @@
-"""The biped in pymunk: the only module of `biped` that imports the physics engine.
+"""The biped in pymunk: the only module of `biped` that imports pymunk.
 
-Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one
-control tick of `substeps` fixed physics steps. Each physics step runs the
-controller's joint servo (PD on filtered velocity) and applies its output through
-the chosen motor model. The robot moves only by gravity, ground contact and its
-joint motors.
+The control tick, telemetry, falls and overlay are the engine-independent
+`sim_core.SimulationCore`; this module builds the world in pymunk. Each physics
+step runs the controller's joint servo (PD on filtered velocity) and applies its
+output through the chosen motor model. The robot moves only by gravity, ground
+contact and its joint motors.
 
 Decisions on the engine:
 - pymunk multiplies the two shapes' friction coefficients (Box2D takes their
@@ -17,179 +17,35 @@ Decisions on the engine:
 from __future__ import annotations
 
 import array
-import math
-from dataclasses import dataclass
 
 import numpy as np
 import pymunk
 from pymunk import batch
 
-from .controller import Controller, Observation, StepPlan
-from .params import Params, live_params
+from .params import Params
 from .pd import box2d_motor, torque_motor
-from .robot import LEGS, body_sizes, has_feet, initial_pose, point_foot_radius, segments
-from .telemetry import StepRecord, Telemetry, Tick
+from .robot import LEGS, has_feet, initial_pose, point_foot_radius, segments
+from .sim_core import BLOW_UP, Fall, Overlay, SimulationCore
+from .sim_core import GROUND_EXTENT as _GROUND_EXTENT
+from .sim_core import IDLE as _IDLE
+from .sim_core import KNEE_MIN as _KNEE_MIN
 
 _GROUND, _FOOT, _PART = 1, 2, 3
-_KNEE_MIN = -2.9  # rad, the most a knee can fold
-_MAX_PITCH = 1.0  # rad, torso lean counted as a fall
-_MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
-_GROUND_EXTENT = (-100.0, 100_000.0)  # m
-_IDLE = [0.0] * 6  # motor commands once the robot has fallen
 _RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
 _TORQUE = batch.BodyFields.TORQUE
 _POSE = batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
 
 
-BLOW_UP = "physics blow-up (non-finite or runaway state)"
+__all__ = ["BLOW_UP", "Fall", "Overlay", "Simulation"]
 
 
-@dataclass(frozen=True)
-class Fall:
-    """How a walk ended: simulated time, steps completed and the reason."""
-
-    time: float
-    steps: int
-    reason: str
-
-    @property
-    def blow_up(self) -> bool:
-        """True when the physics diverged; the world is then frozen until reset."""
-        return self.reason == BLOW_UP
-
-
-@dataclass(frozen=True)
-class Overlay:
-    """The LIPM picture of the current instant, in world (x, z) metres."""
-
-    stance: str
-    stance_foot: tuple[float, float]
-    pivot: tuple[float, float]  # the LIPM's centre of pressure: the stance ankle plus the ankle strategy's offset u
-    com: tuple[float, float]
-    target_foot: tuple[float, float]
-    swing_path: list[tuple[float, float]]
-    capture_point: float
-
-
-class Simulation:
-    """One biped on flat ground under the walking controller."""
-
-    def __init__(
-        self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
-    ) -> None:
-        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything)."""
-        self.params = self.requested = params or Params()
-        self.seed = seed
-        self.max_ticks, self.max_steps = max_ticks, max_steps
-        self.reset()
-
-    # -- public API --------------------------------------------------------------------
-    def reset(self, params: Params | None = None, seed: int | None = None) -> None:
-        """Rebuild the world at time 0; the same parameters and seed give the same run.
-
-        Without `params`, the last parameters given to `set_params` (or the constructor) are used.
-        """
-        self.params = self.requested = params or self.requested
-        if seed is not None:
-            self.seed = seed
-        self._build()
-        self._state = self._read_bodies()  # body states at the end of the last tick
-        self.ticks = 0
-        self.time = 0.0
-        self.fall: Fall | None = None
-        self.telemetry = Telemetry(self.max_ticks, self.max_steps)
-        self._impulse = 0.0
-        self._tau = [0.0] * 6
-        obs = self._observe()
-        self.controller = Controller(self.params, obs)
-        self._last_tick = self._tick()
-        self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
-        self._path: list[tuple[float, float]] = []
-        self.start_x = self._com(self._state)[0]
-        self._step_start = (0.0, self.start_x)
-        self._touchdown: float | None = None
-
-    @property
-    def step_count(self) -> int:
-        """Walking steps completed."""
-        return self.controller.steps
-
-    def set_params(self, params: Params) -> None:
-        """Change parameters live: gains and v_d at the next tick, h_c and T_step at the next step.
-
-        Parameters that apply at reset (robot, time steps, x0, ...) wait for the next `reset()`.
-        """
-        self.requested = params
-        self.params = live_params(self.params, params)
-
-    def push(self, impulse: float) -> None:
-        """Queue a horizontal impulse (N s, + forward) on the torso for the next tick."""
-        self._impulse += impulse
-
-    def step(self) -> Tick:
-        """Advance one control tick and return its telemetry record.
-
-        After a physics blow-up the world stays frozen at its last finite state.
-        """
-        if self.fall is not None and self.fall.blow_up:
-            return self._last_tick
-        p = self.params
-        obs = self._observe()
-        before = self.controller.plan_
-        if self.fall is None and self.controller.update(obs, p, p.sim.control_dt):
-            self._record_step(before, obs)
-        if self._impulse:
-            self._torso.apply_impulse_at_world_point((self._impulse, 0.0), self._torso.position)
-            self._impulse = 0.0
-        for _ in range(p.sim.substeps):
-            self._servo_step(p)
-        self.ticks += 1
-        self.time = self.ticks * p.sim.control_dt
-        self._check_touchdown()
-        state = self._read_bodies()
-        if not _finite(state):
-            self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
-            return self._last_tick
-        self._state = state
-        tick = self._last_tick = self._tick()
-        self.telemetry.ticks.append(tick)
-        if self.fall is None:
-            self._check_fall()
-        return tick
+class Simulation(SimulationCore):
+    """One biped on flat ground under the walking controller, in pymunk."""
 
     def idle_physics(self, n: int) -> None:
         """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
         for _ in range(n):
             self._space.step(self.params.sim.dt)
-
-    def poses(self) -> dict[str, tuple[float, float, float]]:
-        """World pose (x, z, angle) of every body by name, as of the last finite tick."""
-        return {name: (x, z, angle) for name, (angle, x, z, _, _) in zip(self._bodies, self._state)}
-
-    def body_sizes(self) -> dict[str, tuple[float, float]]:
-        """Box size (along body x, along body z) of every body by name (m)."""
-        return body_sizes(self.params)
-
-    def overlay(self) -> Overlay:
-        """Stance foot, LIPM pivot, CoM, target footstep, planned swing path and capture point, for drawing.
-
-        Drawn from the last finite state; the swing path is computed once per plan.
-        """
-        c = self.controller
-        plan = c.plan_
-        if self._path_plan is not plan:
-            T = plan.gait.T_step
-            self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
-        _, x, z, vx, _ = self._state[0]
-        return Overlay(
-            stance=c.stance_leg,
-            stance_foot=(plan.stance_x, 0.0),
-            pivot=(plan.stance_x + plan.u, 0.0),
-            com=(x, z),
-            target_foot=(plan.stance_x + plan.x_fe, 0.0),
-            swing_path=self._path,
-            capture_point=x + plan.Tc * vx,
-        )
 
     # -- building ----------------------------------------------------------------------
     def _build(self) -> None:
@@ -234,17 +90,12 @@ class Simulation:
         space.on_collision(_PART, _GROUND, begin=self._part_begin)
         self._space = space
         self._body_list = list(self._bodies.values())
-        self._chain = self._joint_chain()
         self._buffer = batch.Buffer()
         self._torques = array.array("d", bytes(8 * (len(self._body_list) + 1)))
         self._torque_buffer = batch.Buffer()
         self._torque_buffer.set_float_buf(self._torques)
         speeds = (r.omega_hip, r.omega_knee, r.omega_ankle)
         self._speeds = speeds + speeds
-        self._mass_list = [b.mass for b in self._body_list]
-        self._mass = sum(self._mass_list)
-        names = list(self._bodies)
-        self._shins = [names.index(f"{leg}/shin") for leg in LEGS]
 
     def _add_leg_joints(self, space: pymunk.Space, leg: str) -> None:
         p, r = self.params, self.params.robot
@@ -273,18 +124,6 @@ class Simulation:
         if len(pairs) == 2:
             self._motors.append(None)
         space.add(*joints)
-
-    def _joint_chain(self) -> list[tuple[int, int]]:
-        """(parent, child) body indices of the six joints in JOINTS order; (-1, -1) for no joint.
-
-        Index -1 is the static body, last in pymunk's batch order.
-        """
-        names = list(self._bodies)
-        chain = []
-        for leg in LEGS:
-            t, s, f = (names.index(f"{leg}/{n}") if f"{leg}/{n}" in names else -1 for n in ("thigh", "shin", "foot"))
-            chain += [(0, t), (t, s), (s, f) if f >= 0 else (-1, -1)]
-        return chain
 
     # -- contact callbacks -------------------------------------------------------------
     def _foot_begin(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: object) -> None:
@@ -331,8 +170,13 @@ class Simulation:
             batch.set_space_bodies(self._space, _TORQUE, self._torque_buffer)
         self._space.step(p.sim.dt)
 
+    def _apply_push(self, impulse: float) -> None:
+        self._torso.apply_impulse_at_world_point((impulse, 0.0), self._torso.position)
+
     def _motor_torques(self) -> list[float]:
-        """Box2D motor model: the torque each motor applied in the last physics step (N m)."""
+        """The torque model's clipped PD output, or the torque each Box2D-model motor applied (N m)."""
+        if self.params.sim.motor != "box2d":
+            return self._tau
         dt = self.params.sim.dt
         return [m.impulse / dt if m is not None else 0.0 for m in self._motors]
 
@@ -343,104 +187,3 @@ class Simulation:
         batch.get_space_bodies(self._space, _POSE, buf)
         flat = memoryview(buf.float_buf()).cast("d").tolist()
         return [tuple(flat[i : i + 5]) for i in range(0, 5 * len(self._body_list), 5)]
-
-    def _observe(self) -> Observation:
-        state = self._state
-        half = self.params.robot.shin_l / 2
-        ankles = []
-        for index in self._shins:
-            angle, x, z = state[index][:3]
-            ankles.append((x + half * math.sin(angle), z - half * math.cos(angle)))
-        angle, x, z, vx, vz = state[0]
-        return Observation(
-            t=self.time,
-            hip=(x, z),
-            hip_velocity=(vx, vz),
-            torso_angle=angle,
-            ankles=(ankles[0], ankles[1]),
-            contacts=(self._contacts[0] > 0, self._contacts[1] > 0),
-        )
-
-    def _com(self, state: list[tuple[float, ...]]) -> tuple[float, float, float]:
-        """Whole-body CoM (x, z) and forward velocity."""
-        x = z = vx = 0.0
-        for (_, bx, bz, bvx, _), m in zip(state, self._mass_list):
-            x += m * bx
-            z += m * bz
-            vx += m * bvx
-        return x / self._mass, z / self._mass, vx / self._mass
-
-    def _tick(self) -> Tick:
-        c = self.controller
-        state = self._state
-        x, z, vx = self._com(state)
-        _, v_ref = c.reference()
-        angles = [s[0] for s in state] + [0.0]
-        q = tuple(angles[child] - angles[parent] for parent, child in self._chain)
-        torso = state[0]
-        return Tick(
-            t=self.time,
-            x_com=x,
-            z_com=z,
-            vx_com=vx,
-            x_hip=torso[1],
-            vx_hip=torso[3],
-            v_d=self.params.gait.v_d,
-            v_ref=v_ref,
-            torso_pitch=-torso[0],
-            stance=c.stance_leg,
-            step=c.steps,
-            ik_clamped=not c.ik_reachable,
-            q_des=tuple(c.q_des),
-            q=q,
-            tau=tuple(self._motor_torques() if self.params.sim.motor == "box2d" else self._tau),
-        )
-
-    def _check_touchdown(self) -> None:
-        c = self.controller
-        swing = 1 - c.plan_.stance
-        if self._touchdown is None and self._contacts[swing] > 0 and c.phase > 0.25 * c.plan_.gait.T_step:
-            self._touchdown = self.time
-
-    def _record_step(self, before: StepPlan, obs: Observation) -> None:
-        c = self.controller
-        new = c.plan_
-        t0, x0 = self._step_start
-        x_com = self._com(self._state)[0]
-        self.telemetry.steps.append(
-            StepRecord(
-                index=c.steps,
-                stance=LEGS[before.stance],
-                t_start=t0,
-                t_end=obs.t,
-                t_touchdown=self._touchdown if self._touchdown is not None else obs.t,
-                x_touchdown=new.stance_x,
-                x_target=before.stance_x + before.x_fe,
-                p_cmd=before.p,
-                p_act=new.stance_x - obs.hip[0],
-                v_touchdown=obs.hip_velocity[0],
-                v_mean=(x_com - x0) / max(obs.t - t0, 1e-9),
-                v_d=self.params.gait.v_d,
-            )
-        )
-        self._step_start = (obs.t, x_com)
-        self._touchdown = None
-
-    def _check_fall(self) -> None:
-        angle, _, z, _, _ = self._state[0]
-        reason = ""
-        if self._part_contact:
-            reason = "a part other than a foot touched the ground"
-        elif z < 0.5 * self.params.gait.h_c:
-            reason = "torso too low"
-        elif abs(angle) > _MAX_PITCH:
-            reason = "torso tilted too far"
-        if reason:
-            self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)
-
-
-def _finite(state: list[tuple[float, ...]]) -> bool:
-    """True when every body's pose and velocity is finite and no body runs away."""
-    return all(math.isfinite(v) for body in state for v in body) and all(
-        abs(body[3]) < _MAX_SPEED and abs(body[4]) < _MAX_SPEED for body in state
-    )

@@ -1,0 +1,325 @@
+"""What every physics engine's simulation shares: the control tick, telemetry, falls and the overlay.
+
+Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one
+control tick of `substeps` fixed physics steps. An engine subclasses
+`SimulationCore` and supplies the world: `_build` (filling `_bodies` in
+`robot.segments` order and the foot-contact counts `_contacts`), `_servo_step`
+(one physics step under the controller's joint servo), `_read_bodies`,
+`_apply_push`, `_motor_torques` and `idle_physics`. The controller is the same
+object on every engine.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .controller import Controller, Observation, StepPlan
+from .params import Params, live_params
+from .robot import LEGS, body_sizes, segments
+from .telemetry import StepRecord, Telemetry, Tick
+
+KNEE_MIN = -2.9  # rad, the most a knee can fold
+GROUND_EXTENT = (-100.0, 100_000.0)  # m, the flat ground's ends
+MAX_PITCH = 1.0  # rad, torso lean counted as a fall
+MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
+IDLE = [0.0] * 6  # motor commands once the robot has fallen
+BLOW_UP = "physics blow-up (non-finite or runaway state)"
+
+BodyState = tuple[float, ...]  # (angle, x, z, vx, vz) of one body
+
+
+@dataclass(frozen=True)
+class Fall:
+    """How a walk ended: simulated time, steps completed and the reason."""
+
+    time: float
+    steps: int
+    reason: str
+
+    @property
+    def blow_up(self) -> bool:
+        """True when the physics diverged; the world is then frozen until reset."""
+        return self.reason == BLOW_UP
+
+
+@dataclass(frozen=True)
+class Overlay:
+    """The LIPM picture of the current instant, in world (x, z) metres."""
+
+    stance: str
+    stance_foot: tuple[float, float]
+    pivot: tuple[float, float]  # the LIPM's centre of pressure: the stance ankle plus the ankle strategy's offset u
+    com: tuple[float, float]
+    target_foot: tuple[float, float]
+    swing_path: list[tuple[float, float]]
+    capture_point: float
+
+
+class SimulationCore:
+    """One biped on flat ground under the walking controller, on the engine a subclass builds."""
+
+    _bodies: dict[str, object]  # engine bodies by segment name, torso first
+    _contacts: list[int]  # ground contacts of each leg's foot (or point-foot tip)
+    _part_contact: bool  # a part other than a foot has touched the ground
+
+    def __init__(
+        self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
+    ) -> None:
+        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything)."""
+        self.params = self.requested = params or Params()
+        self.seed = seed
+        self.max_ticks, self.max_steps = max_ticks, max_steps
+        self.reset()
+
+    # -- public API --------------------------------------------------------------------
+    def reset(self, params: Params | None = None, seed: int | None = None) -> None:
+        """Rebuild the world at time 0; the same parameters and seed give the same run.
+
+        Without `params`, the last parameters given to `set_params` (or the constructor) are used.
+        """
+        self.params = self.requested = params or self.requested
+        if seed is not None:
+            self.seed = seed
+        self._build()
+        self._index_bodies()
+        self._state = self._read_bodies()  # body states at the end of the last tick
+        self.ticks = 0
+        self.time = 0.0
+        self.fall: Fall | None = None
+        self.telemetry = Telemetry(self.max_ticks, self.max_steps)
+        self._impulse = 0.0
+        self._tau = [0.0] * 6
+        obs = self._observe()
+        self.controller = Controller(self.params, obs)
+        self._last_tick = self._tick()
+        self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
+        self._path: list[tuple[float, float]] = []
+        self.start_x = self._com(self._state)[0]
+        self._step_start = (0.0, self.start_x)
+        self._touchdown: float | None = None
+
+    @property
+    def step_count(self) -> int:
+        """Walking steps completed."""
+        return self.controller.steps
+
+    def set_params(self, params: Params) -> None:
+        """Change parameters live: gains and v_d at the next tick, h_c and T_step at the next step.
+
+        Parameters that apply at reset (robot, time steps, x0, ...) wait for the next `reset()`.
+        """
+        self.requested = params
+        self.params = live_params(self.params, params)
+
+    def push(self, impulse: float) -> None:
+        """Queue a horizontal impulse (N s, + forward) on the torso for the next tick."""
+        self._impulse += impulse
+
+    def step(self) -> Tick:
+        """Advance one control tick and return its telemetry record.
+
+        After a physics blow-up the world stays frozen at its last finite state.
+        """
+        if self.fall is not None and self.fall.blow_up:
+            return self._last_tick
+        p = self.params
+        obs = self._observe()
+        before = self.controller.plan_
+        if self.fall is None and self.controller.update(obs, p, p.sim.control_dt):
+            self._record_step(before, obs)
+        if self._impulse:
+            self._apply_push(self._impulse)
+            self._impulse = 0.0
+        for _ in range(p.sim.substeps):
+            self._servo_step(p)
+        self.ticks += 1
+        self.time = self.ticks * p.sim.control_dt
+        self._check_touchdown()
+        state = self._read_bodies()
+        if not finite(state):
+            self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
+            return self._last_tick
+        self._state = state
+        tick = self._last_tick = self._tick()
+        self.telemetry.ticks.append(tick)
+        if self.fall is None:
+            self._check_fall()
+        return tick
+
+    def poses(self) -> dict[str, tuple[float, float, float]]:
+        """World pose (x, z, angle) of every body by name, as of the last finite tick."""
+        return {name: (x, z, angle) for name, (angle, x, z, _, _) in zip(self._bodies, self._state)}
+
+    def body_sizes(self) -> dict[str, tuple[float, float]]:
+        """Box size (along body x, along body z) of every body by name (m)."""
+        return body_sizes(self.params)
+
+    def overlay(self) -> Overlay:
+        """Stance foot, LIPM pivot, CoM, target footstep, planned swing path and capture point, for drawing.
+
+        Drawn from the last finite state; the swing path is computed once per plan.
+        """
+        c = self.controller
+        plan = c.plan_
+        if self._path_plan is not plan:
+            T = plan.gait.T_step
+            self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
+        _, x, z, vx, _ = self._state[0]
+        return Overlay(
+            stance=c.stance_leg,
+            stance_foot=(plan.stance_x, 0.0),
+            pivot=(plan.stance_x + plan.u, 0.0),
+            com=(x, z),
+            target_foot=(plan.stance_x + plan.x_fe, 0.0),
+            swing_path=self._path,
+            capture_point=x + plan.Tc * vx,
+        )
+
+    # -- what an engine supplies -------------------------------------------------------
+    def idle_physics(self, n: int) -> None:
+        """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
+        raise NotImplementedError
+
+    def _build(self) -> None:
+        """Build the world from `self.params` and `self.seed`."""
+        raise NotImplementedError
+
+    def _servo_step(self, p: Params) -> None:
+        """One physics step under the controller's joint servo."""
+        raise NotImplementedError
+
+    def _read_bodies(self) -> list[BodyState]:
+        """(angle, x, z, vx, vz) of every body in build order."""
+        raise NotImplementedError
+
+    def _apply_push(self, impulse: float) -> None:
+        """A horizontal impulse (N s) at the torso's centre."""
+        raise NotImplementedError
+
+    def _motor_torques(self) -> list[float]:
+        """The torque each joint applied in the last physics step (N m), JOINTS order."""
+        raise NotImplementedError
+
+    # -- shared bookkeeping ------------------------------------------------------------
+    def _index_bodies(self) -> None:
+        """Joint chain, masses and shin indices of the bodies `_build` made."""
+        names = list(self._bodies)
+        self._chain = joint_chain(names)
+        masses = {seg.name: seg.mass for seg in segments(self.params)}
+        self._mass_list = [masses[name] for name in names]
+        self._mass = sum(self._mass_list)
+        self._shins = [names.index(f"{leg}/shin") for leg in LEGS]
+
+    def _observe(self) -> Observation:
+        state = self._state
+        half = self.params.robot.shin_l / 2
+        ankles = []
+        for index in self._shins:
+            angle, x, z = state[index][:3]
+            ankles.append((x + half * math.sin(angle), z - half * math.cos(angle)))
+        angle, x, z, vx, vz = state[0]
+        return Observation(
+            t=self.time,
+            hip=(x, z),
+            hip_velocity=(vx, vz),
+            torso_angle=angle,
+            ankles=(ankles[0], ankles[1]),
+            contacts=(self._contacts[0] > 0, self._contacts[1] > 0),
+        )
+
+    def _com(self, state: list[BodyState]) -> tuple[float, float, float]:
+        """Whole-body CoM (x, z) and forward velocity."""
+        x = z = vx = 0.0
+        for (_, bx, bz, bvx, _), m in zip(state, self._mass_list):
+            x += m * bx
+            z += m * bz
+            vx += m * bvx
+        return x / self._mass, z / self._mass, vx / self._mass
+
+    def _tick(self) -> Tick:
+        c = self.controller
+        state = self._state
+        x, z, vx = self._com(state)
+        _, v_ref = c.reference()
+        angles = [s[0] for s in state] + [0.0]
+        q = tuple(angles[child] - angles[parent] for parent, child in self._chain)
+        torso = state[0]
+        return Tick(
+            t=self.time,
+            x_com=x,
+            z_com=z,
+            vx_com=vx,
+            x_hip=torso[1],
+            vx_hip=torso[3],
+            v_d=self.params.gait.v_d,
+            v_ref=v_ref,
+            torso_pitch=-torso[0],
+            stance=c.stance_leg,
+            step=c.steps,
+            ik_clamped=not c.ik_reachable,
+            q_des=tuple(c.q_des),
+            q=q,
+            tau=tuple(self._motor_torques()),
+        )
+
+    def _check_touchdown(self) -> None:
+        c = self.controller
+        swing = 1 - c.plan_.stance
+        if self._touchdown is None and self._contacts[swing] > 0 and c.phase > 0.25 * c.plan_.gait.T_step:
+            self._touchdown = self.time
+
+    def _record_step(self, before: StepPlan, obs: Observation) -> None:
+        c = self.controller
+        new = c.plan_
+        t0, x0 = self._step_start
+        x_com = self._com(self._state)[0]
+        self.telemetry.steps.append(
+            StepRecord(
+                index=c.steps,
+                stance=LEGS[before.stance],
+                t_start=t0,
+                t_end=obs.t,
+                t_touchdown=self._touchdown if self._touchdown is not None else obs.t,
+                x_touchdown=new.stance_x,
+                x_target=before.stance_x + before.x_fe,
+                p_cmd=before.p,
+                p_act=new.stance_x - obs.hip[0],
+                v_touchdown=obs.hip_velocity[0],
+                v_mean=(x_com - x0) / max(obs.t - t0, 1e-9),
+                v_d=self.params.gait.v_d,
+            )
+        )
+        self._step_start = (obs.t, x_com)
+        self._touchdown = None
+
+    def _check_fall(self) -> None:
+        angle, _, z, _, _ = self._state[0]
+        reason = ""
+        if self._part_contact:
+            reason = "a part other than a foot touched the ground"
+        elif z < 0.5 * self.params.gait.h_c:
+            reason = "torso too low"
+        elif abs(angle) > MAX_PITCH:
+            reason = "torso tilted too far"
+        if reason:
+            self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)
+
+
+def joint_chain(names: list[str]) -> list[tuple[int, int]]:
+    """(parent, child) body indices of the six joints in JOINTS order; (-1, -1) for no joint.
+
+    Index -1 is the ground, after the robot's bodies (its angle and rate are 0).
+    """
+    chain = []
+    for leg in LEGS:
+        t, s, f = (names.index(f"{leg}/{n}") if f"{leg}/{n}" in names else -1 for n in ("thigh", "shin", "foot"))
+        chain += [(0, t), (t, s), (s, f) if f >= 0 else (-1, -1)]
+    return chain
+
+
+def finite(state: list[BodyState]) -> bool:
+    """True when every body's pose and velocity is finite and no body runs away."""
+    return all(math.isfinite(v) for body in state for v in body) and all(
+        abs(body[3]) < MAX_SPEED and abs(body[4]) < MAX_SPEED for body in state
+    )
