@@ -5,8 +5,8 @@ from __future__ import annotations
 import time
 from typing import Any
 
+from .engines import make_simulation
 from .params import Params
-from .simulation import Simulation
 
 
 def bench(params: Params, seconds: float = 20.0) -> dict[str, Any]:
@@ -16,14 +16,14 @@ def bench(params: Params, seconds: float = 20.0) -> dict[str, Any]:
     the robot folds onto the ground and rests there, so its contacts differ from
     walking: a floor for what pymunk alone costs, not an exact split.
     """
-    sim = Simulation(params)
+    sim = make_simulation(params)
     ticks = round(seconds / params.sim.control_dt)
     started = time.perf_counter()
     for _ in range(ticks):
         sim.step()
     full = time.perf_counter() - started
     n_physics = ticks * params.sim.substeps
-    idle = Simulation(params)
+    idle = make_simulation(params)
     started = time.perf_counter()
     idle.idle_physics(n_physics)
     physics = time.perf_counter() - started

@@ -13,8 +13,18 @@ from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from .bench import bench
+from .engines import EngineMissingError, simulation_class
 from .files import write_atomic
-from .params import STRATEGIES, VARIANTS, ParamError, Params, params_for_variant, with_overrides
+from .params import (
+    ENGINES,
+    STRATEGIES,
+    VARIANTS,
+    ParamError,
+    Params,
+    params_for_engine,
+    params_for_variant,
+    with_overrides,
+)
 from .report import html_report
 from .sweep import FROM_STEP, atlas_html, parse_axis, rows_csv, sweep
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
@@ -82,6 +92,12 @@ def _speeds(text: str) -> tuple[float, ...]:
 
 def _add_robot(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", choices=VARIANTS, default="feet-ankle-control", help="thesis robot version")
+    parser.add_argument(
+        "--engine",
+        choices=ENGINES,
+        default="pymunk",
+        help="physics engine; box2d (the thesis's) also takes its defaults: 50 Hz, one step a tick, Box2D's motor",
+    )
 
 
 def _add_params(parser: argparse.ArgumentParser) -> None:
@@ -150,12 +166,27 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
-def params_from_args(args: argparse.Namespace) -> Params:
-    """The parameters named by --robot and --param; exits 2 on a bad one."""
+def _on_installed_engine(params: Params) -> Params:
+    """`params`, or exit 2 with the install line if its engine's extra is missing."""
     try:
-        return with_overrides(params_for_variant(args.robot), dict(args.param))
+        simulation_class(params.sim.engine)
+    except EngineMissingError as error:
+        _fail(str(error))
+    return params
+
+
+def base_params(args: argparse.Namespace) -> Params:
+    """The parameters named by --robot and --engine."""
+    return _on_installed_engine(params_for_engine(args.engine, params_for_variant(args.robot)))
+
+
+def params_from_args(args: argparse.Namespace) -> Params:
+    """The parameters named by --robot, --engine and --param; exits 2 on a bad one or a missing engine."""
+    try:
+        params = with_overrides(base_params(args), dict(args.param))
     except ParamError as error:
         _fail(str(error))
+    return _on_installed_engine(params)
 
 
 def _emit(result: dict[str, Any], as_json: bool) -> None:
@@ -210,9 +241,11 @@ def _run_bench(args: argparse.Namespace) -> None:
 
 def _run_track(args: argparse.Namespace) -> None:
     strategies = tuple(args.strategy or STRATEGIES)
-    rows = track(params_from_args(args), strategies, args.speeds, args.steps, args.jobs, sys.stderr)
+    params = params_from_args(args)
+    rows = track(params, strategies, args.speeds, args.steps, args.jobs, sys.stderr)
     if args.json:
-        print(json.dumps({"from_step": FROM_STEP, "steps": args.steps, "results": rows}, indent=2, sort_keys=True))
+        result = {"engine": params.sim.engine, "from_step": FROM_STEP, "steps": args.steps, "results": rows}
+        print(json.dumps(result, indent=2, sort_keys=True))
         return
     print(f"mean velocity error from step {FROM_STEP} on; v_d is the touchdown speed for strategy=thesis")
     _print_table(rows, ("strategy", "v_d", "steps", "fell", "velocity_error_pct", "touchdown_speed_mps"))
@@ -221,7 +254,7 @@ def _run_track(args: argparse.Namespace) -> None:
 def _run_pushes(args: argparse.Namespace) -> None:
     params = params_from_args(args)
     rows = push_recovery(params, args.dv, args.phases, args.jobs, sys.stderr)
-    result: dict[str, Any] = {"summary": push_summary(rows), "trials": rows}
+    result: dict[str, Any] = {"engine": params.sim.engine, "summary": push_summary(rows), "trials": rows}
     if args.largest:
         result["largest"] = [largest_push(params, direction, args.phases, args.jobs) for direction in (1, -1)]
     if args.json:
@@ -242,7 +275,7 @@ def _run_pushes(args: argparse.Namespace) -> None:
 def _run_sweep(args: argparse.Namespace) -> None:
     _check_writable(args.html, args.csv)
     try:
-        base = params_for_variant(args.robot)
+        base = base_params(args)
         axes = [parse_axis(text) for text in args.param]
         names = [name for name, _ in axes]
         if len(set(names)) < len(names):
@@ -254,7 +287,10 @@ def _run_sweep(args: argparse.Namespace) -> None:
     if args.csv:
         _write(args.csv, rows_csv(rows))
     walked = sum(not row["fell"] for row in rows)
-    print(f"{len(rows)} walks, {walked} without a fall; wrote {args.html}" + (f" and {args.csv}" if args.csv else ""))
+    print(
+        f"{len(rows)} walks on {base.sim.engine}, {walked} without a fall; wrote {args.html}"
+        + (f" and {args.csv}" if args.csv else "")
+    )
 
 
 _COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushes": _run_pushes, "sweep": _run_sweep}
@@ -263,5 +299,8 @@ _COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushe
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `python -m biped`."""
     args = build_parser().parse_args(argv)
-    _COMMANDS[args.command](args)
+    try:
+        _COMMANDS[args.command](args)
+    except EngineMissingError as error:  # an engine named only by a sweep axis
+        _fail(str(error))
     return 0

@@ -18,6 +18,7 @@ Applies = Literal["tick", "step", "reset"]
 
 VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-control")
 MOTORS: tuple[str, ...] = ("torque", "box2d")
+ENGINES: tuple[str, ...] = ("pymunk", "box2d")
 STRATEGIES: tuple[str, ...] = ("regression", "thesis", "deadbeat", "raibert", "capture_point")
 SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
 EXCHANGES: tuple[str, ...] = ("clock", "contact")
@@ -66,6 +67,9 @@ class RobotParams:
     foot_h: float = _p(0.10, "m", "h_f", 0.01, 0.3, "foot height: the ankle sits on top", "reset")  # m, h_f
     foot_m: float = _p(0.038, "kg", "-", 0.001, 5.0, "foot mass", "reset")  # kg
     mu: float = _p(2.5, "-", "mu", 0.0, 10.0, "ground friction coefficient", "reset")  # 1, ground friction
+    mu_part: float = _p(
+        0.1, "-", "-", 0.0, 10.0, "robot parts' friction coefficient (box2d mixes sqrt(mu mu_part))", "reset"
+    )  # 1, thesis table "Robot structure parameters"; pymunk gives the contact mu itself
     omega_hip: float = _p(4.0, "rad/s", "omega_hip", 0.1, 50.0, "hip motor speed (box2d motor)")  # rad/s
     omega_knee: float = _p(6.0, "rad/s", "omega_knee", 0.1, 50.0, "knee motor speed (box2d motor)")  # rad/s
     omega_ankle: float = _p(4.0, "rad/s", "omega_ankle", 0.1, 50.0, "ankle motor speed (box2d motor)")  # rad/s
@@ -161,10 +165,11 @@ class GainParams:
 class SimParams:
     """Physics and control time steps and the motor model."""
 
-    dt: float = _p(0.001, "s", "dt", 1e-4, 0.005, "physics (and joint servo) time step", "reset")  # s
+    dt: float = _p(0.001, "s", "dt", 1e-4, 0.02, "physics (and joint servo) time step", "reset")  # s
     substeps: int = _p(10, "-", "-", 1, 50, "physics steps per control tick", "reset")  # 1
-    iterations: int = _p(10, "-", "-", 1, 100, "pymunk solver iterations", "reset")  # 1
+    iterations: int = _p(10, "-", "-", 1, 100, "pymunk solver iterations (box2d: Gym's 180 and 60)", "reset")  # 1
     motor: str = _choice("torque", MOTORS, "-", "joint motor model", "reset")
+    engine: str = _choice("pymunk", ENGINES, "-", "physics engine: pymunk, or box2d (the thesis's)", "reset")
     init_noise: float = _p(0.0, "m/s", "-", 0.0, 0.5, "std. dev. of seeded noise on xdot(0)", "reset")  # m/s
 
     @property
@@ -325,6 +330,21 @@ PRESETS: dict[str, dict[str, Any]] = {
     "thesis-final": {**_THESIS_FINAL, "x0": 0.173},
     "thesis-x0-0.25": {**_THESIS_FINAL, "x0": 0.25},
 }
+
+
+# Each engine's own defaults (`params_for_engine`): on Box2D, Gymnasium's BipedalWalker's
+# one physics step per 50 Hz control tick and Box2D's motor model, as the thesis ran it.
+_ENGINE_OVERRIDES: dict[str, dict[str, Any]] = {
+    "pymunk": {},
+    "box2d": {"motor": "box2d", "dt": 0.02, "substeps": 1},
+}
+
+
+def params_for_engine(engine: str, base: Params | None = None) -> Params:
+    """`base` (default: all defaults) on `engine`, with that engine's defaults for the time step and motor."""
+    if engine not in _ENGINE_OVERRIDES:
+        raise ParamError(f"unknown engine {engine!r}; choose one of: {', '.join(ENGINES)}")
+    return with_overrides(base or Params(), {"engine": engine, **_ENGINE_OVERRIDES[engine]})
 
 
 def params_for_variant(variant: str, base: Params | None = None) -> Params:

@@ -13,9 +13,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, TextIO
 
+from .engines import make_simulation
 from .params import STRATEGIES, Params
 from .robot import total_mass
-from .simulation import Simulation
+from .sim_core import SimulationCore
 from .sweep import WalkTask, parallel_map, run_walk
 
 TRACK_SPEEDS: tuple[float, ...] = (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)  # m/s
@@ -59,7 +60,7 @@ def push_trial(trial: PushTrial) -> dict[str, Any]:
     """
     params = trial.base
     impulse = trial.dv * total_mass(params)
-    sim = Simulation(params)
+    sim = make_simulation(params)
     _walk_until(sim, lambda: sim.step_count >= PUSH_AFTER_STEPS)
     t_push = sim.time + trial.phase * params.gait.T_step - 1e-9
     _walk_until(sim, lambda: sim.time >= t_push)
@@ -89,7 +90,7 @@ def recovery(means: list[float], v_d: float) -> tuple[int | None, int | None]:
     return first, settled
 
 
-def _walk_until(sim: Simulation, done: Any) -> None:
+def _walk_until(sim: SimulationCore, done: Any) -> None:
     limit = sim.time + 60.0  # s, against a gait that stalls
     while sim.fall is None and not done() and sim.time < limit:
         sim.step()

@@ -6,8 +6,9 @@ import time
 from dataclasses import dataclass, field
 from typing import Any
 
+from .engines import make_simulation
 from .params import Params
-from .simulation import Simulation
+from .sim_core import SimulationCore
 from .telemetry import SUMMARY_FROM_STEP, Telemetry, mean_velocity_from
 
 
@@ -40,7 +41,7 @@ def walk(
     """
     if steps is None and seconds is None:
         steps = 200
-    sim = Simulation(params, seed)
+    sim = make_simulation(params, seed)
     pending = sorted(pushes, key=lambda p: p.time)
     started = time.perf_counter()
     while sim.fall is None:
@@ -55,7 +56,7 @@ def walk(
     return WalkResult(summarise(sim, params, seed, wall), sim.telemetry)
 
 
-def summarise(sim: Simulation, params: Params, seed: int, wall_time: float) -> dict[str, Any]:
+def summarise(sim: SimulationCore, params: Params, seed: int, wall_time: float) -> dict[str, Any]:
     """The run's figures: steps, fall, distance, mean velocity against v_d, speed of the run."""
     ticks, steps = list(sim.telemetry.ticks), list(sim.telemetry.steps)
     v_mean = mean_velocity_from(steps, ticks, SUMMARY_FROM_STEP)
@@ -64,6 +65,7 @@ def summarise(sim: Simulation, params: Params, seed: int, wall_time: float) -> d
     distance = ticks[-1].x_com - sim.start_x if ticks else 0.0
     return {
         "robot": params.variant,
+        "engine": params.sim.engine,
         "steps": sim.step_count,
         "fell": sim.fall is not None,
         "fall_time_s": sim.fall.time if sim.fall else None,
