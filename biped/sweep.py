@@ -20,6 +20,7 @@ from typing import Any, TextIO, TypeVar
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from .engines import simulation_class
 from .params import PARAM_SPECS, ParamError, Params, parse_value, with_overrides
 from .telemetry import mean_velocity_from
 from .walk import walk
@@ -170,8 +171,8 @@ def sweep(
 ) -> list[dict[str, Any]]:
     """One result row per grid point (parameter values, then RESULT_FIELDS), in grid order."""
     tasks = [WalkTask(base, tuple(point.items()), steps) for point in grid_points(axes)]
-    for task in tasks:
-        with_overrides(base, dict(task.overrides))  # bad combinations fail here, before any worker starts
+    for engine in {with_overrides(base, dict(task.overrides)).sim.engine for task in tasks}:
+        simulation_class(engine)  # bad combinations and missing engines fail here, before any worker starts
     return parallel_map(run_walk, tasks, jobs, progress)
 
 

@@ -1,4 +1,4 @@
-"""The library stays free of web code, and only its simulation module imports pymunk."""
+"""The library stays free of web code; only its simulation modules import a physics engine, each its own."""
 
 import ast
 import subprocess
@@ -27,6 +27,11 @@ def test_no_biped_module_imports_viser() -> None:
 def test_only_the_simulation_imports_pymunk() -> None:
     users = {p.name for p in BIPED.glob("*.py") if "pymunk" in imported_modules(p)}
     assert users == {"simulation.py"}
+
+
+def test_only_the_box2d_simulation_imports_box2d() -> None:
+    users = {p.name for p in BIPED.glob("*.py") if "Box2D" in imported_modules(p)}
+    assert users == {"simulation_box2d.py"}
 
 
 def test_running_a_walk_loads_no_viser() -> None:

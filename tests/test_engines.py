@@ -1,0 +1,125 @@
+"""The same controller on both engines: pymunk and Box2D share the simulation's shape and telemetry."""
+
+import dataclasses
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from biped.engines import BOX2D_MISSING, make_simulation
+from biped.params import Params, params_for_engine, with_overrides
+from biped.robot import total_mass
+from biped.walk import WALL_CLOCK_FIELDS, walk
+
+# Biped Lab's servo (PD torque every 1 ms physics step) on each engine; Box2D's own
+# defaults (Gym's one step a 50 Hz tick, Box2D's motor) are the thesis's set-up.
+SERVO_1MS = {"motor": "torque", "dt": 0.001, "substeps": 10}
+
+
+def on(engine: str, **overrides: object) -> Params:
+    return with_overrides(params_for_engine(engine), {**SERVO_1MS, **overrides})
+
+
+@pytest.mark.parametrize("engine", ["pymunk", "box2d"])
+def test_each_engine_walks_20_steps_under_the_same_controller(engine: str) -> None:
+    result = walk(on(engine, strategy="thesis"), steps=20)
+    assert result.summary["engine"] == engine
+    assert result.summary["steps"] == 20 and not result.summary["fell"]
+    assert result.summary["distance_m"] > 3.0
+    steps = list(result.telemetry.steps)
+    assert [s.index for s in steps] == list(range(1, 21))
+    assert all(s.stance in ("left", "right") for s in steps)
+
+
+def test_box2d_run_is_deterministic() -> None:
+    p = with_overrides(params_for_engine("box2d"), {"init_noise": 0.05})
+    runs = [walk(p, seed=3, seconds=2.0) for _ in range(2)]
+    first, second = ({k: v for k, v in r.summary.items() if k not in WALL_CLOCK_FIELDS} for r in runs)
+    assert first == second
+    assert list(runs[0].telemetry.ticks) == list(runs[1].telemetry.ticks)
+    sim = make_simulation(p, seed=3)
+    ticks = [sim.step() for _ in range(30)]
+    sim.reset()
+    assert [sim.step() for _ in range(30)] == ticks
+
+
+def test_engines_share_bodies_telemetry_and_overlay() -> None:
+    sims = {engine: make_simulation(on(engine)) for engine in ("pymunk", "box2d")}
+    for sim in sims.values():
+        for _ in range(20):
+            tick = sim.step()
+        assert len(tick.q) == len(tick.q_des) == len(tick.tau) == 6
+        assert sim.overlay().stance == tick.stance
+    pymunk, box2d = sims["pymunk"], sims["box2d"]
+    assert box2d.poses().keys() == pymunk.poses().keys()
+    assert box2d.body_sizes() == pymunk.body_sizes()
+    assert [f.name for f in dataclasses.fields(box2d.step())] == [f.name for f in dataclasses.fields(pymunk.step())]
+    start = {name: make_simulation(on(name)).poses() for name in sims}
+    for body, (x, z, angle) in start["pymunk"].items():
+        assert start["box2d"][body] == pytest.approx((x, z, angle), abs=1e-6)
+
+
+def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
+    p = on("box2d", kp_posture=0.0, theta_d=0.0)
+    sim = make_simulation(p)
+    sim.step()
+    assert sim._contacts == [1, 1]  # both feet on the ground at the start
+    sole = sim.poses()["left/foot"][1] - p.robot.foot_h / 2
+    assert sole == pytest.approx(0.0, abs=2e-3)
+    v_before = sim.step().vx_com
+    sim.push(0.5 * total_mass(p))
+    assert sim.step().vx_com - v_before == pytest.approx(0.5, abs=0.15)
+
+
+def test_box2d_motor_model_keeps_to_its_torque_cap_and_joint_speeds() -> None:
+    p = params_for_engine("box2d")
+    sim = make_simulation(p)
+    for _ in range(10):
+        tick = sim.step()
+        assert all(abs(t) <= p.robot.tau_max * (1 + 1e-6) for t in tick.tau)
+    assert any(abs(t) > 1.0 for t in tick.tau)
+    speeds = (p.robot.omega_hip, p.robot.omega_knee, p.robot.omega_ankle) * 2
+    for joint, speed in zip(sim._joints, speeds):
+        assert joint is None or abs(joint.speed) <= 1.05 * speed  # the limits and contacts add a little
+
+
+def test_box2d_falls_are_reported_like_pymunk_falls() -> None:
+    sim = make_simulation(on("box2d", kp_hip=0.0, kd_hip=0.0, kp_knee=0.0, kd_knee=0.0))
+    while sim.fall is None and sim.time < 5.0:
+        sim.step()
+    assert sim.fall is not None and not sim.fall.blow_up
+    assert sim.fall.reason in ("torso too low", "torso tilted too far", "a part other than a foot touched the ground")
+
+
+def run_cli(*args: str, code: str = "") -> subprocess.CompletedProcess:
+    script = f"import sys; {code}from biped.cli import main; sys.exit(main(sys.argv[1:]))"
+    return subprocess.run([sys.executable, "-c", script, *args], capture_output=True, text=True, timeout=120)
+
+
+def test_cli_reports_the_engine_in_the_json() -> None:
+    out = run_cli("walk", "--engine", "box2d", "--seconds", "0.5", "--json")
+    assert out.returncode == 0, out.stderr
+    summary = json.loads(out.stdout)
+    assert summary["engine"] == "box2d" and summary["params"]["engine"] == "box2d"
+    assert summary["params"]["motor"] == "box2d" and summary["params"]["dt"] == 0.02
+    out = run_cli("track", "--engine", "box2d", "--strategy", "thesis", "--speeds", "0.6", "--steps", "2", "--json")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["engine"] == "box2d"
+
+
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["walk", "--engine", "box2d", "--seconds", "0.1"],
+        ["pushes", "--engine", "box2d"],
+        ["sweep", "--param", "engine=pymunk,box2d", "--steps", "1", "--jobs", "1", "--html"],
+    ],
+)
+def test_missing_box2d_extra_exits_2_with_the_install_line(args: list[str], tmp_path: Path) -> None:
+    if args[0] == "sweep":
+        args = [*args, str(tmp_path / "atlas.html")]
+    out = run_cli(*args, code="sys.modules['Box2D'] = None; ")
+    assert out.returncode == 2
+    assert out.stderr.strip().splitlines() == [f"biped: error: {BOX2D_MISSING}"]
