@@ -10,9 +10,11 @@ Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
   step a control tick (`params.params_for_engine`).
 - Friction as the thesis's table gives it: ground mu, robot parts mu_part;
   Box2D mixes them as sqrt(mu mu_part).
-- Box2D keeps shapes apart by their skins (b2_polygonRadius each, less
-  b2_linearSlop); the ground edge sits that far below z = 0, so the soles rest
-  at z = 0 as in pymunk.
+- Box2D wraps every polygon and edge in a skin b2_polygonRadius thick. Each
+  box is its segment's size less that skin, so its outline is the segment
+  (corners rounded), with the segment's exact mass and moment of inertia; the
+  ground edge sits its skin less b2_linearSlop (the overlap Box2D lets contacts
+  keep) below z = 0, so the soles rest at z = 0 as in pymunk.
 - The robot's parts never collide with each other (a negative group index),
   bodies never sleep, and every revolute joint has reference angle 0, so its
   angle is phi_child - phi_parent as in `robot.JOINTS`.
@@ -81,7 +83,7 @@ class Simulation(SimulationCore):
         self._listener = _Contacts()
         self._contacts = self._listener.feet
         world = b2.world(gravity=(0.0, -r.g), doSleep=False, contactListener=self._listener)
-        ground = world.CreateStaticBody(position=(0.0, -_skin_depth(p)))
+        ground = world.CreateStaticBody(position=(0.0, b2.linearSlop - b2.polygonRadius))
         ground.CreateEdgeFixture(
             vertices=[(GROUND_EXTENT[0], 0.0), (GROUND_EXTENT[1], 0.0)], friction=r.mu, userData=_GROUND
         )
@@ -94,10 +96,12 @@ class Simulation(SimulationCore):
             w, h = seg.size
             leg = LEGS.index(seg.name.split("/")[0]) if "/" in seg.name else None
             sole = leg if seg.name.endswith("foot") else "part"
-            part = {"friction": r.mu_part, "groupIndex": _NO_SELF_COLLISION}
-            body.CreatePolygonFixture(box=(w / 2, h / 2), density=seg.mass / (w * h), userData=sole, **part)
+            part = {"friction": r.mu_part, "groupIndex": _NO_SELF_COLLISION, "density": 1.0}
+            core = (w / 2 - b2.polygonRadius, h / 2 - b2.polygonRadius)
+            body.CreatePolygonFixture(box=core, userData=sole, **part)
             if seg.name.endswith("shin") and not has_feet(p):
                 body.CreateCircleFixture(radius=point_foot_radius(p), pos=(0.0, -h / 2), userData=leg, **part)
+            body.massData = b2.massData(mass=seg.mass, center=(0.0, 0.0), I=seg.mass * (w * w + h * h) / 12.0)
             self._bodies[seg.name] = body
         self._torso = self._bodies["torso"]
         self._joints: list[b2.revoluteJoint | None] = []
@@ -187,9 +191,3 @@ class Simulation(SimulationCore):
             (x, z), (vx, vz) = b.position, b.linearVelocity
             out.append((b.angle, x, z, vx, vz))
         return out
-
-
-def _skin_depth(params: Params) -> float:
-    """How far above the ground's edge the robot's soles rest (m): the skins' sum less the slop."""
-    sole_skin = b2.polygonRadius if has_feet(params) else 0.0  # a circle's skin is its radius
-    return sole_skin + b2.polygonRadius - b2.linearSlop

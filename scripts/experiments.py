@@ -1,5 +1,5 @@
-"""Regenerate docs/experiments.md: the thesis's robot versions run headless beside its reported numbers,
-and the thesis's final robot with each candidate cause of its overshoot switched on or off.
+"""Regenerate docs/experiments.md: the thesis's robot versions run headless on both engines beside its
+reported numbers, and the thesis's final robot with each candidate cause of its overshoot switched on or off.
 
 Usage: python scripts/experiments.py [--steps N] [--out docs/experiments.md] [--jobs N]
 """
@@ -15,7 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from biped.files import write_atomic
-from biped.params import params_for_variant, with_overrides
+from biped.params import params_for_engine, params_for_variant, with_overrides
 from biped.telemetry import SUMMARY_FROM_STEP
 from biped.walk import walk
 
@@ -23,6 +23,16 @@ from biped.walk import walk
 # posture integral restarted at every leg exchange (the `thesis` strategy's defaults are the
 # measured hand-over and one running integral).
 AS_WRITTEN: tuple[tuple[str, str], ...] = (("handover", "ideal"), ("posture_reset", "exchange"))
+# Biped Lab's joint servo: the PD output as a torque every 1 ms physics step, the planner every 10 ms.
+SERVO_1MS: tuple[tuple[str, float | str], ...] = (("motor", "torque"), ("dt", 0.001), ("substeps", 10))
+PYMUNK = "pymunk"
+SETUPS: dict[str, tuple[str, str, tuple[tuple[str, float | str], ...]]] = {
+    PYMUNK: ("pymunk", "pymunk", ()),
+    "gym": ("Box2D as the thesis ran it", "box2d", ()),
+    "servo": ("Box2D, 1 ms torque servo", "box2d", SERVO_1MS),
+    "servo-mu": ("Box2D, 1 ms torque servo, mu_part = 2.5", "box2d", (*SERVO_1MS, ("mu_part", 2.5))),
+}
+"""Engine set-ups by key: label, engine (with its defaults, `params_for_engine`) and overrides."""
 
 
 @dataclass(frozen=True)
@@ -34,6 +44,8 @@ class Experiment:
     overrides: tuple[tuple[str, float | str], ...]
     thesis_steps: str
     thesis_velocity: str
+    setup: str = PYMUNK
+    why: str = ""  # why the row differs from the thesis, in one line
 
 
 @dataclass(frozen=True)
@@ -45,17 +57,41 @@ class Candidate:
     overrides: tuple[tuple[str, float | str], ...]
 
 
-EXPERIMENTS = (
-    Experiment("Point feet (four joints), theta_d = 0.3", "point-feet", (), "4, then falls", "rising until the fall"),
-    Experiment(
+# Why a row differs from the thesis, by (variant, overrides, set-up); written from the measured figures.
+WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {}
+
+# The thesis's robot versions, each run on every engine set-up.
+VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
+    ("Point feet (four joints), theta_d = 0.3", "point-feet", (), "4, then falls", "rising until the fall"),
+    (
         "Feet, no ankle control (feet held at 0.71 rad)",
         "feet-no-ankle-control",
         (),
         "256 (end of terrain)",
         "near 0.6",
     ),
-    Experiment(
-        "Feet, no ankle control, feet held at 0.40 rad", "feet-no-ankle-control", (("xi_fixed", 0.4),), "-", "-"
+    ("Feet, no ankle control, feet held at 0.40 rad", "feet-no-ankle-control", (("xi_fixed", 0.4),), "-", "-"),
+    (
+        "Feet with ankle control, x0 = 0.173 (final)",
+        "feet-ankle-control",
+        (),
+        "203 (end of terrain)",
+        "about 1.0, peaks 1.5",
+    ),
+    (
+        "Feet with ankle control, x0 = 0.25",
+        "feet-ankle-control",
+        (("x0", 0.25),),
+        "210 (end of terrain)",
+        "about 1.0",
+    ),
+)
+
+EXPERIMENTS = (
+    *(
+        Experiment(name, variant, overrides, steps, velocity, setup, WHY.get((variant, overrides, setup), ""))
+        for name, variant, overrides, steps, velocity in VERSIONS
+        for setup in SETUPS
     ),
     Experiment(
         "Feet, no ankle control, feet held at 0.40 rad, as written",
@@ -63,16 +99,6 @@ EXPERIMENTS = (
         (("xi_fixed", 0.4), *AS_WRITTEN),
         "-",
         "-",
-    ),
-    Experiment(
-        "Feet with ankle control, x0 = 0.173 (final)",
-        "feet-ankle-control",
-        (),
-        "203 (end of terrain)",
-        "about 1.0, peaks 1.5",
-    ),
-    Experiment(
-        "Feet with ankle control, x0 = 0.25", "feet-ankle-control", (("x0", 0.25),), "210 (end of terrain)", "about 1.0"
     ),
     Experiment(
         "Final robot, Box2D motor model", "feet-ankle-control", (("motor", "box2d"),), "(the thesis's own model)", "-"
@@ -102,14 +128,20 @@ CANDIDATES = (
 )
 
 
-def run(variant: str, overrides: tuple[tuple[str, float | str], ...], steps: int) -> dict[str, Any]:
-    """Walk headless with the thesis's foot-placement law; the summary with the mean lean and landing shortfall."""
-    params = with_overrides(params_for_variant(variant), {"strategy": "thesis", **dict(overrides)})
+def run(
+    variant: str, overrides: tuple[tuple[str, float | str], ...], steps: int, setup: str = PYMUNK
+) -> dict[str, Any]:
+    """Walk headless with the thesis's foot-placement law on an engine set-up; the summary with the mean lean,
+    the peak speed and the landing shortfall."""
+    _, engine, setup_overrides = SETUPS[setup]
+    base = params_for_engine(engine, params_for_variant(variant))
+    params = with_overrides(base, {"strategy": "thesis", **dict(setup_overrides), **dict(overrides)})
     result = walk(params, steps=steps)
     ticks = [t for t in result.telemetry.ticks if t.step >= SUMMARY_FROM_STEP]
     late = [s for s in result.telemetry.steps if s.index > SUMMARY_FROM_STEP]
     summary = dict(result.summary)
     summary["torso_lean_rad"] = statistics.mean(t.torso_pitch for t in ticks) if ticks and late else None
+    summary["peak_velocity_mps"] = max(t.vx_com for t in ticks) if ticks and late else None
     summary["landing_short_m"] = statistics.mean(s.p_cmd - s.p_act for s in late) if late else None
     return summary
 
@@ -125,7 +157,7 @@ def _fell(s: dict[str, Any]) -> str:
 def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate, dict]], steps: int) -> str:
     """The Markdown page."""
     lines = [
-        "# Experiments: the thesis's robot versions in pymunk",
+        "# Experiments: the thesis's robot versions in pymunk and in Box2D",
         "",
         f"Generated by `python scripts/experiments.py --steps {steps}`; every run is headless and deterministic,"
         " with the thesis's foot-placement law (`strategy=thesis`, its defaults: the measured hand-over and one"
@@ -133,16 +165,21 @@ def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate
         " v_d = 0.6 m/s. *Mean velocity* is the forward CoM velocity averaged from step 10 to the end;"
         " *touchdown velocity* is the hip's speed at each leg exchange, averaged over the same steps, which is"
         " the number the thesis's law regulates to v_d. *As written* is the thesis's controller read most"
-        " literally: the ideal hand-over and the posture integral restarted at every leg exchange.",
+        " literally: the ideal hand-over and the posture integral restarted at every leg exchange. *Peak* is"
+        " the highest forward CoM velocity from step 10 on. Each version runs on every engine set-up: pymunk"
+        " (Biped Lab's default: PD torque every 1 ms, contact friction 2.5), and Box2D (`--engine box2d`)"
+        " first as the thesis ran it, with Gymnasium's BipedalWalker's one step a 50 Hz tick and its motor model"
+        " and the friction of the thesis's table mixed as Box2D mixes it, then under Biped Lab's servo.",
         "",
-        "| robot version | steps walked (ours) | fell | mean velocity (m/s) | touchdown velocity (m/s)"
-        " | thesis: steps | thesis: velocity (m/s) |",
-        "|---|---|---|---|---|---|---|",
+        "| robot version | engine | steps walked (ours) | fell | mean velocity (m/s) | touchdown velocity (m/s)"
+        " | peak (m/s) | thesis: steps | thesis: velocity (m/s) | why it differs |",
+        "|---|---|---|---|---|---|---|---|---|---|",
     ]
     for e, s in rows:
         lines.append(
-            f"| {e.name} | {s['steps']} | {_fell(s)} | {_fmt(s['mean_velocity_mps'])} |"
-            f" {_fmt(s['mean_touchdown_velocity_mps'])} | {e.thesis_steps} | {e.thesis_velocity} |"
+            f"| {e.name} | {SETUPS[e.setup][0]} | {s['steps']} | {_fell(s)} | {_fmt(s['mean_velocity_mps'])} |"
+            f" {_fmt(s['mean_touchdown_velocity_mps'])} | {_fmt(s['peak_velocity_mps'])} | {e.thesis_steps} |"
+            f" {e.thesis_velocity} | {e.why or '-'} |"
         )
     lines += [
         "",
@@ -174,9 +211,11 @@ def main() -> None:
     parser.add_argument("--jobs", type=int, default=None, help="worker processes (default: every core)")
     parser.add_argument("--json", action="store_true", help="also print the summaries as JSON")
     args = parser.parse_args()
-    tasks = [(e.variant, e.overrides) for e in EXPERIMENTS] + [("feet-ankle-control", c.overrides) for c in CANDIDATES]
+    tasks = [(e.variant, e.overrides, e.setup) for e in EXPERIMENTS]
+    tasks += [("feet-ankle-control", c.overrides, PYMUNK) for c in CANDIDATES]
+    variants, overrides, setups = zip(*tasks)
     with ProcessPoolExecutor(args.jobs) as pool:
-        summaries = list(pool.map(run, *zip(*tasks), [args.steps] * len(tasks)))
+        summaries = list(pool.map(run, variants, overrides, [args.steps] * len(tasks), setups))
     rows, candidates = summaries[: len(EXPERIMENTS)], summaries[len(EXPERIMENTS) :]
     write_atomic(args.out, render(list(zip(EXPERIMENTS, rows)), list(zip(CANDIDATES, candidates)), args.steps))
     if args.json:
