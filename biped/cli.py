@@ -117,6 +117,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="physics-only against full-stack speed")
     _add_params(b)
     b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
+    b.add_argument("--rounds", type=_positive_int, default=5, help="timing rounds; each figure is their median")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser("track", help="tracking benchmark: every strategy at several desired speeds")
     _add_params(t)
@@ -205,7 +206,7 @@ def _print_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> None:
 
 
 def _run_bench(args: argparse.Namespace) -> None:
-    _emit(bench(params_from_args(args), args.seconds), args.json)
+    _emit(bench(params_from_args(args), args.seconds, args.rounds), args.json)
 
 
 def _run_track(args: argparse.Namespace) -> None:

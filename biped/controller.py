@@ -131,13 +131,13 @@ class Controller:
     """Maps observations and parameters to joint targets (each control tick) and motor commands.
 
     Readable state: `plan_` (the current StepPlan), `phase` (s into the step),
-    `steps`, `q_des`, `model` (the regression law's fitted StepModel).
+    `steps`, `q_des`, `kp`, `kd`, `rates` (the servo's filtered rates), `model` (the regression law's fitted StepModel).
     """
 
     def __init__(self, params: Params, obs: Observation) -> None:
         self.params = params
         self.ankles = has_feet(params) and params.variant != "feet-no-ankle-control"
-        self._kp = self._kd = (0.0,) * 6
+        self.kp = self.kd = (0.0,) * 6  # joint PD gains of this tick (JOINTS order)
         self.q_des = [0.0] * 6
         self.rates = [0.0] * 7  # filtered joint rates (JOINTS order) and torso rate
         self.posture = 0.0  # accumulated stance-hip correction (rad)
@@ -154,8 +154,8 @@ class Controller:
         self.params = params
         g = params.gains
         ankle = (g.kp_ankle, g.kd_ankle) if self.ankles else (0.0, 0.0)
-        self._kp = (g.kp_hip, g.kp_knee, ankle[0]) * 2
-        self._kd = (g.kd_hip, g.kd_knee, ankle[1]) * 2
+        self.kp = (g.kp_hip, g.kp_knee, ankle[0]) * 2
+        self.kd = (g.kd_hip, g.kd_knee, ankle[1]) * 2
         exchanged = False
         if self._exchange_due(obs):
             self._learn(obs)
@@ -351,7 +351,7 @@ class Controller:
         a, rates = self.params.gains.a, self.rates
         rates[6] = low_pass(rates[6], torso_rate, a)
         u = []
-        for i, (kp, kd, q_d, qi, w) in enumerate(zip(self._kp, self._kd, self.q_des, q, qdot)):
+        for i, (kp, kd, q_d, qi, w) in enumerate(zip(self.kp, self.kd, self.q_des, q, qdot)):
             rates[i] = low_pass(rates[i], w, a)
             u.append(pd_output(kp, kd, q_d, qi, rates[i]))
         return u

@@ -26,11 +26,10 @@ ground throughout (z_f is the lift of the sole), which makes both consistent.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 
-@dataclass(frozen=True)
-class LegAngles:
+class LegAngles(NamedTuple):
     """Absolute segment angles (rad) of one leg and whether the target was reachable."""
 
     thigh: float

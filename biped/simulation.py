@@ -3,7 +3,8 @@
 Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one
 control tick of `substeps` fixed physics steps. Each physics step runs the
 controller's joint servo (PD on filtered velocity) and applies its output through
-the chosen motor model. The robot moves only by gravity, ground contact and its
+the chosen motor model; with the torque model a tick's physics steps run in one
+compiled call (`biped.servo_kernel`), the Python servo being the reference. The robot moves only by gravity, ground contact and its
 joint motors.
 
 Decisions on the engine:
@@ -24,6 +25,7 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
+from . import servo_kernel
 from .controller import Controller, Observation, StepPlan
 from .params import Params, live_params
 from .pd import box2d_motor, torque_motor
@@ -75,9 +77,22 @@ class Simulation:
     """One biped on flat ground under the walking controller."""
 
     def __init__(
-        self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
+        self,
+        params: Params | None = None,
+        seed: int = 0,
+        max_ticks: int | None = None,
+        max_steps: int | None = None,
+        compiled: bool | None = None,
     ) -> None:
-        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything)."""
+        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything).
+
+        `compiled` picks the joint servo of the torque motor model: the compiled kernel
+        (`biped.servo_kernel`) or the Python reference; None takes the kernel when numba is there.
+        Both give the same run bit for bit; the Box2D motor model always runs in Python.
+        """
+        if compiled and not servo_kernel.AVAILABLE:
+            raise RuntimeError("the compiled servo needs numba: pip install numba")
+        self.compiled = servo_kernel.AVAILABLE if compiled is None else compiled
         self.params = self.requested = params or Params()
         self.seed = seed
         self.max_ticks, self.max_steps = max_ticks, max_steps
@@ -141,13 +156,17 @@ class Simulation:
         if self._impulse:
             self._torso.apply_impulse_at_world_point((self._impulse, 0.0), self._torso.position)
             self._impulse = 0.0
-        for _ in range(p.sim.substeps):
-            self._servo_step(p)
+        if self.compiled and p.sim.motor == "torque":
+            state, finite = self._compiled_tick(p)
+        else:
+            for _ in range(p.sim.substeps):
+                self._servo_step(p)
+            state = self._read_bodies()
+            finite = _finite(state)
         self.ticks += 1
         self.time = self.ticks * p.sim.control_dt
         self._check_touchdown()
-        state = self._read_bodies()
-        if not _finite(state):
+        if not finite:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
             return self._last_tick
         self._state = state
@@ -245,6 +264,25 @@ class Simulation:
         self._mass = sum(self._mass_list)
         names = list(self._bodies)
         self._shins = [names.index(f"{leg}/shin") for leg in LEGS]
+        if self.compiled:
+            self._kernel_args = self._kernel_addresses()
+
+    def _kernel_addresses(self) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        """Chipmunk's function, space and body addresses and the joint chain, for the compiled servo."""
+        ffi, lib = pymunk._chipmunk.ffi, pymunk._chipmunk.lib
+
+        def address(pointer: object) -> int:
+            return int(ffi.cast("intptr_t", pointer))
+
+        functions = [address(ffi.addressof(lib, name)) for name in servo_kernel.CHIPMUNK_FUNCTIONS]
+        static = len(self._body_list)  # the kernel's index of the static body (-1 in the batch order)
+        parents = [static if parent < 0 else parent for parent, _ in self._chain]
+        children = [static if child < 0 else child for _, child in self._chain]
+        bodies = [address(body._body) for body in self._body_list]
+        functions, bodies, parents, children = (
+            np.array(v, dtype=np.intp) for v in (functions, bodies, parents, children)
+        )
+        return functions, address(self._space._space), bodies, parents, children
 
     def _add_leg_joints(self, space: pymunk.Space, leg: str) -> None:
         p, r = self.params, self.params.robot
@@ -330,6 +368,33 @@ class Simulation:
             self._torques[:] = array.array("d", torques)
             batch.set_space_bodies(self._space, _TORQUE, self._torque_buffer)
         self._space.step(p.sim.dt)
+
+    def _compiled_tick(self, p: Params) -> tuple[list[list[float]], bool]:
+        """A control tick's physics steps with the torque motor model, in one compiled call.
+
+        Returns the bodies' states as `_read_bodies` reads them and whether they are finite.
+        """
+        c, on = self.controller, self.fall is None
+        rates, tau, state = np.array(c.rates), np.zeros(6), np.empty((len(self._body_list), 5))
+        finite = servo_kernel.servo_tick(
+            *self._kernel_args,
+            np.array(c.kp),
+            np.array(c.kd),
+            np.array(c.q_des),
+            rates,
+            c.params.gains.a,
+            p.robot.tau_max,
+            p.sim.dt,
+            p.sim.substeps,
+            on,
+            _MAX_SPEED,
+            tau,
+            state,
+        )
+        if on:
+            c.rates[:] = rates.tolist()
+        self._tau = tau.tolist()
+        return state.tolist(), finite
 
     def _motor_torques(self) -> list[float]:
         """Box2D motor model: the torque each motor applied in the last physics step (N m)."""
@@ -440,7 +505,10 @@ class Simulation:
 
 
 def _finite(state: list[tuple[float, ...]]) -> bool:
-    """True when every body's pose and velocity is finite and no body runs away."""
+    """True when every body's pose and velocity is finite and no body runs away.
+
+    The compiled servo's `state_is_finite` is the same test.
+    """
     return all(math.isfinite(v) for body in state for v in body) and all(
         abs(body[3]) < _MAX_SPEED and abs(body[4]) < _MAX_SPEED for body in state
     )

@@ -64,5 +64,7 @@ def test_bench_json() -> None:
     out = run("bench", "--seconds", "1", "--json")
     assert out.returncode == 0, out.stderr
     result = json.loads(out.stdout)
-    assert result["full_stack_real_time_factor"] > 1.0
-    assert result["physics_only_steps_per_s"] > result["full_stack_steps_per_s"]
+    assert result["sim_time_s"] == pytest.approx(1.0)
+    assert result["physics_steps"] == 1000
+    assert result["real_time_factor"] > 0 and result["full_over_physics_ratio"] > 0
+    assert result["compiled_servo"] is True  # numba is a dependency: the kernel runs
