@@ -8,52 +8,8 @@ into the stance hip's desired angle (`posture_reset`). Joint PD on
 low-pass-filtered velocity turns desired angles into motor commands (`servo`),
 once per physics step.
 
-Decisions where the thesis is silent or can be read two ways (thesis line
-numbers refer to /work/shared/reference/dynamic-walking-thesis.tex):
-- Leg exchange (`exchange`): timed by default, a step lasts T_step as the LIPM
-  and PTA assume, and the simulation records the swing foot's touchdown beside
-  it; "contact" exchanges at the touchdown instead (l. 406). Here the swing foot
-  touches down up to 0.15 s late, and a law that predicts over T_step then
-  misjudges the step, so the timed exchange is the default for every law.
-- h_c, T_step and the foot-placement strategy are read at each leg exchange, so a
-  step always runs on one consistent LIPM; gains, theta_d, a and v_d act at once
-  (for the laws, v_d is read when a step's placement is chosen).
-- Hand-over (`handover`): the measured hip state relative to the new stance
-  ankle by default, for every law, and p from the LIPM prediction of that
-  state; "ideal" hands over x0' = -p, xdot0' = the predicted end speed.
-- `thesis` strategy: v_d is the touchdown (peak) speed (l. 776), and by default
-  the posture integral runs over the whole walk (`posture_reset`). With both,
-  the torso holds theta_d = 0.1 rad, the upright-torso IK of the swing leg sets
-  the foot down about 5 cm short of its command (a step closer under the hip
-  speeds the next one up, dv/dp = -sinh(tau)/Tc = -4.4 /s), and the law, fed the
-  measured state, settles with touchdown speed about 0.35 m/s above v_d: the
-  thesis's own explanation of its overshoot, the forward inclination with the
-  IK joint angles "tilted" towards it (l. 1169). With the swing leg's IK on the
-  measured torso angle (`swing_ik`) the overshoot is gone.
-- Every other strategy: v_d = mean speed. Under `regression` (the default) the
-  prediction starts from the hand-over speed times cos(alpha), alpha the new
-  stance leg's angle from vertical (the landing of a long step takes out speed
-  the LIPM does not see), and the law changes the touchdown speed by at most
-  `_DV_MAX` a step, so a push is taken out over a few steps; the other laws
-  use the measured speed as it is. Under `regression` the stance reference also
-  moves its centre of pressure u ahead of the ankle (|u| <= `_U_MAX`, ankle
-  strategy, `placement.cop_offset`) to take the predicted error of the
-  touchdown speed out within the step; the placement answers the rest. The
-  placement is chosen once, at the step's start, and held: re-aiming the swing foot within a step from the measured
-  state proved harmful here (the hip's speed dips mid-step under the stance
-  servo, and sudden swing-leg motion pitches the light torso), so a push is
-  answered at the next leg exchange. |p| is held to `p_max`, a step the legs
-  can make.
-- The thesis's inverse kinematics assumes an upright torso; `swing_ik` chooses
-  whether the swing leg uses the measured torso angle instead ("auto": upright
-  for `thesis`, measured for the others). Leaning by theta sets the swing
-  ankle back by about theta times the leg's length. The stance leg keeps the
-  thesis's upright assumption: the posture PD corrects the torso through it.
-- The regression law's RLS model learns after every step under every strategy,
-  in the law's own coordinates: the predicted touchdown speed and the commanded
-  p the law acted on, then the next step's predicted touchdown speed and its
-  measured mean hip speed. Landing errors and the stance servo's lag thus end up
-  in the fitted intercepts.
+Decisions where the thesis is silent or can be read two ways: docs/design.md,
+"The walking controller".
 """
 
 from __future__ import annotations
@@ -76,7 +32,7 @@ _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
 _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
-_COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
+_COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers
 
 
 def _landing_speed_factor(x0: float, h_c: float) -> float:
@@ -84,12 +40,7 @@ def _landing_speed_factor(x0: float, h_c: float) -> float:
 
     The new stance foot lands x0 from under the hip, its LIPM leg at alpha from
     vertical, and its impact takes out part of the hip's speed, the more the
-    longer the step (a rigid leg would keep cos^2(alpha)). Without it the
-    prediction overshoots the end of a long step after a push and the law
-    over-brakes. Empirical (one forward push): the speed that makes the LIPM hit the end
-    of a step was 0.90 of the hand-over speed for a 0.39 m step at 1.8 m/s and
-    0.99 for a 0.32 m step at 1.1 m/s; cos(alpha) (0.94, 0.96) lies between and
-    recovers from pushes faster than cos^2(alpha) (0.89, 0.93) or 1.
+    longer the step. Chosen by measurement (docs/design.md, docs/experiments.md).
     """
     return h_c / math.hypot(h_c, x0)
 
@@ -189,14 +140,8 @@ class Controller:
     def _posture_resets(self) -> bool:
         """True when the posture integral restarts at this leg exchange (`posture_reset`).
 
-        Thesis l. 711: the stance hip's adjustment is cleared when that leg starts
-        to swing and the accumulation begins on the new stance leg. "exchange"
-        restarts the integral from zero there, so the torso cannot reach theta_d
-        within a step (Kp = 1.5 /s against T_step = 0.4 s; it leans about 0.02
-        rad). "never" hands the running integral to the new stance hip, as in Li
-        et al.'s phi_d(i) = phi_d(i-1) + omega_d(i) T, a numerical integration of
-        the body orientation (l. 503-506); the torso then holds theta_d, as the
-        thesis reports of its final robot (l. 1139). "auto": never for `thesis`.
+        "exchange" restarts it at each leg exchange (thesis l. 711), "never" hands it
+        to the new stance hip (l. 503-506), "auto" is never for `thesis` (docs/design.md).
         """
         mode = self.params.gains.posture_reset
         return mode == "exchange" or (mode == "auto" and self.plan_.gait.strategy != "thesis")

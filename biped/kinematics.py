@@ -13,14 +13,8 @@ thigh and shin of equal length L; the general two-link form below reduces to its
 equations for equal lengths (base angle (pi - theta) / 2, hip angle
 (pi - theta)/2 - arctan(x / (h_c - h_f))). Knees bend forward.
 
-Decision on the ankle: the thesis's stance ankle xi_1 = pi/2 - (pi/2 - (pi - theta_1)
-- gamma_1) and its swing ankle with arcsin(...) aim at a foot parallel to the
-ground, and the thesis admits an ankle error. We implement that intent
-directly: the ankle angle that keeps the foot level, -phi_shin in world terms.
-
-Decision on the swing leg: the thesis uses h_c - z_ft for the virtual leg and
-h_c - z_ft - h_ft for the ankle; we take the ankle at height h_f + z_f above the
-ground throughout (z_f is the lift of the sole), which makes both consistent.
+The ankle keeps the foot level and the swing ankle's height is measured from
+the ground throughout: decisions in docs/design.md.
 """
 
 from __future__ import annotations

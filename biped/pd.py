@@ -11,9 +11,7 @@ import math
 def low_pass(previous: float, measured: float, a: float) -> float:
     """One step of the thesis's filter a / (s + a) in discrete form: y += a (u - y).
 
-    Decision: the thesis gives the filter in Laplace form with a = 0.075 and no
-    sampling rate; we apply it once per joint-servo update (the physics step),
-    as an exponential moving average with weight a. Its time constant is dt / a.
+    Applied once per physics step (the discretisation is a decision: docs/design.md).
     """
     return previous + a * (measured - previous)
 

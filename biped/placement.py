@@ -170,7 +170,7 @@ def cop_end_state(x0: float, xdot0: float, T: float, Tc: float, u: float, effici
 
     The LIPM without the offset, moved by `efficiency` times the change the
     offset makes in the ideal LIPM: the stance servo follows the offset
-    reference only in part (a fit over pushes here gave 0.64 of the speed change).
+    reference only in part.
     """
     x_free, v_free = lipm_state(x0, xdot0, T, Tc)
     x_cop, v_cop = lipm_state_cop(x0, xdot0, T, Tc, u)

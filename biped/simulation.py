@@ -4,15 +4,10 @@ Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances o
 control tick of `substeps` fixed physics steps. Each physics step runs the
 controller's joint servo (PD on filtered velocity) and applies its output through
 the chosen motor model; with the torque model a tick's physics steps run in one
-compiled call (`biped.servo_kernel`), the Python servo being the reference. The robot moves only by gravity, ground contact and its
-joint motors.
+compiled call (`biped.servo_kernel`), the Python servo being the reference. The
+robot moves only by gravity, ground contact and its joint motors.
 
-Decisions on the engine:
-- pymunk multiplies the two shapes' friction coefficients (Box2D takes their
-  geometric mean), so the ground carries the thesis's friction mu and the robot's
-  parts 1.0: the foot-ground contact has mu.
-- collision_slop is 1 mm (pymunk's default of 0.1 length units is a tenth of a metre).
-- The knee caps are rotary limits: knee = phi_shin - phi_thigh <= 0.
+Friction, collision slop and the knee caps are decisions on the engine: docs/design.md.
 """
 
 from __future__ import annotations
