@@ -14,10 +14,12 @@ from multiprocessing.connection import Connection
 
 from app.memory import release_memory
 from app.sim_host import Close, SimHost
+from biped import servo_kernel
 
 
 def serve(connection: Connection) -> None:
-    """Answer batches until the other end closes the connection."""
+    """Answer batches until the other end closes the connection; the servo is compiled first."""
+    servo_kernel.compile_now()
     host = SimHost()
     while True:
         try:
