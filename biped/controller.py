@@ -22,7 +22,7 @@ from .kinematics import joint_angles, leg_ik
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
-from .robot import LEGS, has_feet, sole_height
+from .robot import LEGS, ankles_held, has_feet, sole_height
 from .swing import pta_x, pta_z
 
 _LAWS = {"thesis": placement.thesis, "deadbeat": placement.deadbeat, "capture_point": placement.capture_point}
@@ -87,7 +87,7 @@ class Controller:
 
     def __init__(self, params: Params, obs: Observation) -> None:
         self.params = params
-        self.ankles = has_feet(params) and params.variant != "feet-no-ankle-control"
+        self.ankles = has_feet(params) and not ankles_held(params)
         self.kp = self.kd = (0.0,) * 6  # joint PD gains of this tick (JOINTS order)
         self.q_des = [0.0] * 6
         self.rates = [0.0] * 7  # filtered joint rates (JOINTS order) and torso rate

@@ -33,6 +33,11 @@ def has_feet(params: Params) -> bool:
     return params.variant != "point-feet"
 
 
+def ankles_held(params: Params) -> bool:
+    """True for the version whose feet are held at the fixed ankle angle xi (no ankle control)."""
+    return params.variant == "feet-no-ankle-control"
+
+
 def sole_height(params: Params) -> float:
     """h_f (m): height of the ankle (or of the shin's end) above a level sole."""
     return params.robot.foot_h if has_feet(params) else point_foot_radius(params)
@@ -99,7 +104,7 @@ def _leg_pose(
         f"{leg}/shin": ((kx + ax) / 2, (kz + az) / 2, angles.shin),
     }
     if has_feet(params):
-        foot = angles.shin + r.xi_fixed if params.variant == "feet-no-ankle-control" else 0.0
+        foot = angles.shin + r.xi_fixed if ankles_held(params) else 0.0
         half = r.foot_h / 2
         pose[f"{leg}/foot"] = (ax + half * math.sin(foot), az - half * math.cos(foot), foot)
     return pose

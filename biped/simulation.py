@@ -24,7 +24,7 @@ from . import servo_kernel
 from .controller import Controller, Observation, StepPlan
 from .params import Params, live_params
 from .pd import box2d_motor, torque_motor
-from .robot import LEGS, body_sizes, has_feet, initial_pose, point_foot_radius, segments
+from .robot import LEGS, ankles_held, body_sizes, has_feet, initial_pose, point_foot_radius, segments
 from .telemetry import StepRecord, Telemetry, Tick
 
 _GROUND, _FOOT, _PART = 1, 2, 3
@@ -293,7 +293,7 @@ class Simulation:
         if has_feet(p):
             foot = self._bodies[f"{leg}/foot"]
             joints.append(pymunk.PivotJoint(shin, foot, ankle))
-            if p.variant == "feet-no-ankle-control":
+            if ankles_held(p):
                 joints.append(pymunk.RotaryLimitJoint(shin, foot, r.xi_fixed, r.xi_fixed))
             else:
                 pairs.append((shin, foot))
