@@ -2,7 +2,8 @@
 
 Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one
 control tick of `substeps` fixed physics steps. An engine subclasses
-`SimulationCore` and supplies the world: `_build` (filling `_bodies` in
+`SimulationCore` and supplies the world (and may run a tick's physics steps its
+own way, `_physics_tick`): `_build` (filling `_bodies` in
 `robot.segments` order and the foot-contact counts `_contacts`), `_servo_step`
 (one physics step under the controller's joint servo), `_read_bodies`,
 `_apply_push`, `_motor_torques` and `idle_physics`. The controller is the same
@@ -131,13 +132,11 @@ class SimulationCore:
         if self._impulse:
             self._apply_push(self._impulse)
             self._impulse = 0.0
-        for _ in range(p.sim.substeps):
-            self._servo_step(p)
+        state, is_finite = self._physics_tick(p)
         self.ticks += 1
         self.time = self.ticks * p.sim.control_dt
         self._check_touchdown()
-        state = self._read_bodies()
-        if not finite(state):
+        if not is_finite:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
             return self._last_tick
         self._state = state
@@ -175,6 +174,13 @@ class SimulationCore:
             swing_path=self._path,
             capture_point=x + plan.Tc * vx,
         )
+
+    def _physics_tick(self, p: Params) -> tuple[list[BodyState], bool]:
+        """A tick's physics steps, each under the joint servo: the bodies' states and whether they are finite."""
+        for _ in range(p.sim.substeps):
+            self._servo_step(p)
+        state = self._read_bodies()
+        return state, finite(state)
 
     # -- what an engine supplies -------------------------------------------------------
     def idle_physics(self, n: int) -> None:
@@ -319,7 +325,10 @@ def joint_chain(names: list[str]) -> list[tuple[int, int]]:
 
 
 def finite(state: list[BodyState]) -> bool:
-    """True when every body's pose and velocity is finite and no body runs away."""
+    """True when every body's pose and velocity is finite and no body runs away.
+
+    The compiled servo's `state_is_finite` is the same test.
+    """
     return all(math.isfinite(v) for body in state for v in body) and all(
         abs(body[3]) < MAX_SPEED and abs(body[4]) < MAX_SPEED for body in state
     )

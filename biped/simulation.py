@@ -3,15 +3,11 @@
 The control tick, telemetry, falls and overlay are the engine-independent
 `sim_core.SimulationCore`; this module builds the world in pymunk. Each physics
 step runs the controller's joint servo (PD on filtered velocity) and applies its
-output through the chosen motor model. The robot moves only by gravity, ground
-contact and its joint motors.
+output through the chosen motor model; with the torque model a tick's physics
+steps run in one compiled call (`biped.servo_kernel`), the Python servo being the
+reference. The robot moves only by gravity, ground contact and its joint motors.
 
-Decisions on the engine:
-- pymunk multiplies the two shapes' friction coefficients (Box2D takes their
-  geometric mean), so the ground carries the thesis's friction mu and the robot's
-  parts 1.0: the foot-ground contact has mu.
-- collision_slop is 1 mm (pymunk's default of 0.1 length units is a tenth of a metre).
-- The knee caps are rotary limits: knee = phi_shin - phi_thigh <= 0.
+Friction, collision slop and the knee caps are decisions on the engine: docs/design.md.
 """
 
 from __future__ import annotations
@@ -22,13 +18,15 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
+from . import servo_kernel
 from .params import Params
 from .pd import box2d_motor, torque_motor
-from .robot import LEGS, has_feet, initial_pose, point_foot_radius, segments
-from .sim_core import BLOW_UP, Fall, Overlay, SimulationCore
+from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
+from .sim_core import BLOW_UP, BodyState, Fall, Overlay, SimulationCore
 from .sim_core import GROUND_EXTENT as _GROUND_EXTENT
 from .sim_core import IDLE as _IDLE
 from .sim_core import KNEE_MIN as _KNEE_MIN
+from .sim_core import MAX_SPEED as _MAX_SPEED
 
 _GROUND, _FOOT, _PART = 1, 2, 3
 _RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
@@ -41,6 +39,30 @@ __all__ = ["BLOW_UP", "Fall", "Overlay", "Simulation"]
 
 class Simulation(SimulationCore):
     """One biped on flat ground under the walking controller, in pymunk."""
+
+    def __init__(
+        self,
+        params: Params | None = None,
+        seed: int = 0,
+        max_ticks: int | None = None,
+        max_steps: int | None = None,
+        compiled: bool | None = None,
+    ) -> None:
+        """`max_ticks` and `max_steps` bound the telemetry buffers (None keeps everything).
+
+        `compiled` picks the joint servo of the torque motor model: the compiled kernel
+        (`biped.servo_kernel`) or the Python reference; None takes the kernel when numba is there.
+        Both give the same run bit for bit; the Box2D motor model always runs in Python.
+        """
+        if compiled and not servo_kernel.AVAILABLE:
+            raise RuntimeError("the compiled servo needs numba: pip install numba")
+        self.compiled = servo_kernel.AVAILABLE if compiled is None else compiled
+        super().__init__(params, seed, max_ticks, max_steps)
+
+    def _physics_tick(self, p: Params) -> tuple[list[BodyState], bool]:
+        if self.compiled and p.sim.motor == "torque":
+            return self._compiled_tick(p)
+        return super()._physics_tick(p)
 
     def idle_physics(self, n: int) -> None:
         """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
@@ -97,6 +119,28 @@ class Simulation(SimulationCore):
         speeds = (r.omega_hip, r.omega_knee, r.omega_ankle)
         self._speeds = speeds + speeds
 
+    def _index_bodies(self) -> None:
+        super()._index_bodies()
+        if self.compiled:
+            self._kernel_args = self._kernel_addresses()
+
+    def _kernel_addresses(self) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
+        """Chipmunk's function, space and body addresses and the joint chain, for the compiled servo."""
+        ffi, lib = pymunk._chipmunk.ffi, pymunk._chipmunk.lib
+
+        def address(pointer: object) -> int:
+            return int(ffi.cast("intptr_t", pointer))
+
+        functions = [address(ffi.addressof(lib, name)) for name in servo_kernel.CHIPMUNK_FUNCTIONS]
+        static = len(self._body_list)  # the kernel's index of the static body (-1 in the batch order)
+        parents = [static if parent < 0 else parent for parent, _ in self._chain]
+        children = [static if child < 0 else child for _, child in self._chain]
+        bodies = [address(body._body) for body in self._body_list]
+        functions, bodies, parents, children = (
+            np.array(v, dtype=np.intp) for v in (functions, bodies, parents, children)
+        )
+        return functions, address(self._space._space), bodies, parents, children
+
     def _add_leg_joints(self, space: pymunk.Space, leg: str) -> None:
         p, r = self.params, self.params.robot
         torso, thigh, shin = self._torso, self._bodies[f"{leg}/thigh"], self._bodies[f"{leg}/shin"]
@@ -111,7 +155,7 @@ class Simulation(SimulationCore):
         if has_feet(p):
             foot = self._bodies[f"{leg}/foot"]
             joints.append(pymunk.PivotJoint(shin, foot, ankle))
-            if p.variant == "feet-no-ankle-control":
+            if ankles_held(p):
                 joints.append(pymunk.RotaryLimitJoint(shin, foot, r.xi_fixed, r.xi_fixed))
             else:
                 pairs.append((shin, foot))
@@ -169,6 +213,33 @@ class Simulation(SimulationCore):
             self._torques[:] = array.array("d", torques)
             batch.set_space_bodies(self._space, _TORQUE, self._torque_buffer)
         self._space.step(p.sim.dt)
+
+    def _compiled_tick(self, p: Params) -> tuple[list[list[float]], bool]:
+        """A control tick's physics steps with the torque motor model, in one compiled call.
+
+        Returns the bodies' states as `_read_bodies` reads them and whether they are finite.
+        """
+        c, on = self.controller, self.fall is None
+        rates, tau, state = np.array(c.rates), np.zeros(6), np.empty((len(self._body_list), 5))
+        finite = servo_kernel.servo_tick(
+            *self._kernel_args,
+            np.array(c.kp),
+            np.array(c.kd),
+            np.array(c.q_des),
+            rates,
+            c.params.gains.a,
+            p.robot.tau_max,
+            p.sim.dt,
+            p.sim.substeps,
+            on,
+            _MAX_SPEED,
+            tau,
+            state,
+        )
+        if on:
+            c.rates[:] = rates.tolist()
+        self._tau = tau.tolist()
+        return state.tolist(), finite
 
     def _apply_push(self, impulse: float) -> None:
         self._torso.apply_impulse_at_world_point((impulse, 0.0), self._torso.position)

@@ -31,7 +31,7 @@ from Box2D import b2
 
 from .params import Params
 from .pd import box2d_motor, torque_motor
-from .robot import LEGS, has_feet, initial_pose, point_foot_radius, segments
+from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
 from .sim_core import GROUND_EXTENT, IDLE, KNEE_MIN, BodyState, SimulationCore
 
 VELOCITY_ITERATIONS, POSITION_ITERATIONS = 180, 60  # Gymnasium's BipedalWalker
@@ -120,7 +120,7 @@ class Simulation(SimulationCore):
         knee = self._joint(world, thigh, shin, thigh.GetWorldPoint((0.0, -r.thigh_l / 2)), motor, (KNEE_MIN, 0.0))
         ankle = None
         if has_feet(p):
-            fixed = p.variant == "feet-no-ankle-control"
+            fixed = ankles_held(p)
             limits = (r.xi_fixed, r.xi_fixed) if fixed else None
             point = shin.GetWorldPoint((0.0, -r.shin_l / 2))
             joint = self._joint(world, shin, self._bodies[f"{leg}/foot"], point, motor and not fixed, limits)
