@@ -217,6 +217,16 @@ class SimulationCore:
         self._mass = sum(self._mass_list)
         self._shins = [names.index(f"{leg}/shin") for leg in LEGS]
 
+    def _servo_commands(self, angles: list[float], rates: list[float]) -> list[float]:
+        """The joint servo's motor commands u (JOINTS order) from every body's angle and rate, the ground's last.
+
+        All zero once the robot has fallen.
+        """
+        chain = self._chain
+        q = [angles[child] - angles[parent] for parent, child in chain]
+        qdot = [rates[child] - rates[parent] for parent, child in chain]
+        return self.controller.servo(q, qdot, rates[0]) if self.fall is None else IDLE
+
     def _observe(self) -> Observation:
         state = self._state
         half = self.params.robot.shin_l / 2

@@ -24,7 +24,6 @@ from .pd import box2d_motor, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
 from .sim_core import BLOW_UP, BodyState, Fall, Overlay, SimulationCore
 from .sim_core import GROUND_EXTENT as _GROUND_EXTENT
-from .sim_core import IDLE as _IDLE
 from .sim_core import KNEE_MIN as _KNEE_MIN
 from .sim_core import MAX_SPEED as _MAX_SPEED
 
@@ -192,11 +191,8 @@ class Simulation(SimulationCore):
         buf.clear()
         batch.get_space_bodies(self._space, _RATES, buf)
         state = memoryview(buf.float_buf()).cast("d").tolist()
-        angles, rates = state[0::2], state[1::2]
+        u = self._servo_commands(state[0::2], state[1::2])
         chain = self._chain
-        q = [angles[child] - angles[parent] for parent, child in chain]
-        qdot = [rates[child] - rates[parent] for parent, child in chain]
-        u = self.controller.servo(q, qdot, rates[0]) if self.fall is None else _IDLE
         r = p.robot
         if p.sim.motor == "box2d":
             for motor, speed, ui in zip(self._motors, self._speeds, u):
@@ -205,7 +201,7 @@ class Simulation(SimulationCore):
                     motor.rate, motor.max_force = -rate, cap
         else:
             tau = self._tau = [torque_motor(ui, r.tau_max) for ui in u]
-            torques = [0.0] * len(angles)
+            torques = [0.0] * (len(state) // 2)
             for (parent, child), t in zip(chain, tau):
                 torques[child] += t
                 torques[parent] -= t

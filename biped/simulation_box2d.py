@@ -32,7 +32,7 @@ from Box2D import b2
 from .params import Params
 from .pd import box2d_motor, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
-from .sim_core import GROUND_EXTENT, IDLE, KNEE_MIN, BodyState, SimulationCore
+from .sim_core import GROUND_EXTENT, KNEE_MIN, BodyState, SimulationCore
 
 VELOCITY_ITERATIONS, POSITION_ITERATIONS = 180, 60  # Gymnasium's BipedalWalker
 _NO_SELF_COLLISION = -1  # Box2D group index shared by the robot's fixtures
@@ -155,12 +155,7 @@ class Simulation(SimulationCore):
     def _servo_step(self, p: Params) -> None:
         """One physics step with the joint servo: read the bodies, command the motors, step."""
         bodies = self._body_list
-        angles = [b.angle for b in bodies] + [0.0]
-        rates = [b.angularVelocity for b in bodies] + [0.0]
-        chain = self._chain
-        q = [angles[child] - angles[parent] for parent, child in chain]
-        qdot = [rates[child] - rates[parent] for parent, child in chain]
-        u = self.controller.servo(q, qdot, rates[0]) if self.fall is None else IDLE
+        u = self._servo_commands([b.angle for b in bodies] + [0.0], [b.angularVelocity for b in bodies] + [0.0])
         r = p.robot
         if p.sim.motor == "box2d":
             for joint, speed, ui in zip(self._joints, self._speeds, u):
@@ -168,7 +163,7 @@ class Simulation(SimulationCore):
                     joint.motorSpeed, joint.maxMotorTorque = box2d_motor(ui, speed, r.tau_max)
         else:
             tau = self._tau = [torque_motor(ui, r.tau_max) for ui in u]
-            for (parent, child), t in zip(chain, tau):
+            for (parent, child), t in zip(self._chain, tau):
                 if child >= 0 and t:
                     bodies[child].ApplyTorque(t, True)
                     bodies[parent].ApplyTorque(-t, True)

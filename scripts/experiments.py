@@ -31,6 +31,7 @@ SETUPS: dict[str, tuple[str, str, tuple[tuple[str, float | str], ...]]] = {
     "gym": ("Box2D as the thesis ran it", "box2d", ()),
     "servo": ("Box2D, 1 ms torque servo", "box2d", SERVO_1MS),
     "servo-mu": ("Box2D, 1 ms torque servo, mu_part = 2.5", "box2d", (*SERVO_1MS, ("mu_part", 2.5))),
+    "motor-1ms": ("Box2D, its motor at 1 ms", "box2d", (("dt", 0.001), ("substeps", 10))),
 }
 """Engine set-ups by key: label, engine (with its defaults, `params_for_engine`) and overrides."""
 
@@ -56,9 +57,6 @@ class Candidate:
     lines: str
     overrides: tuple[tuple[str, float | str], ...]
 
-
-# Why a row differs from the thesis, by (variant, overrides, set-up); written from the measured figures.
-WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {}
 
 # The thesis's robot versions, each run on every engine set-up.
 VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
@@ -87,6 +85,37 @@ VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], 
     ),
 )
 
+# Why a row differs from the thesis, by (variant, overrides, set-up); written from the measured figures.
+_GYM = (
+    "the motor drives a joint at full speed for any |u| above about 0.01, so each joint jumps omega dt ="
+    " 0.08-0.12 rad a tick; the stance knee's jumps throw the 0.68 kg robot off the ground within 0.1 s"
+)
+_MOTOR_1MS = (
+    "below its speed limit the motor is a PD a hundred times stiffer (torque 100 u); the robot judders off"
+    " the ground and pitches over, as the same model does in pymunk"
+)
+_HEELS = "0.71 rad tips the toes up 0.1-0.3 rad in our angle convention, so the robot rocks on its heels"
+_FINAL_PYMUNK = (
+    "the upright-torso IK lands the foot 5.5 cm short, so it overshoots v_d as the thesis did; the mean"
+    " is short of it (+12 % against +67 %): the stance hip lags its LIPM reference"
+)
+_FINAL_SERVO = "the feet slip at the thesis's friction 0.5 and cost speed, as pymunk at mu = 0.5 (0.43 m/s)"
+_FINAL_SAME = (
+    "the same robot, servo and contact friction as pymunk give pymunk's walk: the engine is not the gap;"
+    " the touchdown speed is the thesis's 1.0, the mean is not"
+)
+_POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
+WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
+    **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
+    **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
+    **{("point-feet", (), setup): _POINT for setup in (PYMUNK, "servo", "servo-mu")},
+    **{("feet-no-ankle-control", (), setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu")},
+    **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in ((), (("x0", 0.25),))},
+    **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in ((), (("x0", 0.25),))},
+    **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in ((), (("x0", 0.25),))},
+}
+
+
 EXPERIMENTS = (
     *(
         Experiment(name, variant, overrides, steps, velocity, setup, WHY.get((variant, overrides, setup), ""))
@@ -109,6 +138,15 @@ EXPERIMENTS = (
         (("strategy", "regression"),),
         "(future work in the thesis)",
         "-",
+    ),
+    Experiment(
+        "Final robot, Biped Lab's default law (online regression)",
+        "feet-ankle-control",
+        (("strategy", "regression"),),
+        "(future work in the thesis)",
+        "-",
+        "servo-mu",
+        "meets v_d on Box2D as on pymunk: the law learns each engine's step map",
     ),
 )
 
