@@ -87,12 +87,12 @@ VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], 
 
 # Why a row differs from the thesis, by (variant, overrides, set-up); written from the measured figures.
 _GYM = (
-    "the motor drives a joint at full speed for any |u| above about 0.01, so each joint jumps omega dt ="
+    "the motor drives a joint at full speed once the PD output passes about 0.01, so each joint jumps omega dt ="
     " 0.08-0.12 rad a tick; the stance knee's jumps throw the 0.68 kg robot off the ground within 0.1 s"
 )
 _MOTOR_1MS = (
-    "below its speed limit the motor is a PD a hundred times stiffer (torque 100 u); the robot judders off"
-    " the ground and pitches over, as the same model does in pymunk"
+    "below its speed limit the motor is a PD a hundred times stiffer (torque 100 u): the robot judders,"
+    " barely moves forward and falls, as the same model does in pymunk"
 )
 _HEELS = "0.71 rad tips the toes up 0.1-0.3 rad in our angle convention, so the robot rocks on its heels"
 _FINAL_PYMUNK = (
