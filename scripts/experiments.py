@@ -207,7 +207,8 @@ def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate
         " the highest forward CoM velocity from step 10 on. Each version runs on every engine set-up: pymunk"
         " (Biped Lab's default: PD torque every 1 ms, contact friction 2.5), and Box2D (`--engine box2d`)"
         " first as the thesis ran it, with Gymnasium's BipedalWalker's one step a 50 Hz tick and its motor model"
-        " and the friction of the thesis's table mixed as Box2D mixes it, then under Biped Lab's servo.",
+        " and the friction of the thesis's table mixed as Box2D mixes it, then under Biped Lab's servo (at that"
+        " friction and at pymunk's), and with Box2D's motor at Biped Lab's 1 ms step.",
         "",
         "| robot version | engine | steps walked (ours) | fell | mean velocity (m/s) | touchdown velocity (m/s)"
         " | peak (m/s) | thesis: steps | thesis: velocity (m/s) | why it differs |",
