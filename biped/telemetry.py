@@ -31,7 +31,7 @@ class Tick:
     ik_clamped: bool  # an inverse-kinematics target was out of reach and was clamped
     q_des: tuple[float, ...]  # rad, desired joint angles in JOINTS order
     q: tuple[float, ...]  # rad, measured joint angles
-    tau: tuple[float, ...]  # N m, mean joint torque over the tick
+    tau: tuple[float, ...]  # N m, joint torque of the tick's last physics step
 
 
 @dataclass(frozen=True, slots=True)
