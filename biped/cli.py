@@ -6,19 +6,24 @@ Every bad input exits with status 2 and one line naming the valid choices.
 from __future__ import annotations
 
 import argparse
+import csv
 import json
 import os
 import sys
-from collections.abc import Sequence
-from typing import Any, NoReturn
+from collections.abc import Callable, Sequence
+from typing import Any, NoReturn, TextIO, TypeVar
 
+from .atlas import atlas_html
 from .bench import bench
 from .files import write_atomic
+from .parallel import CLUSTER_EXTRA, ClusterError, TaskError
 from .params import STRATEGIES, VARIANTS, ParamError, Params, params_for_variant, with_overrides
 from .report import html_report
-from .sweep import FROM_STEP, atlas_html, parse_axis, rows_csv, sweep
+from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, rows_csv, sweep
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import Push, walk
+
+T = TypeVar("T")
 
 
 class _Parser(argparse.ArgumentParser):
@@ -80,6 +85,14 @@ def _speeds(text: str) -> tuple[float, ...]:
     return values
 
 
+def _scheduler(text: str) -> str:
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        raise argparse.ArgumentTypeError(CLUSTER_EXTRA) from None
+    return text
+
+
 def _add_robot(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", choices=VARIANTS, default="feet-ankle-control", help="thesis robot version")
 
@@ -95,6 +108,16 @@ def _add_grid(parser: argparse.ArgumentParser, steps: int) -> None:
     parser.add_argument("--steps", type=_positive_int, default=steps, help=f"walking steps per walk (default {steps})")
     parser.add_argument(
         "--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)"
+    )
+    _add_scheduler(parser)
+
+
+def _add_scheduler(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument(
+        "--scheduler",
+        type=_scheduler,
+        metavar="ADDRESS",
+        help="run the walks on this Dask cluster (tcp://HOST:8786) instead of local processes; --jobs is then unused",
     )
 
 
@@ -134,6 +157,7 @@ def build_parser() -> argparse.ArgumentParser:
         "--largest", action="store_true", help="also search the largest push survived at every phase, each direction"
     )
     u.add_argument("--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
+    _add_scheduler(u)
     u.add_argument("--json", action="store_true", help="print one JSON object")
     g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
     _add_robot(g)
@@ -146,7 +170,10 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_grid(g, 200)
     g.add_argument("--html", metavar="FILE.html", required=True, help="write the heatmap page")
-    g.add_argument("--csv", metavar="FILE", help="write the raw results as CSV")
+    g.add_argument("--csv", metavar="FILE", help="write the results as CSV, one row per walk, as they come in")
+    g.add_argument(
+        "--resume", metavar="FILE", help="skip the walks already in this sweep's CSV and add the rest to it (or --csv)"
+    )
     return parser
 
 
@@ -210,7 +237,10 @@ def _run_bench(args: argparse.Namespace) -> None:
 
 def _run_track(args: argparse.Namespace) -> None:
     strategies = tuple(args.strategy or STRATEGIES)
-    rows = track(params_from_args(args), strategies, args.speeds, args.steps, args.jobs, sys.stderr)
+    params = params_from_args(args)
+    rows = _on_cluster(
+        lambda: track(params, strategies, args.speeds, args.steps, args.jobs, sys.stderr, args.scheduler)
+    )
     if args.json:
         print(json.dumps({"from_step": FROM_STEP, "steps": args.steps, "results": rows}, indent=2, sort_keys=True))
         return
@@ -220,10 +250,12 @@ def _run_track(args: argparse.Namespace) -> None:
 
 def _run_pushes(args: argparse.Namespace) -> None:
     params = params_from_args(args)
-    rows = push_recovery(params, args.dv, args.phases, args.jobs, sys.stderr)
+    rows = _on_cluster(lambda: push_recovery(params, args.dv, args.phases, args.jobs, sys.stderr, args.scheduler))
     result: dict[str, Any] = {"summary": push_summary(rows), "trials": rows}
     if args.largest:
-        result["largest"] = [largest_push(params, direction, args.phases, args.jobs) for direction in (1, -1)]
+        result["largest"] = _on_cluster(
+            lambda: [largest_push(params, d, args.phases, args.jobs, scheduler=args.scheduler) for d in (1, -1)]
+        )
     if args.json:
         print(json.dumps(result, indent=2, sort_keys=True))
         return
@@ -239,22 +271,66 @@ def _run_pushes(args: argparse.Namespace) -> None:
         _print_table(result["largest"], columns)
 
 
+def _on_cluster(run: Callable[[], T]) -> T:
+    """run(), with an unusable cluster (exit 2) or a raised task (exit 1) as one line."""
+    try:
+        return run()
+    except ClusterError as error:
+        _fail(str(error))
+    except TaskError as error:
+        sys.stderr.write(f"biped: a task failed: {error}\n")
+        raise SystemExit(1) from None
+
+
 def _run_sweep(args: argparse.Namespace) -> None:
-    _check_writable(args.html, args.csv)
+    table = args.csv or args.resume
+    _check_writable(args.html, table)
     try:
         base = params_for_variant(args.robot)
         axes = [parse_axis(text) for text in args.param]
         names = [name for name, _ in axes]
         if len(set(names)) < len(names):
             raise ParamError(f"each --param NAME may appear once; got {', '.join(names)}")
-        rows = sweep(base, axes, args.steps, args.jobs, sys.stderr)
+        read = read_rows(_read(args.resume), axes, args.resume) if args.resume else []
+        done = [row for row in read if row["error"] is None]  # a failed walk is tried again
+        if table:
+            _write(table, rows_csv(done, csv_fields(axes)))
+        with open(table or os.devnull, "a", newline="", encoding="utf-8") as log:
+            rows = _on_cluster(
+                lambda: sweep(base, axes, args.steps, args.jobs, sys.stderr, args.scheduler, done, _appender(log, axes))
+            )
     except ParamError as error:
         _fail(str(error))
     _write(args.html, atlas_html(rows, axes, args.steps))
-    if args.csv:
-        _write(args.csv, rows_csv(rows))
-    walked = sum(not row["fell"] for row in rows)
-    print(f"{len(rows)} walks, {walked} without a fall; wrote {args.html}" + (f" and {args.csv}" if args.csv else ""))
+    if table:
+        _write(table, rows_csv(rows, csv_fields(axes)))  # the same rows, now in grid order
+    walked = sum(row["fell"] is False for row in rows)
+    failed = sum(row["error"] is not None for row in rows)
+    resumed = f", {len(done)} read from {args.resume}" if args.resume else ""
+    wrote = f"{args.html} and {table}" if table else args.html
+    print(f"{len(rows)} walks, {walked} without a fall, {failed} failed{resumed}; wrote {wrote}")
+    for row in rows:
+        if row["error"] is not None:
+            sys.stderr.write(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}\n")
+
+
+def _read(path: str) -> str:
+    try:
+        with open(path, encoding="utf-8") as f:
+            return f.read()
+    except OSError as error:
+        _fail(f"cannot read {path}: {error.strerror}")
+
+
+def _appender(log: TextIO, axes: list[tuple[str, list[Any]]]) -> Callable[[Row], None]:
+    """Appends each finished walk's row to the CSV at once, so an interrupted sweep can be resumed."""
+    writer = csv.DictWriter(log, fieldnames=csv_fields(axes))
+
+    def append(row: Row) -> None:
+        writer.writerow(row)
+        log.flush()
+
+    return append
 
 
 _COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushes": _run_pushes, "sweep": _run_sweep}

@@ -1,8 +1,10 @@
-"""Stability atlas: a grid of headless walks on all cores, as CSV and a plotly heatmap page.
+"""Stability atlas: a grid of headless walks, locally or on a Dask cluster, as a long CSV table.
 
 Each grid point is one `walk` of the default parameters with the point's values
 overridden; the same grid gives the same results bit for bit, in grid order,
-whatever the number of worker processes.
+whatever the number of worker processes or machines. The CSV has one row per
+walk: every swept value, then RESULT_FIELDS. A walk that raised keeps its row,
+with the message in `error`; a resumed sweep redoes such rows.
 """
 
 from __future__ import annotations
@@ -10,83 +12,27 @@ from __future__ import annotations
 import csv
 import io
 import itertools
-import math
-import multiprocessing
-import os
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any, TextIO, TypeVar
+from typing import Any, TextIO
 
-import plotly.graph_objects as go
-from plotly.subplots import make_subplots
-
+from .parallel import parallel_map
 from .params import PARAM_SPECS, ParamError, Params, parse_value, with_overrides
 from .telemetry import mean_velocity_from
 from .walk import walk
 
 FROM_STEP = 20  # tracking is judged on the mean velocity from this step on
-RESULT_FIELDS = ("steps", "fell", "fall_reason", "mean_velocity_mps", "velocity_error_pct", "touchdown_speed_mps")
-
-T = TypeVar("T")
-R = TypeVar("R")
-
-
-def parallel_map(
-    fn: Callable[[T], R], items: Sequence[T], jobs: int | None = None, progress: TextIO | None = None
-) -> list[R]:
-    """[fn(item) for item in items] on `jobs` worker processes (default: every core), in order.
-
-    With `progress`, draws a one-line progress bar there as results come in.
-    """
-    jobs = max(1, min(jobs or os.cpu_count() or 1, len(items)))
-    bar = _Progress(len(items), progress)
-    if jobs == 1:
-        results = []
-        for item in items:
-            results.append(fn(item))
-            bar.advance()
-        return results
-    with multiprocessing.Pool(jobs) as pool:
-        indexed = []
-        for pair in pool.imap_unordered(_Indexed(fn), enumerate(items)):
-            indexed.append(pair)
-            bar.advance()
-    return [result for _, result in sorted(indexed, key=lambda pair: pair[0])]
-
-
-@dataclass(frozen=True)
-class _Indexed:
-    """fn lifted to (index, item) -> (index, fn(item)), picklable for a process pool."""
-
-    fn: Callable[[Any], Any]
-
-    def __call__(self, pair: tuple[int, Any]) -> tuple[int, Any]:
-        return pair[0], self.fn(pair[1])
-
-
-class _Progress:
-    """A text progress bar, `[#####-----] 5/10 walks`: redrawn in place on a terminal, else every tenth."""
-
-    def __init__(self, total: int, out: TextIO | None, width: int = 30) -> None:
-        self.total, self.out, self.width, self.done = total, out, width, 0
-        self.tty = out is not None and out.isatty()
-        self._draw()
-
-    def advance(self) -> None:
-        self.done += 1
-        if self.tty or self.done == self.total or (10 * self.done) // self.total > (10 * (self.done - 1)) // self.total:
-            self._draw()
-        if self.out is not None and self.done == self.total:
-            self.out.write("\n")
-            self.out.flush()
-
-    def _draw(self) -> None:
-        if self.out is None:
-            return
-        filled = self.width * self.done // max(self.total, 1)
-        bar = f"[{'#' * filled}{'-' * (self.width - filled)}] {self.done}/{self.total} walks"
-        self.out.write(f"\r{bar}" if self.tty else f"{bar}\n" if self.done < self.total else bar)
-        self.out.flush()
+RESULT_FIELDS = (
+    "steps",
+    "fell",
+    "fall_reason",
+    "mean_velocity_mps",
+    "velocity_error_pct",
+    "touchdown_speed_mps",
+    "error",
+)
+Axes = Sequence[tuple[str, list[Any]]]
+Row = dict[str, Any]
 
 
 def parse_axis(text: str) -> tuple[str, list[Any]]:
@@ -136,7 +82,7 @@ class WalkTask:
     seed: int = 0
 
 
-def run_walk(task: WalkTask) -> dict[str, Any]:
+def run_walk(task: WalkTask) -> Row:
     """Walk `task.steps` steps (or until a fall) and report steps, fall and tracking from FROM_STEP on.
 
     A time limit of 1.5 times the planned duration guards against a gait that stalls.
@@ -158,91 +104,102 @@ def run_walk(task: WalkTask) -> dict[str, Any]:
         "mean_velocity_mps": v_mean,
         "velocity_error_pct": error,
         "touchdown_speed_mps": sum(late) / len(late) if late else None,
+        "error": None,
     }
+
+
+def error_row(task: WalkTask, message: str) -> Row:
+    """The row of a walk that raised: its parameters, no results, and the message."""
+    return {**dict(task.overrides), **dict.fromkeys(RESULT_FIELDS), "error": message}
+
+
+def run_walks(
+    tasks: Sequence[WalkTask],
+    jobs: int | None = None,
+    progress: TextIO | None = None,
+    scheduler: str | None = None,
+    on_row: Callable[[Row], None] | None = None,
+) -> list[Row]:
+    """`run_walk` of every task, in order, locally or on the Dask `scheduler`; a raised walk gives its error row."""
+    report = None if on_row is None else lambda _, row: on_row(row)
+    return parallel_map(run_walk, tasks, jobs, progress, scheduler, error_row, report)
 
 
 def sweep(
     base: Params,
-    axes: Sequence[tuple[str, list[Any]]],
+    axes: Axes,
     steps: int,
     jobs: int | None = None,
     progress: TextIO | None = None,
-) -> list[dict[str, Any]]:
-    """One result row per grid point (parameter values, then RESULT_FIELDS), in grid order."""
+    scheduler: str | None = None,
+    done: Iterable[Row] = (),
+    on_row: Callable[[Row], None] | None = None,
+) -> list[Row]:
+    """One row per grid point (parameter values, then RESULT_FIELDS), in grid order.
+
+    Points with an error-free row in `done` (a resumed sweep) are not walked again.
+    """
+    names = [name for name, _ in axes]
+    kept = {_key(row, names): row for row in done if row["error"] is None}
     tasks = [WalkTask(base, tuple(point.items()), steps) for point in grid_points(axes)]
     for task in tasks:
         with_overrides(base, dict(task.overrides))  # bad combinations fail here, before any worker starts
-    return parallel_map(run_walk, tasks, jobs, progress)
+    todo = [task for task in tasks if _key(dict(task.overrides), names) not in kept]
+    walked = iter(run_walks(todo, jobs, progress, scheduler, on_row))
+    return [kept.get(_key(dict(task.overrides), names)) or next(walked) for task in tasks]
 
 
-def rows_csv(rows: Iterable[dict[str, Any]]) -> str:
-    """CSV text of result rows, one column per key of the first row."""
+def _key(row: Row, names: Sequence[str]) -> tuple[Any, ...]:
+    return tuple(row[name] for name in names)
+
+
+def csv_fields(axes: Axes) -> list[str]:
+    """The long table's columns: every swept parameter, then RESULT_FIELDS."""
+    return [name for name, _ in axes] + list(RESULT_FIELDS)
+
+
+def rows_csv(rows: Iterable[Row], fields: Sequence[str] | None = None) -> str:
+    """CSV text of result rows: a header of `fields` (default: the first row's keys), then one line per row."""
     rows = list(rows)
+    fields = list(fields or (rows[0] if rows else ()))
     out = io.StringIO()
-    if rows:
-        writer = csv.DictWriter(out, fieldnames=list(rows[0]))
+    if fields:
+        writer = csv.DictWriter(out, fieldnames=fields)
         writer.writeheader()
         writer.writerows(rows)
     return out.getvalue()
 
 
-def atlas_figure(rows: list[dict[str, Any]], axes: Sequence[tuple[str, list[Any]]], steps: int) -> go.Figure:
-    """Heatmaps of steps walked and velocity error over the first two varying axes.
-
-    A single varying axis gives line charts; further varying axes give one row of
-    heatmaps per combination of their values.
-    """
-    varying = [(name, values) for name, values in axes if len(values) > 1] or list(axes[:1])
-    x_name, x_values = varying[0]
-    y_name, y_values = varying[1] if len(varying) > 1 else ("", [None])
-    rest = varying[2:]
-    panels = grid_points(rest) or [{}]
-    titles = []
-    for panel in panels:
-        label = ", ".join(f"{k}={_fmt(v)}" for k, v in panel.items())
-        titles += [f"steps walked (of {steps}) {label}".strip(), f"velocity error from step {FROM_STEP} (%) {label}"]
-    fig = make_subplots(rows=len(panels), cols=2, subplot_titles=titles, horizontal_spacing=0.16)
-    for r, panel in enumerate(panels, start=1):
-        mine = [row for row in rows if all(row[k] == v for k, v in panel.items())]
-        for c, (key, scale, limits) in enumerate(
-            (("steps", "Viridis", (0, steps)), ("velocity_error_pct", "RdBu_r", (-30, 30))), start=1
-        ):
-            z = [[_value(mine, x_name, x, y_name, y, key) for x in x_values] for y in y_values]
-            if y_name:
-                fig.add_heatmap(
-                    x=[_fmt(v) for v in x_values],
-                    y=[_fmt(v) for v in y_values],
-                    z=z,
-                    colorscale=scale,
-                    zmin=limits[0],
-                    zmax=limits[1],
-                    colorbar={"len": 1.0 / len(panels), "y": 1 - (r - 0.5) / len(panels), "x": 0.43 + 0.57 * (c - 1)},
-                    hovertemplate=f"{x_name}=%{{x}}<br>{y_name}=%{{y}}<br>{key}=%{{z}}<extra></extra>",
-                    row=r,
-                    col=c,
-                )
-                fig.update_yaxes(title_text=y_name, row=r, col=c)
-            else:
-                fig.add_scatter(x=x_values, y=z[0], mode="lines+markers", name=key, row=r, col=c)
-            fig.update_xaxes(title_text=x_name, row=r, col=c)
-    fig.update_layout(
-        title=f"Stability atlas: {len(rows)} walks of up to {steps} steps", height=420 * len(panels), showlegend=False
-    )
-    return fig
+def _flag(text: str) -> bool:
+    if text not in ("True", "False"):
+        raise ValueError(text)
+    return text == "True"
 
 
-def _value(rows: list[dict[str, Any]], x_name: str, x: Any, y_name: str, y: Any, key: str) -> float | None:
-    for row in rows:
-        if row[x_name] == x and (not y_name or row[y_name] == y):
-            value = row[key]
-            return None if value is None or (isinstance(value, float) and not math.isfinite(value)) else value
-    return None
+_READERS: dict[str, Callable[[str], Any]] = {
+    "steps": int,
+    "fell": _flag,
+    "fall_reason": str,
+    "mean_velocity_mps": float,
+    "velocity_error_pct": float,
+    "touchdown_speed_mps": float,
+    "error": str,
+}
 
 
-def _fmt(value: Any) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
-
-
-def atlas_html(rows: list[dict[str, Any]], axes: Sequence[tuple[str, list[Any]]], steps: int) -> str:
-    """A self-contained HTML page with the atlas figure (plotly.js inlined)."""
-    return atlas_figure(rows, axes, steps).to_html(full_html=True, include_plotlyjs=True)
+def read_rows(text: str, axes: Axes, source: str = "the CSV") -> list[Row]:
+    """Rows of a sweep's CSV (`rows_csv`), typed as `run_walk` made them; ParamError if it is not this sweep's."""
+    reader = csv.DictReader(io.StringIO(text))
+    fields = csv_fields(axes)
+    if reader.fieldnames != fields:
+        found = ", ".join(reader.fieldnames or ()) or "nothing"
+        raise ParamError(f"{source} has the columns {found}; this sweep writes {', '.join(fields)}")
+    rows = []
+    for line, raw in enumerate(reader, start=2):
+        try:
+            row = {name: parse_value(name, raw[name]) for name, _ in axes}
+            row.update({k: None if raw[k] in ("", None) else _READERS[k](raw[k]) for k in RESULT_FIELDS})
+        except (ParamError, ValueError) as error:
+            raise ParamError(f"{source} line {line}: {error}") from None
+        rows.append(row)
+    return rows

@@ -13,10 +13,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, TextIO
 
+from .parallel import parallel_map
 from .params import STRATEGIES, Params
 from .robot import total_mass
 from .simulation import Simulation
-from .sweep import WalkTask, parallel_map, run_walk
+from .sweep import WalkTask, run_walks
 
 TRACK_SPEEDS: tuple[float, ...] = (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)  # m/s
 RECOVERY_BAND = 0.05  # a step is on target when its mean speed is within 5 % of v_d
@@ -32,10 +33,14 @@ def track(
     steps: int = 200,
     jobs: int | None = None,
     progress: TextIO | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """One row per (strategy, v_d): the `sweep.run_walk` figures of each walk, in that order."""
+    """One row per (strategy, v_d): the `sweep.run_walk` figures of each walk, in that order.
+
+    Runs on `jobs` local processes, or on the Dask cluster at `scheduler`.
+    """
     tasks = [WalkTask(base, (("strategy", s), ("v_d", v)), steps) for s in strategies for v in speeds]
-    return parallel_map(run_walk, tasks, jobs, progress)
+    return run_walks(tasks, jobs, progress, scheduler)
 
 
 @dataclass(frozen=True)
@@ -101,10 +106,14 @@ def push_recovery(
     phases: int = 10,
     jobs: int | None = None,
     progress: TextIO | None = None,
+    scheduler: str | None = None,
 ) -> list[dict[str, Any]]:
-    """Push trials for each velocity change in `dvs` (sign = direction) at `phases` phases of a step."""
+    """Push trials for each velocity change in `dvs` (sign = direction) at `phases` phases of a step.
+
+    Runs on `jobs` local processes, or on the Dask cluster at `scheduler`; a trial that raises raises TaskError.
+    """
     trials = [PushTrial(base, dv, i / phases) for dv in dvs for i in range(phases)]
-    return parallel_map(push_trial, trials, jobs, progress)
+    return parallel_map(push_trial, trials, jobs, progress, scheduler)
 
 
 def push_summary(rows: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -130,6 +139,7 @@ def largest_push(
     step: float = 0.25,
     resolution: float = 0.025,
     limit: float = 3.0,
+    scheduler: str | None = None,
 ) -> dict[str, Any]:
     """The largest velocity change (m/s) in `direction` (+1 forward, -1 backward) survived at every phase.
 
@@ -140,7 +150,7 @@ def largest_push(
     """
 
     def survives(dv: float) -> tuple[bool, list[dict[str, Any]]]:
-        rows = push_recovery(base, (direction * dv,), phases, jobs)
+        rows = push_recovery(base, (direction * dv,), phases, jobs, scheduler=scheduler)
         return not any(r["fell"] for r in rows), rows
 
     good, good_rows = 0.0, []

@@ -7,7 +7,8 @@ import pytest
 
 from biped.cli import main
 from biped.params import ParamError, Params
-from biped.sweep import RESULT_FIELDS, grid_points, parallel_map, parse_axis, rows_csv, sweep
+from biped.parallel import parallel_map
+from biped.sweep import RESULT_FIELDS, grid_points, parse_axis, rows_csv, sweep
 
 
 def test_axes_parse_ranges_lists_and_single_values() -> None:
@@ -46,7 +47,7 @@ def test_grid_varies_the_last_axis_fastest() -> None:
 def test_parallel_map_keeps_order_and_draws_progress() -> None:
     out = io.StringIO()
     assert parallel_map(abs, [-3, 2, -1], jobs=2, progress=out) == [3, 2, 1]
-    assert out.getvalue().rstrip().endswith("3/3 walks")
+    assert "3/3 walks" in out.getvalue()
 
 
 def test_a_tiny_grid_is_the_same_on_one_or_two_workers() -> None:

@@ -1,0 +1,107 @@
+"""The stability atlas page: heatmaps of a sweep's rows, a slider over any axes beyond the first two."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Any
+
+import plotly.graph_objects as go
+from plotly.subplots import make_subplots
+
+from .sweep import FROM_STEP, Axes, Row, grid_points
+
+PANELS = (("steps", "Viridis", None), ("velocity_error_pct", "RdBu_r", (-30.0, 30.0)))
+"""Each heatmap: the column shown, its colour scale and its fixed limits (None: 0 to the step budget)."""
+
+
+def plane_axes(axes: Axes) -> tuple[tuple[str, list[Any]], tuple[str, list[Any]] | None, list[tuple[str, list[Any]]]]:
+    """(x axis, y axis or None, the rest): x and y are the first two axes with more than one value."""
+    varying = [(name, values) for name, values in axes if len(values) > 1] or list(axes[:1])
+    return varying[0], (varying[1] if len(varying) > 1 else None), varying[2:]
+
+
+class Cells:
+    """A sweep's rows by grid point: `get(point, key)` reads one column of one walk."""
+
+    def __init__(self, rows: Sequence[Row], axes: Axes) -> None:
+        self.names = [name for name, _ in axes]
+        self.fixed = {name: values[0] for name, values in axes}  # fills in the axes a point leaves out
+        self.rows = {tuple(row[name] for name in self.names): row for row in rows}
+
+    def row(self, point: dict[str, Any]) -> Row | None:
+        """The row at `point` (axes it leaves out at their first value), or None."""
+        full = {**self.fixed, **point}
+        return self.rows.get(tuple(full[name] for name in self.names))
+
+    def get(self, point: dict[str, Any], key: str) -> float | None:
+        """The `key` column of the row at `point` (None if missing, empty or not finite)."""
+        row = self.row(point)
+        value = None if row is None else row[key]
+        return None if value is None or (isinstance(value, float) and not math.isfinite(value)) else value
+
+
+def fmt(value: Any) -> str:
+    """A grid value as an axis label."""
+    return f"{value:.4g}" if isinstance(value, float) else str(value)
+
+
+def slice_label(point: dict[str, Any]) -> str:
+    """`h_c=1.11, strategy=thesis`: the values of the axes beyond the heatmap's two."""
+    return ", ".join(f"{name}={fmt(value)}" for name, value in point.items())
+
+
+def atlas_figure(rows: list[Row], axes: Axes, steps: int) -> go.Figure:
+    """Heatmaps of steps walked and velocity error over the first two varying axes.
+
+    A single varying axis gives line charts. Further varying axes (a third
+    parameter, the law) get a slider: one pair of heatmaps per combination of their values.
+    """
+    (x_name, x_values), y_axis, rest = plane_axes(axes)
+    slices = grid_points(rest) or [{}]
+    cells = Cells(rows, axes)
+    titles = (f"steps walked (of {steps})", f"velocity error from step {FROM_STEP} (%)")
+    fig = make_subplots(rows=1, cols=2, subplot_titles=titles, horizontal_spacing=0.16)
+    for number, fixed in enumerate(slices):
+        for col, (key, scale, limits) in enumerate(PANELS, start=1):
+            lo, hi = limits or (0, steps)
+            if y_axis is None:
+                z = [cells.get({**fixed, x_name: x}, key) for x in x_values]
+                fig.add_scatter(x=x_values, y=z, mode="lines+markers", name=key, row=1, col=col)
+            else:
+                y_name, y_values = y_axis
+                z = [[cells.get({**fixed, x_name: x, y_name: y}, key) for x in x_values] for y in y_values]
+                fig.add_heatmap(
+                    x=[fmt(v) for v in x_values],
+                    y=[fmt(v) for v in y_values],
+                    z=z,
+                    colorscale=scale,
+                    zmin=lo,
+                    zmax=hi,
+                    colorbar={"x": 0.43 + 0.57 * (col - 1)},
+                    hovertemplate=f"{x_name}=%{{x}}<br>{y_name}=%{{y}}<br>{key}=%{{z}}<extra></extra>",
+                    visible=number == 0,
+                    name=slice_label(fixed),
+                    row=1,
+                    col=col,
+                )
+                fig.update_yaxes(title_text=y_name, row=1, col=col)
+            fig.update_xaxes(title_text=x_name, row=1, col=col)
+    if len(slices) > 1:
+        fig.update_layout(sliders=[_slider(slices, len(PANELS))], margin={"b": 140})
+    fig.update_layout(title=f"Stability atlas: {len(rows)} walks of up to {steps} steps", height=520, showlegend=False)
+    return fig
+
+
+def _slider(slices: list[dict[str, Any]], per_slice: int) -> dict[str, Any]:
+    """A plotly slider showing one slice's traces at a time."""
+    steps = []
+    for number, fixed in enumerate(slices):
+        visible = [n == number for n in range(len(slices)) for _ in range(per_slice)]
+        steps.append({"label": slice_label(fixed), "method": "restyle", "args": [{"visible": visible}]})
+    return {"active": 0, "currentvalue": {"prefix": "showing "}, "pad": {"t": 60}, "steps": steps}
+
+
+def atlas_html(rows: list[Row], axes: Axes, steps: int) -> str:
+    """A self-contained HTML page with the atlas figure (plotly.js inlined)."""
+    return atlas_figure(rows, axes, steps).to_html(full_html=True, include_plotlyjs=True, div_id="atlas")
