@@ -5,10 +5,11 @@ import io
 
 import pytest
 
+from biped.atlas import atlas_figure
 from biped.cli import main
-from biped.params import ParamError, Params
 from biped.parallel import parallel_map
-from biped.sweep import RESULT_FIELDS, grid_points, parse_axis, rows_csv, sweep
+from biped.params import ParamError, Params
+from biped.sweep import RESULT_FIELDS, csv_fields, grid_points, parse_axis, read_rows, rows_csv, sweep
 
 
 def test_axes_parse_ranges_lists_and_single_values() -> None:
@@ -93,3 +94,48 @@ def test_cli_checks_the_output_folder_before_walking(tmp_path, capsys: pytest.Ca
         main(["sweep", "--param", "v_d=0.5", "--html", str(tmp_path / "missing" / "a.html")])
     assert exit_info.value.code == 2
     assert "walks" not in capsys.readouterr().err
+
+
+def test_resume_walks_only_the_missing_and_failed_cells(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    grid = ["sweep", "--param", "v_d=0.4:0.8:3", "--param", "strategy=thesis,regression", "--steps", "3"]
+    full, part = tmp_path / "full.csv", tmp_path / "part.csv"
+    assert main([*grid, "--jobs", "2", "--html", str(tmp_path / "a.html"), "--csv", str(full)]) == 0
+    lines = full.read_bytes().decode().splitlines(keepends=True)
+    failed = lines[2].replace(",,,,\r\n", ",,,,RuntimeError: lost\r\n")
+    assert failed != lines[2]
+    part.write_bytes("".join([lines[0], lines[5], failed, lines[1]]).encode())  # out of order, one failed walk
+    capsys.readouterr()
+    assert main([*grid, "--jobs", "1", "--html", str(tmp_path / "b.html"), "--resume", str(part)]) == 0
+    assert part.read_bytes() == full.read_bytes()
+    out = capsys.readouterr()
+    assert "6 walks" in out.out and "2 read from" in out.out and "4/4 walks" in out.err
+
+
+def test_resume_rejects_another_sweeps_csv(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
+    other = tmp_path / "other.csv"
+    other.write_text("h_c,steps\n1.0,3\n")
+    with pytest.raises(SystemExit) as exit_info:
+        main(["sweep", "--param", "v_d=0.4", "--html", str(tmp_path / "a.html"), "--resume", str(other)])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "this sweep writes v_d, steps" in err[0]
+
+
+def test_read_rows_gives_back_the_rows_written() -> None:
+    axes = [("v_d", [0.4]), ("strategy", ["thesis"])]
+    rows = [
+        {"v_d": 0.4, "strategy": "thesis", **dict.fromkeys(RESULT_FIELDS), "steps": 3, "fell": False},
+        {"v_d": 0.1 + 0.2, "strategy": "raibert", **dict.fromkeys(RESULT_FIELDS), "error": "ValueError: x, y"},
+    ]
+    rows[0]["mean_velocity_mps"] = 1 / 3
+    assert read_rows(rows_csv(rows, csv_fields(axes)), axes) == rows
+
+
+def test_a_third_axis_gets_a_slider_over_its_values() -> None:
+    axes = [("v_d", [0.4, 0.8]), ("T_step", [0.35, 0.4]), ("strategy", ["thesis", "regression", "raibert"])]
+    rows = [{**point, **dict.fromkeys(RESULT_FIELDS), "steps": 3} for point in grid_points(axes)]
+    figure = atlas_figure(rows, axes, 3)
+    (slider,) = figure.layout.sliders
+    assert [step.label for step in slider.steps] == ["strategy=thesis", "strategy=regression", "strategy=raibert"]
+    assert [trace.visible for trace in figure.data] == [True, True] + [False] * 4
+    assert slider.steps[2].args[0]["visible"] == [False] * 4 + [True] * 2
