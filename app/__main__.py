@@ -10,6 +10,9 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from biped.params import ParamError
+
+from . import atlas
 from .server import App
 
 
@@ -86,7 +89,19 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--record-dir", type=record_dir, default=Path("recordings"), metavar="DIR",
         help="folder where the server keeps every recording, created on demand (default: %(default)s)",
     )  # fmt: skip
+    parser.add_argument(
+        "--atlas", type=atlas_file, metavar="FILE",
+        help="a `python -m biped sweep` CSV for the Atlas tab (default: the small one shipped)",
+    )  # fmt: skip
     return parser.parse_args(argv)
+
+
+def atlas_file(text: str) -> atlas.Atlas:
+    """A `biped sweep` CSV to show in the Atlas tab."""
+    try:
+        return atlas.load_atlas(text)
+    except ParamError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _interrupt(signum: int, frame: object) -> NoReturn:
@@ -97,6 +112,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
+    if args.atlas is not None:
+        atlas.install(args.atlas)
     app = App(host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir)
     mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
     if args.host in ("0.0.0.0", "::"):

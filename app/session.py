@@ -28,6 +28,7 @@ from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, par
 from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
+from .atlas import AtlasPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from .loop import SimClock
 from .memory import release_memory
@@ -96,6 +97,8 @@ class Session:
             self.plots = LivePlots(gui)
         with side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
             self.analysis = AnalysisPanel(gui, files)
+        with side.add_tab("Atlas", icon=viser.Icon.LAYOUT_GRID):
+            self.atlas = AtlasPanel(gui, self.controls.inputs, self)
         with side.add_tab("How it works", icon=viser.Icon.BOOK):
             gui.add_markdown(HELP)
         side.dock_left()
@@ -327,6 +330,7 @@ class Session:
             self._drawn, self._dirty = self.sim.time, False
         self.plots.refresh(now)
         self.analysis.update(self.sim.steps, self.sim.params)
+        self.atlas.update(self.sim.params.get)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
             self._show_status()

@@ -1,0 +1,214 @@
+"""The Atlas tab: a precomputed stability atlas, the student's setup marked on it; a click loads a cell's gait.
+
+The atlas is a `biped sweep` CSV (the long table: one row per walk, every swept
+value a column). The repository ships a small one, made by scripts/make_atlas.sh;
+`python -m app --atlas FILE` shows another. The heatmap is a small image (no
+plotly.js for the browser); below it, one row of buttons per value of the second
+axis loads that cell's values into the panel's sliders and restarts the robot.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Protocol
+
+import numpy as np
+import viser
+from plotly.colors import sample_colorscale, unlabel_rgb
+
+from biped.atlas import Cells, fmt, plane_axes, slice_label
+from biped.params import PARAM_SPECS, ParamError
+from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
+
+from .controls import PARAMS, Value
+
+SHIPPED = Path(__file__).with_name("atlas.csv")
+CELL_PX = 56  # side of one cell in the image
+MISSING_RGB = (150, 150, 150)  # a cell without a result (a failed walk)
+MARK_RGB = (255, 40, 40)  # the frame around the student's cell
+
+
+@dataclass(frozen=True)
+class Atlas:
+    """A sweep's rows, its axes in the CSV's order, and where it came from."""
+
+    axes: tuple[tuple[str, tuple[Any, ...]], ...]
+    rows: tuple[Row, ...]
+    source: str
+
+    @property
+    def steps(self) -> int:
+        """The step budget of its walks: the most steps any walked."""
+        return max((row["steps"] or 0 for row in self.rows), default=0)
+
+
+def load_atlas(path: str | Path) -> Atlas:
+    """The atlas in a `biped sweep` CSV; ParamError if it is not one, or sweeps a parameter the panel lacks."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as error:
+        raise ParamError(f"cannot read the atlas {path}: {getattr(error, 'strerror', None) or error}") from None
+    header = text.partition("\n")[0].strip().split(",")
+    names = header[: len(header) - len(RESULT_FIELDS)]
+    if header[len(names) :] != list(RESULT_FIELDS) or not names:
+        raise ParamError(f"{path} is not a `biped sweep` CSV: its columns end with {', '.join(RESULT_FIELDS)}")
+    off_panel = [name for name in names if name not in PARAMS]
+    if off_panel:
+        raise ParamError(f"{path} sweeps {', '.join(off_panel)}; the app's panel has {', '.join(PARAMS)}")
+    rows = read_rows(text, [(name, []) for name in names], str(path))
+    if not rows:
+        raise ParamError(f"{path} has no walks")
+    axes = tuple((name, _ordered(row[name] for row in rows)) for name in names)
+    if plane_axes(axes)[1] is None:
+        raise ParamError(f"{path} varies fewer than two parameters: an atlas needs two")
+    return Atlas(axes, tuple(rows), path.name)
+
+
+def _ordered(values: Iterable[Any]) -> tuple[Any, ...]:
+    """The distinct values: numbers ascending, choices in their first order."""
+    distinct = tuple(dict.fromkeys(values))
+    return tuple(sorted(distinct)) if all(isinstance(v, float | int) for v in distinct) else distinct
+
+
+_installed: list[Atlas] = []
+
+
+def install(atlas: Atlas) -> None:
+    """Show this atlas (from `--atlas FILE`) in every tab opened from now on."""
+    _installed[:] = [atlas]
+
+
+@lru_cache(maxsize=1)
+def shipped() -> Atlas:
+    return load_atlas(SHIPPED)
+
+
+def current() -> Atlas:
+    """The installed atlas, else the shipped one."""
+    return _installed[0] if _installed else shipped()
+
+
+def nearest(values: Sequence[Any], value: Any) -> Any:
+    """The grid value closest to `value` (a choice only matches itself: None)."""
+    if all(isinstance(v, float | int) for v in values) and isinstance(value, float | int):
+        return min(values, key=lambda v: abs(v - value))
+    return value if value in values else None
+
+
+def atlas_image(
+    cells: Cells, x: tuple[str, Sequence[Any]], y: tuple[str, Sequence[Any]], fixed: dict[str, Any], steps: int, mark
+) -> np.ndarray:
+    """An RGB image of steps walked (Viridis, 0 to `steps`), the last y value on top, `mark` (x, y) framed."""
+    (x_name, x_values), (y_name, y_values) = x, y
+    image = np.zeros((CELL_PX * len(y_values), CELL_PX * len(x_values), 3), dtype=np.uint8)
+    for j, y_value in enumerate(reversed(y_values)):
+        for i, x_value in enumerate(x_values):
+            walked = cells.get({**fixed, x_name: x_value, y_name: y_value}, "steps")
+            rgb = MISSING_RGB if walked is None else _viridis(walked / max(steps, 1))
+            block = image[j * CELL_PX : (j + 1) * CELL_PX, i * CELL_PX : (i + 1) * CELL_PX]
+            block[...] = rgb
+            block[:1, :], block[:, :1] = 255, 255  # thin white grid lines
+            if mark == (x_value, y_value):
+                block[1:5, 1:], block[-4:, 1:], block[1:, 1:5], block[1:, -4:] = (MARK_RGB,) * 4
+    return image
+
+
+def _viridis(fraction: float) -> tuple[int, ...]:
+    return tuple(round(c) for c in unlabel_rgb(sample_colorscale("Viridis", [min(max(fraction, 0.0), 1.0)])[0]))
+
+
+class Loads(Protocol):
+    """What the panel asks of its session: restart with the values now on the sliders."""
+
+    def reset(self) -> None: ...
+
+
+class AtlasPanel:
+    """Builds the tab into ``gui``; the loop calls :meth:`update` with the running parameters."""
+
+    def __init__(
+        self, gui: viser.GuiApi, inputs: Mapping[str, viser.GuiInputHandle], session: Loads, atlas: Atlas | None = None
+    ) -> None:
+        self.atlas = atlas or current()
+        self._inputs, self._session = inputs, session
+        self.x, y, rest = plane_axes(self.atlas.axes)
+        assert y is not None  # load_atlas checked it
+        self.y = y
+        self.cells = Cells(self.atlas.rows, self.atlas.axes)
+        self.slices = {slice_label(point): point for point in grid_points(rest)} or {"": {}}
+        gui.add_markdown(
+            f"**Stability atlas** `{self.atlas.source}`: {len(self.atlas.rows)} walks of up to "
+            f"{self.atlas.steps} steps from rest, each with the thesis's values except the ones swept. "
+            f"Colour: steps walked (dark: fell at once, yellow: all {self.atlas.steps}; grey: no result). "
+            f"Columns: **{self._symbol(self.x[0])}** left to right; rows: **{self._symbol(self.y[0])}**, "
+            "largest on top. The red frame is your setup's nearest cell."
+        )
+        near = {name: nearest(values, inputs[name].value) for name, values in rest}  # the slice of the setup
+        initial = slice_label(near) if slice_label(near) in self.slices else next(iter(self.slices))
+        self.slice = gui.add_dropdown(
+            "Showing", tuple(self.slices), initial_value=initial, visible=len(self.slices) > 1
+        )
+        self.slice.on_update(lambda _: setattr(self, "_shown", None))  # the loop redraws
+        self.image = gui.add_image(self._image({}, None), format="png")
+        self.where = gui.add_markdown("")
+        gui.add_markdown("**Load a cell** into your robot (it restarts):")
+        self.rows: dict[Any, viser.GuiButtonGroupHandle] = {}
+        x_labels = {fmt(v): v for v in self.x[1]}
+        for y_value in reversed(self.y[1]):
+            group = gui.add_button_group(f"{self._symbol(self.y[0])} = {fmt(y_value)}", tuple(x_labels))
+            group.on_click(lambda event, y_value=y_value: self._load(x_labels.get(event.target.value), y_value))
+            self.rows[y_value] = group
+        self._shown: object = None
+
+    @staticmethod
+    def _symbol(name: str) -> str:
+        spec = PARAM_SPECS[name]
+        return f"{spec.symbol} [{spec.unit}]" if spec.unit not in ("", "-") else spec.symbol
+
+    def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> np.ndarray:
+        return atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark)
+
+    def _load(self, x_value: Any, y_value: Any) -> None:
+        """From a click (viser's thread): move the sliders to the cell (their own callbacks pass it on), restart."""
+        if x_value is None:  # a label no button has: only a hostile client sends one
+            return
+        point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
+        for name, value in point.items():
+            self._inputs[name].value = value
+        self._session.reset()
+
+    def update(self, get: Any) -> None:
+        """From the loop: redraw the mark if the running setup (`get(name)`) or the slice shown changed."""
+        setup = {name: get(name) for name, _ in self.atlas.axes}
+        key = (tuple(setup.items()), self.slice.value)
+        if key == self._shown:
+            return
+        self._shown = key
+        near = {name: nearest(values, setup[name]) for name, values in self.atlas.axes}
+        fixed = self.slices.get(self.slice.value, {})
+        on_slice = all(near[name] == value for name, value in fixed.items())
+        mark = (near[self.x[0]], near[self.y[0]]) if on_slice else None
+        self.image.image = self._image(fixed, mark)
+        self.where.content = self._where(setup, near, on_slice)
+
+    def _where(self, setup: dict[str, Any], near: dict[str, Any], on_slice: bool) -> str:
+        yours = ", ".join(f"{name} = {fmt(value)}" for name, value in setup.items())
+        if any(value is None for value in near.values()):
+            return f"Your setup ({yours}) is not in this atlas."
+        row = self.cells.row(near)
+        assert row is not None
+        cell = ", ".join(f"{name} = {fmt(value)}" for name, value in near.items())
+        result = f"fell after {row['steps']} steps" if row["fell"] else f"walked all {row['steps']} steps"
+        if row["error"] is not None:
+            result = f"failed: {row['error']}"
+        elif row["mean_velocity_mps"] is not None:
+            result += f" at a mean speed of {row['mean_velocity_mps']:.2f} m/s"
+        elsewhere = "" if on_slice else f" (choose *{slice_label(self._rest(near))}* above to see it)"
+        return f"Your setup: {yours}. Nearest cell: {cell}: {result}{elsewhere}."
+
+    def _rest(self, point: dict[str, Any]) -> dict[str, Any]:
+        return {name: point[name] for name in next(iter(self.slices.values()))}
