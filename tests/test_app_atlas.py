@@ -1,0 +1,79 @@
+"""The Atlas tab's data: the shipped atlas, --atlas FILE, the cell nearest a setup, the image and its mark."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import app.__main__ as cli
+from app import atlas
+from biped.atlas import Cells
+from biped.params import ParamError
+from biped.sweep import RESULT_FIELDS
+
+
+def test_the_shipped_atlas_is_a_three_parameter_sweep_of_200_steps() -> None:
+    shipped = atlas.shipped()
+    assert [name for name, _ in shipped.axes] == ["v_d", "T_step", "h_c"]
+    assert len(shipped.rows) == 6 * 6 * 3 and shipped.steps == 200
+    assert all(row["error"] is None for row in shipped.rows)
+    assert 1.11 in dict(shipped.axes)["h_c"]  # the thesis's h_c has its own slice
+    falls = {row["fell"] for row in shipped.rows}
+    assert falls == {True, False}  # it maps an edge, not only walking gaits
+
+
+def write(path: Path, header: str, *lines: str) -> Path:
+    path.write_text("\n".join([header, *lines]) + "\n")
+    return path
+
+
+@pytest.mark.parametrize(
+    ("header", "lines", "message"),
+    [
+        ("v_d,T_step,steps", ["0.5,0.4,3"], "not a `biped sweep` CSV"),
+        (f"substeps,v_d,{','.join(RESULT_FIELDS)}", ["5,0.5,3,False,,,,,"], "the app's panel has"),
+        (f"v_d,T_step,{','.join(RESULT_FIELDS)}", ["0.5,0.4,3,False,,,,,"], "fewer than two"),
+        (f"v_d,T_step,{','.join(RESULT_FIELDS)}", [], "no walks"),
+        (f"v_d,T_step,{','.join(RESULT_FIELDS)}", ["fast,0.4,3,False,,,,,"], "line 2"),
+    ],
+)
+def test_a_file_that_is_no_atlas_is_refused(tmp_path: Path, header: str, lines: list[str], message: str) -> None:
+    with pytest.raises(ParamError, match=message):
+        atlas.load_atlas(write(tmp_path / "a.csv", header, *lines))
+
+
+def test_atlas_option_exits_2_with_one_line(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        cli.parse_args(["--atlas", str(tmp_path / "missing.csv")])
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "cannot read the atlas" in err[0]
+    fields = ",".join(RESULT_FIELDS)
+    lines = [f"{law},{v},3,False,,,,," for law in ("thesis", "raibert") for v in (0.5, 0.7)]
+    good = write(tmp_path / "b.csv", f"strategy,v_d,{fields}", *lines)
+    assert [name for name, _ in cli.parse_args(["--atlas", str(good)]).atlas.axes] == ["strategy", "v_d"]
+
+
+def test_nearest_snaps_numbers_and_matches_choices_exactly() -> None:
+    assert atlas.nearest((0.3, 0.44, 0.58), 0.5) == 0.44
+    assert atlas.nearest(("thesis", "raibert"), "raibert") == "raibert"
+    assert atlas.nearest(("thesis", "raibert"), "deadbeat") is None
+
+
+def test_the_image_colours_steps_walked_and_frames_the_mark() -> None:
+    axes = [("v_d", [0.4, 0.8]), ("T_step", [0.3, 0.4])]
+    rows = [
+        {"v_d": v, "T_step": t, **dict.fromkeys(RESULT_FIELDS), "steps": steps}
+        for (v, t), steps in zip([(0.4, 0.3), (0.4, 0.4), (0.8, 0.3), (0.8, 0.4)], [0, 10, 10, None])
+    ]
+    image = atlas.atlas_image(Cells(rows, axes), axes[0], axes[1], {}, 10, (0.4, 0.3))
+    px = atlas.CELL_PX
+    assert image.shape == (2 * px, 2 * px, 3)
+    centre = px // 2
+    top_left, bottom_left = image[centre, centre], image[px + centre, centre]  # T_step 0.4 on top
+    assert tuple(top_left) == atlas._viridis(1.0) and tuple(bottom_left) == atlas._viridis(0.0)
+    assert tuple(image[centre, px + centre]) == atlas.MISSING_RGB
+    assert tuple(image[px + 2, 2]) == atlas.MARK_RGB  # the frame of (v_d 0.4, T_step 0.3), bottom left
+    assert not np.any(np.all(image[:px, :] == atlas.MARK_RGB, axis=2))
