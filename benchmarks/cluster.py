@@ -2,11 +2,12 @@
 
 Default: the README's 56-walk atlas (v_d 8 x T_step 7, 200 steps) on 2 local
 processes, then on a LocalCluster of 2 single-threaded worker processes on
-127.0.0.1. Reports both wall times, the cluster's overhead per walk (its extra
-wall time over the walks), the cluster's start-up apart, and whether the rows
-are the same. Needs the cluster extra: pip install -e '.[cluster]'.
+127.0.0.1, alternating `--repeat` times. Reports every wall time, the best
+cluster time over the best local one, the cluster's overhead per walk (its
+extra wall time over the walks), the cluster's start-up apart, and whether the
+rows are the same. Needs the cluster extra: pip install -e '.[cluster]'.
 
-    python benchmarks/cluster.py [--steps 200] [--workers 2]
+    python benchmarks/cluster.py [--steps 200] [--workers 2] [--repeat 1]
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=200, help="steps per walk (default 200)")
     parser.add_argument("--workers", type=int, default=2, help="local processes and cluster workers (default 2)")
+    parser.add_argument("--repeat", type=int, default=1, help="alternate local and cluster runs this often (default 1)")
     args = parser.parse_args()
     try:
         from distributed import LocalCluster
@@ -33,18 +35,21 @@ def main() -> None:
     axes = [parse_axis(text) for text in AXES]
     walks = len(axes[0][1]) * len(axes[1][1])
 
-    start = time.perf_counter()
-    local = sweep(Params(), axes, args.steps, jobs=args.workers)
-    local_s = time.perf_counter() - start
-
+    local_s, cluster_s, same = [], [], True
     start = time.perf_counter()
     with LocalCluster(
         n_workers=args.workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None
     ) as cluster:
         startup_s = time.perf_counter() - start
-        start = time.perf_counter()
-        remote = sweep(Params(), axes, args.steps, scheduler=cluster.scheduler_address)
-        cluster_s = time.perf_counter() - start
+        for _ in range(args.repeat):  # alternated, so a change in the machine's load hits both
+            start = time.perf_counter()
+            local = sweep(Params(), axes, args.steps, jobs=args.workers)
+            local_s.append(time.perf_counter() - start)
+            start = time.perf_counter()
+            remote = sweep(Params(), axes, args.steps, scheduler=cluster.scheduler_address)
+            cluster_s.append(time.perf_counter() - start)
+            same = same and remote == local
+    best_local, best_cluster = min(local_s), min(cluster_s)
 
     print(
         json.dumps(
@@ -52,12 +57,13 @@ def main() -> None:
                 "walks": walks,
                 "steps_per_walk": args.steps,
                 "workers": args.workers,
-                "local_pool_s": round(local_s, 3),
-                "dask_cluster_s": round(cluster_s, 3),
+                "repeats": args.repeat,
+                "local_pool_s": [round(t, 3) for t in local_s],
+                "dask_cluster_s": [round(t, 3) for t in cluster_s],
                 "dask_cluster_startup_s": round(startup_s, 3),
-                "cluster_over_local": round(cluster_s / local_s, 3),
-                "cluster_overhead_per_walk_ms": round(1000 * (cluster_s - local_s) / walks, 1),
-                "same_rows": remote == local,
+                "cluster_over_local_best": round(best_cluster / best_local, 3),
+                "cluster_overhead_per_walk_ms_best": round(1000 * (best_cluster - best_local) / walks, 1),
+                "same_rows": same,
             },
             indent=2,
         )

@@ -15,6 +15,7 @@ from biped.cli import main
 from biped.parallel import CLUSTER_EXTRA, ClusterError, parallel_map
 from biped.params import Params
 from biped.sweep import WalkTask, run_walks, sweep
+from biped.track import push_recovery, track
 
 AXES = [("v_d", [0.4, 0.6, 0.8]), ("T_step", [0.35, 0.4])]
 GRID = ["--param", "v_d=0.4:0.8:3", "--param", "T_step=0.35,0.4"]
@@ -101,3 +102,11 @@ def test_an_unreachable_scheduler_is_one_line(
         main(["track", "--speeds", "0.5", "--steps", "3", "--scheduler", "tcp://127.0.0.1:1"])
     assert exit_info.value.code == 2
     assert "cannot reach the Dask scheduler" in capsys.readouterr().err
+
+
+def test_track_and_pushes_give_the_local_results_on_the_cluster(cluster) -> None:
+    address = cluster.scheduler_address
+    laws = ("thesis", "regression")
+    assert track(Params(), laws, (0.5,), steps=3, scheduler=address) == track(Params(), laws, (0.5,), steps=3, jobs=1)
+    here = push_recovery(Params(), (0.5,), phases=2, jobs=1)
+    assert push_recovery(Params(), (0.5,), phases=2, scheduler=address) == here
