@@ -17,6 +17,7 @@ from .files import write_atomic
 from .params import STRATEGIES, VARIANTS, ParamError, Params, params_for_variant, with_overrides
 from .report import html_report
 from .sweep import FROM_STEP, atlas_html, parse_axis, rows_csv, sweep
+from .terrain import SPEC_FORMS, parse_terrain
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import Push, walk
 
@@ -84,8 +85,14 @@ def _add_robot(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--robot", choices=VARIANTS, default="feet-ankle-control", help="thesis robot version")
 
 
-def _add_params(parser: argparse.ArgumentParser) -> None:
+def _add_terrain(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--terrain", default="flat", metavar="SPEC", help=f"the ground: {SPEC_FORMS} (default flat)")
+
+
+def _add_params(parser: argparse.ArgumentParser, terrain: bool = True) -> None:
     _add_robot(parser)
+    if terrain:
+        _add_terrain(parser)
     parser.add_argument(
         "--param", type=_param, action="append", default=[], metavar="NAME=VALUE", help="override a parameter"
     )
@@ -115,7 +122,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--steps-csv", metavar="FILE", help="write per-step telemetry as CSV")
     w.add_argument("--report", metavar="FILE.html", help="write a self-contained plotly report")
     b = sub.add_parser("bench", help="physics-only against full-stack speed")
-    _add_params(b)
+    _add_params(b, terrain=False)
     b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser("track", help="tracking benchmark: every strategy at several desired speeds")
@@ -137,6 +144,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--json", action="store_true", help="print one JSON object")
     g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
     _add_robot(g)
+    _add_terrain(g)
     g.add_argument(
         "--param",
         action="append",
@@ -150,10 +158,16 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _base_params(args: argparse.Namespace) -> Params:
+    """The --robot version's parameters on the --terrain ground (flat without the option)."""
+    terrain = parse_terrain(getattr(args, "terrain", "flat"))
+    return with_overrides(params_for_variant(args.robot), terrain)
+
+
 def params_from_args(args: argparse.Namespace) -> Params:
-    """The parameters named by --robot and --param; exits 2 on a bad one."""
+    """The parameters named by --robot, --terrain and --param; exits 2 on a bad one."""
     try:
-        return with_overrides(params_for_variant(args.robot), dict(args.param))
+        return with_overrides(_base_params(args), dict(args.param))
     except ParamError as error:
         _fail(str(error))
 
@@ -242,7 +256,7 @@ def _run_pushes(args: argparse.Namespace) -> None:
 def _run_sweep(args: argparse.Namespace) -> None:
     _check_writable(args.html, args.csv)
     try:
-        base = params_for_variant(args.robot)
+        base = _base_params(args)
         axes = [parse_axis(text) for text in args.param]
         names = [name for name, _ in axes]
         if len(set(names)) < len(names):

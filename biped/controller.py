@@ -68,6 +68,7 @@ from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
 from .robot import LEGS, has_feet, sole_height
 from .swing import pta_x, pta_z
+from .terrain import Terrain, terrain_profile
 
 _LAWS = {"thesis": placement.thesis, "deadbeat": placement.deadbeat, "capture_point": placement.capture_point}
 _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
@@ -76,6 +77,7 @@ _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
 _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
+_K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
 
 
@@ -125,6 +127,12 @@ class StepPlan:
     hip_x: float  # measured world x of the hip at the step's start
     placed: tuple[float, float]  # (v_s, p) of the step that placed the stance foot; nan for the first
     u: float = 0.0  # CoP offset ahead of the stance ankle the LIPM reference assumes (regression only)
+    ground_s: float = 0.0  # ground height under the stance ankle (m)
+    ground_e: float = 0.0  # ground height under the swing target (m)
+    k: float = 0.0  # slope of the constraint line z = ground_s + h_c + k (x - stance_x) the hip follows
+    z_peak: float = 0.0  # world height of the swing sole's PTA peak (m): z_fm above the highest ground it passes
+    tilt_s: float = 0.0  # ground angle under the stance foot (rad, counter-clockwise): the foot lies flat on it
+    tilt_e: float = 0.0  # ground angle under the swing target (rad)
 
 
 class Controller:
@@ -134,8 +142,10 @@ class Controller:
     `steps`, `q_des`, `model` (the regression law's fitted StepModel).
     """
 
-    def __init__(self, params: Params, obs: Observation) -> None:
+    def __init__(self, params: Params, obs: Observation, terrain: Terrain | None = None) -> None:
+        """`terrain` defaults to the ground of `params` (`biped.terrain`)."""
         self.params = params
+        self.terrain = terrain or terrain_profile(params.ground)
         self.ankles = has_feet(params) and params.variant != "feet-no-ankle-control"
         self._kp = self._kd = (0.0,) * 6
         self.q_des = [0.0] * 6
@@ -209,30 +219,47 @@ class Controller:
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
         """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
         plan = self.plan_
-        T, h_c = plan.gait.T_step, plan.gait.h_c
+        T = plan.gait.T_step
         xs = (lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
-        return [(plan.stance_x + x, h_c) for x in xs]
+        return [(plan.stance_x + x, self.line_height(x)) for x in xs]
+
+    def line_height(self, x: float) -> float:
+        """Height (m) of the constraint line z = k x + z_c at x from the stance ankle (thesis, "Extension
+        of LIPM for uneven terrain", after Kajita 1991): h_c above the stance ground there, slope k."""
+        plan = self.plan_
+        return plan.ground_s + plan.gait.h_c + plan.k * x
 
     def swing_target(self, t: float) -> tuple[float, float]:
         """Planned swing-ankle (x, z) in world coordinates at phase time t."""
         plan = self.plan_
         x, _ = pta_x(t, plan.x_fs, plan.x_fe, plan.gait.T_step)
-        z, _ = pta_z(t, plan.z_fs, plan.gait.z_fm, 0.0, plan.gait.T_m, plan.gait.T_step)
-        return plan.stance_x + x, z + sole_height(self.params)
+        z, _ = pta_z(t, plan.z_fs, plan.z_peak, plan.ground_e, plan.gait.T_m, plan.gait.T_step)
+        return plan.stance_x + x, z + self._ankle_height(plan.tilt_e)
+
+    def _ankle_height(self, tilt: float) -> float:
+        """Height (m) of the ankle above the ground under it, the foot lying flat on ground at angle `tilt`."""
+        return sole_height(self.params) / math.cos(tilt)
 
     def _set_targets(self, x_ref: float, t: float) -> None:
+        """Joint targets: the stance leg holds the hip on the constraint line, the swing leg follows the PTA.
+
+        The IK takes both ground heights: the hip's reference is the line's height
+        above the stance ankle, and the swing target is in world height. Both feet
+        lie flat on their ground (ankle angle plus the ground's angle).
+        """
         plan, r = self.plan_, self.params.robot
-        h = plan.gait.h_c - sole_height(self.params)
+        h = plan.gait.h_c + plan.k * x_ref - self._ankle_height(plan.tilt_s)
         stance = leg_ik(-x_ref, -h, r.thigh_l, r.shin_l)
         swing_x, swing_z = self.swing_target(t)
-        swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - plan.gait.h_c, r.thigh_l, r.shin_l)
+        hip_z = self.line_height(x_ref)
+        swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - hip_z, r.thigh_l, r.shin_l)
         self.ik_reachable = stance.reachable and swing.reachable
         hip_s, knee_s, ankle_s = joint_angles(stance, 0.0)
         hip_w, knee_w, ankle_w = joint_angles(swing, self.torso_angle if self._swing_ik_measured() else 0.0)
         s = 3 * plan.stance
         w = 3 * (1 - plan.stance)
-        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s]
-        self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w]
+        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s]
+        self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w + plan.tilt_e]
 
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
@@ -267,6 +294,7 @@ class Controller:
         Tc = time_constant(gait.h_c, self.params.robot.g)
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
+        ground = self.terrain
         plan = StepPlan(
             stance=stance,
             t_start=obs.t,
@@ -274,7 +302,7 @@ class Controller:
             x0=x0,
             xdot0=xdot0,
             x_fs=swing_x - stance_x,
-            z_fs=max(swing_z - sole_height(self.params), 0.0),
+            z_fs=max(swing_z - sole_height(self.params), ground.height(swing_x)),
             x_fe=0.0,
             p=0.0,
             v_s=0.0,
@@ -282,6 +310,8 @@ class Controller:
             Tc=Tc,
             hip_x=obs.hip[0],
             placed=placed,
+            ground_s=ground.height(stance_x),
+            tilt_s=math.atan(ground.slope(stance_x)),
         )
         return self._aim(plan)
 
@@ -314,7 +344,33 @@ class Controller:
             p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
         if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
             p = min(max(p, -gait.p_max), gait.p_max)
-        return replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u)
+        return self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
+
+    def _on_ground(self, plan: StepPlan) -> StepPlan:
+        """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.
+
+        The target moves to the nearest place where the whole foot rests on one
+        tread (`Terrain.foothold`; the law's p moves with it). The constraint
+        line's slope k joins the stance ground to the target's ground, so on a
+        uniform slope or stair the hip ends a step where the next one starts. The
+        swing sole peaks z_fm above the highest ground between its start and its
+        target, which clears a stair's edge.
+        """
+        ground, r = self.terrain, self.params.robot
+        shift = ground.foothold(plan.stance_x + plan.x_fe, r.foot_l / 2 if has_feet(self.params) else 0.0)
+        x_fe = plan.x_fe + shift
+        target = plan.stance_x + x_fe
+        ground_e = ground.height(target)
+        slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
+        return replace(
+            plan,
+            x_fe=x_fe,
+            p=plan.p + shift,
+            ground_e=ground_e,
+            k=slope,
+            z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
+            tilt_e=math.atan(ground.slope(target)),
+        )
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)

@@ -23,6 +23,7 @@ SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
 EXCHANGES: tuple[str, ...] = ("clock", "contact")
 HANDOVERS: tuple[str, ...] = ("measured", "ideal")
 POSTURE_RESETS: tuple[str, ...] = ("auto", "exchange", "never")
+TERRAINS: tuple[str, ...] = ("flat", "slope", "stairs", "rough")
 
 
 class ParamError(ValueError):
@@ -174,6 +175,25 @@ class SimParams:
 
 
 @dataclass(frozen=True)
+class TerrainParams:
+    """The ground (`biped.terrain`): its kind and the numbers of each kind, built at reset."""
+
+    terrain: str = _choice("flat", TERRAINS, "-", "ground: flat, slope, stairs or rough (after a flat run-up)", "reset")
+    slope_deg: float = _p(5.0, "deg", "atan(k)", -20.0, 20.0, "slope angle, uphill positive", "reset")  # deg
+    stair_rise: float = _p(0.04, "m", "-", -0.1, 0.1, "stair riser height, negative for down", "reset")  # m
+    stair_run: float = _p(0.45, "m", "-", 0.2, 1.0, "stair tread length", "reset")  # m
+    rough_amp: float = _p(0.02, "m", "-", 0.0, 0.1, "rough ground: largest height either way", "reset")  # m
+    rough_seed: int = _p(1, "-", "-", 0, 1_000_000, "rough ground: random seed of the profile", "reset")  # 1
+    rough_spacing: float = _p(0.4, "m", "-", 0.1, 2.0, "rough ground: distance between heights", "reset")  # m
+    run_up: float = _p(2.0, "m", "-", 0.5, 20.0, "flat ground before the terrain starts", "reset")  # m
+
+    @property
+    def slope_rad(self) -> float:
+        """Slope angle (rad)."""
+        return math.radians(self.slope_deg)
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters of one run."""
 
@@ -181,6 +201,7 @@ class Params:
     gait: GaitParams = GaitParams()
     gains: GainParams = GainParams()
     sim: SimParams = SimParams()
+    ground: TerrainParams = TerrainParams()
     variant: str = _choice("feet-ankle-control", VARIANTS, "-", "thesis robot version", "reset")
 
     @property
@@ -205,7 +226,7 @@ class ParamSpec:
     """What is known of one parameter: where it lives, its unit, symbol, range and doc."""
 
     name: str
-    group: str  # "robot" | "gait" | "gains" | "sim" | "" (top level)
+    group: str  # "robot" | "gait" | "gains" | "sim" | "ground" | "" (top level)
     unit: str
     symbol: str
     default: Any
@@ -223,7 +244,13 @@ class ParamSpec:
 
 def _collect_specs() -> dict[str, ParamSpec]:
     specs: dict[str, ParamSpec] = {}
-    groups = {"robot": RobotParams, "gait": GaitParams, "gains": GainParams, "sim": SimParams}
+    groups = {
+        "robot": RobotParams,
+        "gait": GaitParams,
+        "gains": GainParams,
+        "sim": SimParams,
+        "ground": TerrainParams,
+    }
     for group, cls in groups.items():
         for f in fields(cls):
             specs[f.name] = _spec(group, f)

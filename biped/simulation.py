@@ -29,12 +29,13 @@ from .params import Params, live_params
 from .pd import box2d_motor, torque_motor
 from .robot import LEGS, body_sizes, has_feet, initial_pose, point_foot_radius, segments
 from .telemetry import StepRecord, Telemetry, Tick
+from .terrain import Terrain, terrain_profile
 
 _GROUND, _FOOT, _PART = 1, 2, 3
 _KNEE_MIN = -2.9  # rad, the most a knee can fold
 _MAX_PITCH = 1.0  # rad, torso lean counted as a fall
 _MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
-_GROUND_EXTENT = (-100.0, 100_000.0)  # m
+_LINE_MARGIN = 0.3  # m, how far the drawn constraint line reaches beyond the swing foot's start and target
 _IDLE = [0.0] * 6  # motor commands once the robot has fallen
 _RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
 _TORQUE = batch.BodyFields.TORQUE
@@ -69,10 +70,11 @@ class Overlay:
     target_foot: tuple[float, float]
     swing_path: list[tuple[float, float]]
     capture_point: float
+    constraint_line: tuple[tuple[float, float], tuple[float, float]]  # the hip's line z = k x + z_c over the step
 
 
 class Simulation:
-    """One biped on flat ground under the walking controller."""
+    """One biped on the ground of its parameters (`biped.terrain`) under the walking controller."""
 
     def __init__(
         self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
@@ -101,7 +103,7 @@ class Simulation:
         self._impulse = 0.0
         self._tau = [0.0] * 6
         obs = self._observe()
-        self.controller = Controller(self.params, obs)
+        self.controller = Controller(self.params, obs, self.terrain)
         self._last_tick = self._tick()
         self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
         self._path: list[tuple[float, float]] = []
@@ -181,15 +183,24 @@ class Simulation:
             T = plan.gait.T_step
             self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
         _, x, z, vx, _ = self._state[0]
+        ends = (plan.x_fs - _LINE_MARGIN, plan.x_fe + _LINE_MARGIN)
         return Overlay(
             stance=c.stance_leg,
-            stance_foot=(plan.stance_x, 0.0),
-            pivot=(plan.stance_x + plan.u, 0.0),
+            stance_foot=(plan.stance_x, plan.ground_s),
+            pivot=(plan.stance_x + plan.u, plan.ground_s),
             com=(x, z),
-            target_foot=(plan.stance_x + plan.x_fe, 0.0),
+            target_foot=(plan.stance_x + plan.x_fe, plan.ground_e),
             swing_path=self._path,
             capture_point=x + plan.Tc * vx,
+            constraint_line=(
+                (plan.stance_x + ends[0], c.line_height(ends[0])),
+                (plan.stance_x + ends[1], c.line_height(ends[1])),
+            ),
         )
+
+    def climb(self) -> float:
+        """Height climbed (m): the ground under the CoM now less the ground under it at the start."""
+        return self.terrain.height(self._com(self._state)[0]) - self.terrain.height(self.start_x)
 
     # -- building ----------------------------------------------------------------------
     def _build(self) -> None:
@@ -198,10 +209,8 @@ class Simulation:
         space.gravity = (0.0, -r.g)
         space.iterations = p.sim.iterations
         space.collision_slop = 0.001
-        ground = pymunk.Segment(space.static_body, (_GROUND_EXTENT[0], 0.0), (_GROUND_EXTENT[1], 0.0), 0.0)
-        ground.friction = r.mu
-        ground.collision_type = _GROUND
-        space.add(ground)
+        self.terrain: Terrain = terrain_profile(p.ground)
+        space.add(*_ground_shapes(space.static_body, self.terrain, r.mu))
         pose = initial_pose(p)
         rng = np.random.default_rng(self.seed)
         vx = p.gait.xdot0 + p.sim.init_noise * float(rng.standard_normal())
@@ -427,16 +436,33 @@ class Simulation:
         self._touchdown = None
 
     def _check_fall(self) -> None:
-        angle, _, z, _, _ = self._state[0]
+        angle, x, z, _, _ = self._state[0]
         reason = ""
         if self._part_contact:
             reason = "a part other than a foot touched the ground"
-        elif z < 0.5 * self.params.gait.h_c:
+        elif z - self.terrain.height(x) < 0.5 * self.params.gait.h_c:
             reason = "torso too low"
         elif abs(angle) > _MAX_PITCH:
             reason = "torso tilted too far"
         if reason:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)
+
+
+def _ground_shapes(body: pymunk.Body, terrain: Terrain, mu: float) -> list[pymunk.Segment]:
+    """The terrain's pieces as static segments with the ground's friction, neighbours joined.
+
+    Joined neighbours (`set_neighbors`) keep a foot from catching on the vertex between two pieces.
+    """
+    pieces = terrain.pieces()
+    shapes = [pymunk.Segment(body, a, b, 0.0) for a, b in pieces]
+    for i, shape in enumerate(shapes):
+        shape.friction = mu
+        shape.collision_type = _GROUND
+        if len(shapes) > 1:
+            shape.set_neighbors(
+                pieces[i - 1][0] if i > 0 else pieces[i][0], pieces[i + 1][1] if i + 1 < len(shapes) else pieces[i][1]
+            )
+    return shapes
 
 
 def _finite(state: list[tuple[float, ...]]) -> bool:

@@ -70,6 +70,8 @@ def summarise(sim: Simulation, params: Params, seed: int, wall_time: float) -> d
         "fall_reason": sim.fall.reason if sim.fall else None,
         "sim_time_s": round(sim.time, 9),
         "distance_m": distance,
+        "terrain": sim.terrain.spec,
+        "climb_m": sim.climb(),
         "mean_velocity_mps": v_mean,
         "mean_velocity_from_step": SUMMARY_FROM_STEP,
         "v_d": v_d,
