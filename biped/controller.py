@@ -78,6 +78,9 @@ _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this sh
 _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
+_OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
+_LANDING_GAIN = 0.3  # weight of the last step in `landing_bias`
+_LANDING_CLIP = 0.1  # m, largest landing error one step feeds `landing_bias`
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
 
 
@@ -156,6 +159,7 @@ class Controller:
         self.phase = 0.0
         self.torso_angle = obs.torso_angle
         self.model = self._lipm_model(params.gait)
+        self.landing_bias = 0.0  # m, running mean of how far short of its target the swing foot lands
         self.plan_ = self._first_plan(obs)
 
     # -- planning, once a control tick -------------------------------------------------
@@ -169,6 +173,7 @@ class Controller:
         exchanged = False
         if self._exchange_due(obs):
             self._learn(obs)
+            self._learn_landing(obs)
             self.plan_ = self._next_plan(obs)
             self.steps += 1
             self.phase = 0.0
@@ -330,7 +335,7 @@ class Controller:
         if gait.strategy == "regression":
             xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
-        v_d = self.params.gait.v_d
+        v_d = self._speed_for_ground(plan)
         u = 0.0
         if gait.strategy == "raibert":
             p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
@@ -346,6 +351,23 @@ class Controller:
             p = min(max(p, -gait.p_max), gait.p_max)
         return self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
 
+    def _speed_for_ground(self, plan: StepPlan) -> float:
+        """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
+
+        One foot a tread: a placement law left to its own step length (0.24 m at
+        v_d = 0.6) would land on the same tread one step and the next tread the
+        following, each foothold shift a speed kick of -sinh(tau)/Tc per metre. The
+        periodic LIPM gait's step length is v T (`biped.placement`), so v = tread / T
+        fits it; under `thesis`, whose v_d is a touchdown speed, the same mean speed
+        as its touchdown speed (`placement.touchdown_speed_for_mean`). A step length
+        fitted to the stair run, as human stair gait does (McFadyen and Winter 1988).
+        """
+        v_d, tread, T = self.params.gait.v_d, self.terrain.tread, plan.gait.T_step
+        if tread is None or v_d == 0.0:
+            return v_d
+        v = math.copysign(tread / T, v_d)
+        return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.gait.strategy == "thesis" else v
+
     def _on_ground(self, plan: StepPlan) -> StepPlan:
         """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.
 
@@ -357,10 +379,13 @@ class Controller:
         target, which clears a stair's edge.
         """
         ground, r = self.terrain, self.params.robot
-        shift = ground.foothold(plan.stance_x + plan.x_fe, r.foot_l / 2 if has_feet(self.params) else 0.0)
-        x_fe = plan.x_fe + shift
-        target = plan.stance_x + x_fe
+        half = r.foot_l / 2 if has_feet(self.params) else 0.0
+        shift = ground.foothold(plan.stance_x + plan.x_fe, half, _OVERHANG * half, plan.stance_x)
+        target = plan.stance_x + (plan.x_fe + shift)
         ground_e = ground.height(target)
+        if ground.risers:
+            shift += self.landing_bias
+        x_fe = plan.x_fe + shift
         slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
         return replace(
             plan,
@@ -371,6 +396,12 @@ class Controller:
             z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
             tilt_e=math.atan(ground.slope(target)),
         )
+
+    def _learn_landing(self, obs: Observation) -> None:
+        """Update `landing_bias` from the step just ended: its target less where the new stance ankle is."""
+        old = self.plan_
+        short = old.stance_x + old.x_fe - obs.ankles[1 - old.stance][0]
+        self.landing_bias += _LANDING_GAIN * (min(max(short, -_LANDING_CLIP), _LANDING_CLIP) - self.landing_bias)
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)

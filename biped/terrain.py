@@ -80,24 +80,45 @@ class Terrain:
         pairs = zip(self.xs, self.xs[1:], self.zs, self.zs[1:])
         return tuple(x0 for x0, x1, z0, z1 in pairs if x0 == x1 and z0 != z1)
 
-    def foothold(self, x: float, half: float) -> float:
-        """Shift (m) that puts a foot centred at x, `half` long each way, wholly on one tread.
+    @property
+    def tread(self) -> float | None:
+        """Length (m) of a stair tread, the same for every tread; None without stairs."""
+        risers = self.risers
+        return risers[1] - risers[0] if len(risers) > 1 else None
 
-        0 where no riser lies under the foot; else the smallest move onto this tread
-        or a neighbour (a tread shorter than the foot takes it at its middle).
+    def foothold(self, x: float, half: float, overhang: float, stance_x: float) -> float:
+        """Shift (m) that puts a foot centred at x, `half` long each way, on one tread; 0 without risers.
+
+        The tread is the stance foot's or a neighbour, the one nearest x; a stair
+        tread (an ankle window shorter than a foot) takes one foot at a time, so
+        never the stance foot's own. The foot may reach `overhang` past a tread's
+        edge where the next tread is lower (never into a higher riser). On a stair
+        tread the shift goes to the window's middle, which leaves the most room for
+        a landing error either way; on longer ground, to the window's nearest point.
         """
         risers = self.risers
         if not risers:
             return 0.0
         edges = (-math.inf, *risers, math.inf)
-        i = bisect_right(edges, x) - 1
+        windows = [self._ankle_window(a, b, half, overhang) for a, b in pairwise(edges)]
+        own = bisect_right(edges, stance_x) - 1
+        lo, hi = windows[own]
+        near = (own - 1, own + 1) if hi - lo < 2 * half else (own - 1, own, own + 1)
         best = math.inf
-        for j in (i - 1, i, i + 1):
-            if 0 <= j < len(edges) - 1:
-                a, b = edges[j], edges[j + 1]
-                c = min(max(x, a + half), b - half) if b - a >= 2 * half else (a + b) / 2
-                best = c - x if abs(c - x) < abs(best) else best
-        return best
+        for j in near:
+            if 0 <= j < len(windows):
+                lo, hi = windows[j]
+                c = min(max(x, lo), hi)
+                if abs(c - x) < abs(best):
+                    best, aim = c - x, c if hi - lo > 2 * half else (lo + hi) / 2
+        return aim - x
+
+    def _ankle_window(self, a: float, b: float, half: float, overhang: float) -> tuple[float, float]:
+        """(lo, hi): where the centre of a foot may go on the tread from a to b (m); its middle if nowhere."""
+        z = self.height((a + b) / 2)
+        lo = a + half - (overhang if self.height(a - 1e-9) < z else 0.0)
+        hi = b - half + (overhang if self.height(b) < z else 0.0)
+        return (lo, hi) if lo <= hi else ((a + b) / 2, (a + b) / 2)
 
     def pieces(self) -> list[tuple[tuple[float, float], tuple[float, float]]]:
         """The profile's straight pieces as ((x, z), (x, z)) end points, risers included."""
@@ -116,9 +137,9 @@ def terrain_profile(t: TerrainParams) -> Terrain:
         xs, zs = [start, x_up, x_end, end], [0.0, 0.0, climb, climb]
     elif t.terrain == "stairs":
         xs, zs = [start, x_up], [0.0, 0.0]
-        for i in range(1, int(FEATURE_LENGTH / t.stair_run) + 1):
-            x = x_up + (i - 1) * t.stair_run
-            xs += [x, x + t.stair_run]
+        edges = [x_up + i * t.stair_run for i in range(int(FEATURE_LENGTH / t.stair_run) + 1)]
+        for i, (x0, x1) in enumerate(pairwise(edges), start=1):
+            xs += [x0, x1]
             zs += [i * t.stair_rise, i * t.stair_rise]
         xs.append(end)
         zs.append(zs[-1])
