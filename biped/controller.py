@@ -79,7 +79,9 @@ _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks 
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
-_LANDING_GAIN = 0.3  # weight of the last step in `landing_bias`
+_STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
+_BISECTIONS = 20  # bisection steps of the stair step's duration
+_LANDING_GAIN = 0.0  # weight of the last step in `landing_bias`
 _LANDING_CLIP = 0.1  # m, largest landing error one step feeds `landing_bias`
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
 
@@ -330,26 +332,64 @@ class Controller:
         predicted with `placement.cop_end_state`), and spreads the rest of a large
         correction over steps (`_DV_MAX`).
         """
+        x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
+        aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
+        return self._time_step(aimed, foothold) if self._fixed_footholds() else aimed
+
+    def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
+        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
         gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
         xdot0 = plan.xdot0
         if gait.strategy == "regression":
             xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
-        x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
+        x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
         v_d = self._speed_for_ground(plan)
         u = 0.0
         if gait.strategy == "raibert":
-            p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
+            p = placement.raibert((x_end - plan.x0) / T_now, v_d, T, gait.k_raibert)
         elif gait.strategy == "regression":
             b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
             v_star = placement.periodic_speed(self.model, v_d, b_max)
-            u = placement.cop_offset(v_end, v_star, T, Tc, _U_MAX, _COP_EFFICIENCY)
-            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T, Tc, u, _COP_EFFICIENCY)
+            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
+            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
             p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
         else:
             p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
         if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
             p = min(max(p, -gait.p_max), gait.p_max)
-        return self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
+        return x_end, v_end, p, u
+
+    def _fixed_footholds(self) -> bool:
+        """True on stairs: the next foothold is a tread's, not the law's."""
+        return self.terrain.tread is not None
+
+    def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
+        """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
+
+        Step timing adaptation (Khadiv et al. 2016, "Step timing adjustment: a step
+        toward generating robust gaits"): with the foothold fixed by the tread, the
+        law's other input is when to step. The duration T in `_STEP_TIME_RANGE`
+        times T_step solves foothold - x_end(T) = p(v_end(T)) by bisection (the
+        nearer end when no root lies within).
+        """
+        T0 = plan.gait.T_step
+        reach = foothold - plan.stance_x
+
+        def gap(T: float) -> float:
+            x_end, _, p, _ = self._law(plan, T)
+            return reach - x_end - p
+
+        lo, hi = (f * T0 for f in _STEP_TIME_RANGE)
+        g_lo, g_hi = gap(lo), gap(hi)
+        if g_lo > 0.0 > g_hi:
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if gap(mid) > 0.0 else (lo, mid)
+            T = 0.5 * (lo + hi)
+        else:
+            T = lo if abs(g_lo) < abs(g_hi) else hi
+        x_end, v_end, _, u = self._law(plan, T)
+        return replace(plan, gait=replace(plan.gait, T_step=T), p=reach - x_end, v_s=v_end, u=u)
 
     def _speed_for_ground(self, plan: StepPlan) -> float:
         """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
@@ -368,7 +408,7 @@ class Controller:
         v = math.copysign(tread / T, v_d)
         return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.gait.strategy == "thesis" else v
 
-    def _on_ground(self, plan: StepPlan) -> StepPlan:
+    def _on_ground(self, plan: StepPlan) -> tuple[StepPlan, float]:
         """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.
 
         The target moves to the nearest place where the whole foot rests on one
@@ -387,7 +427,7 @@ class Controller:
             shift += self.landing_bias
         x_fe = plan.x_fe + shift
         slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
-        return replace(
+        fitted = replace(
             plan,
             x_fe=x_fe,
             p=plan.p + shift,
@@ -396,6 +436,7 @@ class Controller:
             z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
             tilt_e=math.atan(ground.slope(target)),
         )
+        return fitted, target
 
     def _learn_landing(self, obs: Observation) -> None:
         """Update `landing_bias` from the step just ended: its target less where the new stance ankle is."""
@@ -404,6 +445,7 @@ class Controller:
         self.landing_bias += _LANDING_GAIN * (min(max(short, -_LANDING_CLIP), _LANDING_CLIP) - self.landing_bias)
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
+        self._model_basis = (gait.T_step, gait.h_c)
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)
 
     def _learn(self, obs: Observation) -> None:
@@ -414,7 +456,7 @@ class Controller:
         hip speed. A change of T_step or h_c restarts the model from the LIPM.
         """
         old, gait = self.plan_, self.params.gait
-        if (gait.T_step, gait.h_c) != (old.gait.T_step, old.gait.h_c):
+        if (gait.T_step, gait.h_c) != self._model_basis:
             self.model = self._lipm_model(gait)
         elif not math.isnan(old.placed[0]):
             v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)
