@@ -81,8 +81,6 @@ _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from t
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _BISECTIONS = 20  # bisection steps of the stair step's duration
-_LANDING_GAIN = 0.0  # weight of the last step in `landing_bias`
-_LANDING_CLIP = 0.1  # m, largest landing error one step feeds `landing_bias`
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
 
 
@@ -161,7 +159,6 @@ class Controller:
         self.phase = 0.0
         self.torso_angle = obs.torso_angle
         self.model = self._lipm_model(params.gait)
-        self.landing_bias = 0.0  # m, running mean of how far short of its target the swing foot lands
         self.plan_ = self._first_plan(obs)
 
     # -- planning, once a control tick -------------------------------------------------
@@ -175,7 +172,6 @@ class Controller:
         exchanged = False
         if self._exchange_due(obs):
             self._learn(obs)
-            self._learn_landing(obs)
             self.plan_ = self._next_plan(obs)
             self.steps += 1
             self.phase = 0.0
@@ -302,6 +298,7 @@ class Controller:
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
         ground = self.terrain
+        ground_s, slope_s = ground.support(stance_x, self._half_foot())
         plan = StepPlan(
             stance=stance,
             t_start=obs.t,
@@ -317,8 +314,8 @@ class Controller:
             Tc=Tc,
             hip_x=obs.hip[0],
             placed=placed,
-            ground_s=ground.height(stance_x),
-            tilt_s=math.atan(ground.slope(stance_x)),
+            ground_s=ground_s,
+            tilt_s=math.atan(slope_s),
         )
         return self._aim(plan)
 
@@ -391,6 +388,10 @@ class Controller:
         x_end, v_end, _, u = self._law(plan, T)
         return replace(plan, gait=replace(plan.gait, T_step=T), p=reach - x_end, v_s=v_end, u=u)
 
+    def _half_foot(self) -> float:
+        """Half the sole's length (m); 0 for point feet."""
+        return self.params.robot.foot_l / 2 if has_feet(self.params) else 0.0
+
     def _speed_for_ground(self, plan: StepPlan) -> float:
         """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
 
@@ -418,13 +419,11 @@ class Controller:
         swing sole peaks z_fm above the highest ground between its start and its
         target, which clears a stair's edge.
         """
-        ground, r = self.terrain, self.params.robot
-        half = r.foot_l / 2 if has_feet(self.params) else 0.0
+        ground = self.terrain
+        half = self._half_foot()
         shift = ground.foothold(plan.stance_x + plan.x_fe, half, _OVERHANG * half, plan.stance_x)
         target = plan.stance_x + (plan.x_fe + shift)
-        ground_e = ground.height(target)
-        if ground.risers:
-            shift += self.landing_bias
+        ground_e, slope_e = ground.support(target, half)
         x_fe = plan.x_fe + shift
         slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
         fitted = replace(
@@ -434,15 +433,9 @@ class Controller:
             ground_e=ground_e,
             k=slope,
             z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
-            tilt_e=math.atan(ground.slope(target)),
+            tilt_e=math.atan(slope_e),
         )
         return fitted, target
-
-    def _learn_landing(self, obs: Observation) -> None:
-        """Update `landing_bias` from the step just ended: its target less where the new stance ankle is."""
-        old = self.plan_
-        short = old.stance_x + old.x_fe - obs.ankles[1 - old.stance][0]
-        self.landing_bias += _LANDING_GAIN * (min(max(short, -_LANDING_CLIP), _LANDING_CLIP) - self.landing_bias)
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
         self._model_basis = (gait.T_step, gait.h_c)

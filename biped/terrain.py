@@ -68,11 +68,35 @@ class Terrain:
         dx = self.xs[i + 1] - self.xs[i]
         return (self.zs[i + 1] - self.zs[i]) / dx if dx > 0 else 0.0
 
+    def _profile(self, x0: float, x1: float) -> list[tuple[float, float]]:
+        """The profile's points from x0 to x1 (x0 <= x1): both ends and every vertex between."""
+        inside = range(bisect_right(self.xs, x0), bisect_right(self.xs, x1))
+        return [(x0, self.height(x0)), *((self.xs[i], self.zs[i]) for i in inside), (x1, self.height(x1))]
+
     def highest(self, x0: float, x1: float) -> float:
-        """Highest ground between x0 and x1 (m), vertices and both ends."""
-        lo, hi = min(x0, x1), max(x0, x1)
-        inside = [z for x, z in zip(self.xs, self.zs) if lo <= x <= hi]
-        return max([self.height(lo), self.height(hi), *inside])
+        """Highest ground between x0 and x1 (m)."""
+        return max(z for _, z in self._profile(min(x0, x1), max(x0, x1)))
+
+    def support(self, x: float, half: float) -> tuple[float, float]:
+        """(z, slope) at x of the line a rigid sole from x - half to x + half rests on, pressed down at x.
+
+        The sole lies on the upper convex hull of the ground under it (monotone
+        chain), on the hull's edge over x: on a plane that is the plane, on a tread
+        it is the tread even where the sole hangs over a lower edge, on rough
+        ground it bridges the hollows.
+        """
+        if half <= 0.0:
+            return self.height(x), self.slope(x)
+        hull: list[tuple[float, float]] = []
+        for point in self._profile(x - half, x + half):
+            while len(hull) > 1 and _cross(hull[-2], hull[-1], point) >= 0.0:
+                hull.pop()
+            hull.append(point)
+        for (x0, z0), (x1, z1) in pairwise(hull):
+            if x0 <= x <= x1 and x1 > x0:
+                slope = (z1 - z0) / (x1 - x0)
+                return z0 + slope * (x - x0), slope
+        return self.height(x), self.slope(x)
 
     @cached_property
     def risers(self) -> tuple[float, ...]:
@@ -124,6 +148,11 @@ class Terrain:
         """The profile's straight pieces as ((x, z), (x, z)) end points, risers included."""
         points = list(zip(self.xs, self.zs))
         return [(a, b) for a, b in pairwise(points) if a != b]
+
+
+def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
+    """z of (a - o) x (b - o): positive when o, a, b turn counter-clockwise."""
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
 def terrain_profile(t: TerrainParams) -> Terrain:
