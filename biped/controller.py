@@ -79,6 +79,7 @@ _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks 
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
+_EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _BISECTIONS = 20  # bisection steps of the stair step's duration
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers (0.64 measured)
@@ -237,6 +238,9 @@ class Controller:
         plan = self.plan_
         x, _ = pta_x(t, plan.x_fs, plan.x_fe, plan.gait.T_step)
         z, _ = pta_z(t, plan.z_fs, plan.z_peak, plan.ground_e, plan.gait.T_m, plan.gait.T_step)
+        if self.terrain.risers:  # the sole stays above every stair edge under it, and a margin around it
+            reach = self._half_foot() + _EDGE_MARGIN
+            z = max(z, self.terrain.highest(plan.stance_x + x - reach, plan.stance_x + x + reach))
         return plan.stance_x + x, z + self._ankle_height(plan.tilt_e)
 
     def _ankle_height(self, tilt: float) -> float:
