@@ -17,6 +17,7 @@ FOLDERS = {
     "Knee gains": ("kp_knee", "kd_knee"),
     "Ankle gains": ("kp_ankle", "kd_ankle"),
     "Leg exchange": ("handover", "posture_reset", "exchange"),
+    "Terrain": ("terrain", "slope_deg", "stair_rise", "stair_run", "rough_amp", "rough_seed"),
 }
 """The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
 choices, units and texts come from PARAM_SPECS."""
@@ -26,6 +27,7 @@ CHOICE_LABELS = {
     "handover": "LIPM hand-over",
     "posture_reset": "Posture integral",
     "exchange": "Exchange legs by",
+    "terrain": "Ground",
 }
 Value = float | str
 
@@ -119,7 +121,10 @@ class Controls:
                 "Robot version", VARIANTS, initial_value=variant, hint="The thesis's robot versions; restarts the run."
             )
             self.preset = gui.add_dropdown(
-                "Preset", (CHOOSE, *PRESETS), initial_value=CHOOSE, hint="Runs from the thesis; restarts the run."
+                "Preset",
+                (CHOOSE, *PRESETS),
+                initial_value=CHOOSE,
+                hint="Runs from the thesis, and the robot on each terrain; restarts the run.",
             )
             self.defaults = gui.add_button("Restore defaults", hint="Thesis values of this robot version; restarts.")
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}

@@ -20,6 +20,7 @@ import viser
 from viser import _messages
 
 from biped.simulation import Overlay
+from biped.terrain import Terrain
 
 Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane
 Point = tuple[float, float]
@@ -40,6 +41,12 @@ BEHIND_TRAIL_Y = OVERLAY_Y + 0.02
 GROUND_CHUNK = 10
 """Metres of ground (with a mark and label every metre) added at a time."""
 GROUND_AHEAD, GROUND_BEHIND, GROUND_WIDTH = 25.0, 15.0, 1.2
+GROUND_COLORS = ((214, 222, 206), (202, 212, 194))
+"""Alternate chunks' colours."""
+GROUND_DEPTH = 0.1
+"""How far a terrain chunk's front face reaches below its lowest point (m)."""
+DASH, DASH_GAP = 0.06, 0.06
+"""Dashes of the constraint line (m)."""
 
 TRAIL_SECONDS, TRAIL_SAMPLE = 4.0, 0.2
 """The hip trail: its length and the simulated time between its points (and its updates)."""
@@ -104,9 +111,35 @@ def _segments(points: Sequence[Point], y: float = OVERLAY_Y) -> np.ndarray:
     return np.stack([xyz[:-1], xyz[1:]], axis=1)
 
 
-def _ticks(xs: Sequence[float], height: float) -> np.ndarray:
+def _ticks(xs: Sequence[float], height: float, terrain: Terrain) -> np.ndarray:
     """(N, 2, 3) upright ticks from the ground at each x (one at x = 0 for none: hide the node then)."""
-    return np.array([[(x, OVERLAY_Y, 0.0), (x, OVERLAY_Y, height)] for x in xs or (0.0,)], dtype=np.float32)
+    ground = [(x, terrain.height(x)) for x in xs or (0.0,)]
+    return np.array([[(x, OVERLAY_Y, z), (x, OVERLAY_Y, z + height)] for x, z in ground], dtype=np.float32)
+
+
+def _dashes(a: Point, b: Point) -> np.ndarray:
+    """(N, 2, 3) dashes along the sagittal line from a to b (a dotted line in the thesis's figure)."""
+    length = math.dist(a, b)
+    starts = np.arange(0.0, max(length, 1e-9), DASH + DASH_GAP)
+    ends = np.minimum(starts + DASH, length)
+    ax, az, dx, dz = a[0], a[1], (b[0] - a[0]) / max(length, 1e-9), (b[1] - a[1]) / max(length, 1e-9)
+    points = [
+        [(ax + s * dx, OVERLAY_Y, az + s * dz), (ax + e * dx, OVERLAY_Y, az + e * dz)] for s, e in zip(starts, ends)
+    ]
+    return np.array(points, dtype=np.float32)
+
+
+def ground_mesh(terrain: Terrain, start: float, end: float) -> tuple[np.ndarray, np.ndarray]:
+    """(vertices, faces) of the ground from x = start to end: its top, GROUND_WIDTH deep, and its front face."""
+    points = terrain.profile(start, end)
+    base = min(z for _, z in points) - GROUND_DEPTH
+    edge = GROUND_WIDTH / 2
+    vertices = [v for x, z in points for v in ((x, -edge, z), (x, edge, z), (x, -edge, base))]
+    faces = []
+    for i in range(len(points) - 1):
+        near, far, low = 3 * i, 3 * i + 1, 3 * i + 2
+        faces += [(near, near + 3, far + 3), (near, far + 3, far), (low, low + 3, near + 3), (low, near + 3, near)]
+    return np.array(vertices, dtype=np.float32), np.array(faces, dtype=np.uint32)
 
 
 class _Sent:
@@ -138,14 +171,27 @@ class _OverlayNodes:
     predicted: viser.LineSegmentsHandle
     commanded: viser.LineSegmentsHandle
     landed: viser.LineSegmentsHandle
+    line: viser.LineSegmentsHandle
 
 
 class Ground:
-    """A long ground strip built in chunks around the robot, with a mark and label every metre."""
+    """A long ground strip built in chunks around the robot, with a mark and label every metre.
 
-    def __init__(self, scene: viser.SceneApi) -> None:
+    Flat ground is a strip of boxes; any other terrain a mesh of its profile.
+    """
+
+    def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
         self._scene = scene
         self._chunks: dict[int, viser.FrameHandle] = {}
+        self.terrain = terrain
+
+    def set_terrain(self, terrain: Terrain) -> None:
+        """Draw this ground from now on (rebuilt only if it differs)."""
+        if terrain != self.terrain:
+            for chunk in self._chunks.values():
+                chunk.remove()
+            self._chunks.clear()
+            self.terrain = terrain
 
     def cover(self, x: float) -> None:
         """Make sure the ground around ``x`` exists; drop chunks far away."""
@@ -165,19 +211,29 @@ class Ground:
         start, scene = index * GROUND_CHUNK, self._scene
         name = f"/world/ground/{index}"
         chunk = scene.add_frame(name, show_axes=False)
-        scene.add_box(
-            f"{name}/strip",
-            color=(214, 222, 206) if index % 2 == 0 else (202, 212, 194),
-            dimensions=(GROUND_CHUNK, GROUND_WIDTH, 0.1),
-            position=(start + GROUND_CHUNK / 2, 0.0, -0.05),
-            cast_shadow=False,
-        )
+        color, terrain = GROUND_COLORS[index % 2], self.terrain
+        if terrain.flat:
+            scene.add_box(
+                f"{name}/strip",
+                color=color,
+                dimensions=(GROUND_CHUNK, GROUND_WIDTH, 0.1),
+                position=(start + GROUND_CHUNK / 2, 0.0, -0.05),
+                cast_shadow=False,
+            )
+        else:
+            vertices, faces = ground_mesh(terrain, start, start + GROUND_CHUNK)
+            scene.add_mesh_simple(
+                f"{name}/strip", vertices, faces, color=color, side="double", flat_shading=True, cast_shadow=False
+            )
         metres = range(start, start + GROUND_CHUNK)
         edge = GROUND_WIDTH / 2
-        marks = np.array([[(m, -edge, 0.002), (m, edge, 0.002)] for m in metres], dtype=np.float32)
+        heights = {m: terrain.height(m) for m in metres}
+        marks = np.array(
+            [[(m, -edge, heights[m] + 0.002), (m, edge, heights[m] + 0.002)] for m in metres], dtype=np.float32
+        )
         scene.add_line_segments(f"{name}/marks", marks, (70, 70, 70), thickness=0.015)
         for m in metres:
-            at = (m, -edge - 0.05, 0.0)
+            at = (m, -edge - 0.05, heights[m])
             scene.add_label(f"{name}/label_{m}", f"{m} m", position=at, anchor="top-center", font_screen_scale=0.9)
         return chunk
 
@@ -185,9 +241,9 @@ class Ground:
 class RobotScene:
     """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``)."""
 
-    def __init__(self, scene: viser.SceneApi) -> None:
+    def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
         self._scene = scene
-        self._ground = Ground(scene)
+        self._ground = Ground(scene, terrain)
         self._sent = _Sent()
         self._roots: tuple[viser.FrameHandle, ...] = ()
         self._shift = 0.0
@@ -224,6 +280,10 @@ class RobotScene:
     def overlays(self) -> _OverlayNodes | None:
         """The LIPM overlay nodes (None until the first frame)."""
         return self._overlays
+
+    def set_terrain(self, terrain: Terrain) -> None:
+        """Draw this ground (the run's, from its Reset on)."""
+        self._ground.set_terrain(terrain)
 
     def clear_trail(self) -> None:
         self._trail.clear()
@@ -267,9 +327,12 @@ class RobotScene:
             self._trail.append(com)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
             nodes.trail.points = _segments(self._trail)
-        target = _round(overlay.target_foot[0], POSITION_STEP)
+        target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
         if changed("target", "x", target):
-            _place(nodes.target, (target, 0.0, 0.005))
+            _place(nodes.target, (target[0], 0.0, target[1] + 0.005))
+        line = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.constraint_line)
+        if changed("line", "points", line):
+            nodes.line.points = _dashes(*line)
         swing = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path)
         if changed("swing", "points", swing):
             nodes.swing.points = _segments(swing)
@@ -281,8 +344,9 @@ class RobotScene:
             nodes.predicted.points = _segments(predicted, BEHIND_TRAIL_Y)
         landings = tuple(landings[-LANDINGS_SHOWN:])
         if changed("landings", "x", landings):
-            nodes.commanded.points = _ticks([commanded for commanded, _ in landings], COMMANDED_HEIGHT)
-            nodes.landed.points = _ticks([landed for _, landed in landings], LANDED_HEIGHT)
+            terrain = self._ground.terrain
+            nodes.commanded.points = _ticks([commanded for commanded, _ in landings], COMMANDED_HEIGHT, terrain)
+            nodes.landed.points = _ticks([landed for _, landed in landings], LANDED_HEIGHT, terrain)
             nodes.commanded.visible = nodes.landed.visible = bool(landings)
         self._ground.cover(com[0])
         if changed("/", "shift", self._shift):
@@ -307,11 +371,12 @@ class RobotScene:
             ),
             predicted=scene.add_line_segments("/world/lipm/predicted_path", dot, (120, 200, 240), thickness=0.035),
             commanded=scene.add_line_segments(
-                "/world/lipm/landing_commanded", _ticks([], 0.0), (220, 40, 40), thickness=0.02, visible=False
+                "/world/lipm/landing_commanded", dot, (220, 40, 40), thickness=0.02, visible=False
             ),
             landed=scene.add_line_segments(
-                "/world/lipm/landing_actual", _ticks([], 0.0), (20, 120, 60), thickness=0.03, visible=False
+                "/world/lipm/landing_actual", dot, (20, 120, 60), thickness=0.03, visible=False
             ),
+            line=scene.add_line_segments("/world/lipm/constraint_line", dot, (60, 60, 60), thickness=0.012),
         )
 
 

@@ -100,7 +100,7 @@ class Session:
             gui.add_markdown(HELP)
         side.dock_left()
         side.set_width(360)
-        self.scene = RobotScene(scene)
+        self.scene = RobotScene(scene, self.sim.terrain)
         self.scene.build(self.sim.body_sizes())
         self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
 
@@ -227,6 +227,7 @@ class Session:
         self.clock.clear()
         self.plots.clear()
         self.scene.clear_trail()
+        self.scene.set_terrain(self.sim.terrain)
         self.scene.build(self.sim.body_sizes())
         self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
         if restart:
@@ -358,6 +359,8 @@ class Session:
             pace,
         ]
         lines.append(f"v_d = {sim.params.gait.v_d:.2f} m/s: {v_d_meaning(sim.params)}")
+        if not sim.terrain.flat:
+            lines.append(f"ground `{sim.terrain.spec}` · height climbed **{sim.climb():+.2f} m**")
         if sim.steps:
             step = sim.steps[-1]
             lines.append(
@@ -375,7 +378,7 @@ class Session:
         if self.error is not None:
             lines.append(f"**Simulation error:** `{self.error}`. Press **Reset** to start again.")
         pending = [
-            f"{PARAM_SPECS[name].symbol} = {self._values[name]:g}"
+            _assignment(name, self._values[name])
             for name in PARAMS
             if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
         ]
@@ -384,3 +387,9 @@ class Session:
         if self.notice:
             lines.append(self.notice)
         return "\n\n".join(lines)
+
+
+def _assignment(name: str, value: Value) -> str:
+    """``symbol = value`` of a parameter (its name where it has no symbol)."""
+    symbol = PARAM_SPECS[name].symbol
+    return f"{name if symbol == '-' else symbol} = {value:g}" if isinstance(value, float) else f"{name} = {value}"

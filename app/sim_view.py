@@ -8,6 +8,7 @@ from biped.params import Params
 from biped.robot import body_sizes
 from biped.simulation import Fall
 from biped.telemetry import StepRecord, Tick
+from biped.terrain import Terrain, terrain_profile
 
 from .sim_host import Frame, View
 
@@ -26,6 +27,20 @@ class SimView:
         self.view: View | None = None
         """What to draw; None until the run's first frame arrived."""
         self.steps: deque[StepRecord] = deque(maxlen=steps_kept)
+        self._terrain: Terrain | None = None
+        self._terrain_params = params.ground
+
+    @property
+    def terrain(self) -> Terrain:
+        """The ground of the parameters in use (built again only when they change it)."""
+        if self._terrain is None or self._terrain_params != self.params.ground:
+            self._terrain, self._terrain_params = terrain_profile(self.params.ground), self.params.ground
+        return self._terrain
+
+    def climb(self) -> float:
+        """Height climbed (m): the ground under the CoM now less the ground under it at the start."""
+        tick = self.last_tick
+        return 0.0 if tick is None else self.terrain.climb(self.start_x, tick.x_com)
 
     def body_sizes(self) -> dict[str, tuple[float, float]]:
         """Box size (along body x, along body z) of every body of the robot in use (m)."""

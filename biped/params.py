@@ -183,7 +183,7 @@ class TerrainParams:
     stair_rise: float = _p(0.04, "m", "-", -0.1, 0.1, "stair riser height, negative for down", "reset")  # m
     stair_run: float = _p(0.45, "m", "-", 0.2, 1.0, "stair tread length", "reset")  # m
     rough_amp: float = _p(0.02, "m", "-", 0.0, 0.1, "rough ground: largest height either way", "reset")  # m
-    rough_seed: int = _p(1, "-", "-", 0, 1_000_000, "rough ground: random seed of the profile", "reset")  # 1
+    rough_seed: int = _p(1, "-", "-", 0, 1000, "rough ground: random seed of the profile", "reset")  # 1
     rough_spacing: float = _p(0.4, "m", "-", 0.1, 2.0, "rough ground: distance between heights", "reset")  # m
     run_up: float = _p(2.0, "m", "-", 0.5, 20.0, "flat ground before the terrain starts", "reset")  # m
 
@@ -348,10 +348,17 @@ _THESIS_FINAL: dict[str, Any] = {
     "handover": "measured",
     "posture_reset": "never",
 }
+_STAIRS = {"variant": "feet-ankle-control", "terrain": "stairs", "stair_run": 0.45}
 PRESETS: dict[str, dict[str, Any]] = {
     "thesis-final": {**_THESIS_FINAL, "x0": 0.173},
     "thesis-x0-0.25": {**_THESIS_FINAL, "x0": 0.25},
+    "ramp up 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": 5.0},
+    "ramp down 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": -5.0},
+    "stairs up 4 cm": {**_STAIRS, "stair_rise": 0.04},
+    "stairs down 4 cm": {**_STAIRS, "stair_rise": -0.04},
+    "rough 2 cm": {"variant": "feet-ankle-control", "terrain": "rough", "rough_amp": 0.02, "rough_seed": 1},
 }
+"""Named runs: the thesis's final robot from its two starts, and the default robot on each terrain."""
 
 
 def params_for_variant(variant: str, base: Params | None = None) -> Params:

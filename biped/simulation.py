@@ -200,7 +200,7 @@ class Simulation:
 
     def climb(self) -> float:
         """Height climbed (m): the ground under the CoM now less the ground under it at the start."""
-        return self.terrain.height(self._com(self._state)[0]) - self.terrain.height(self.start_x)
+        return self.terrain.climb(self.start_x, self._com(self._state)[0])
 
     # -- building ----------------------------------------------------------------------
     def _build(self) -> None:

@@ -68,14 +68,18 @@ class Terrain:
         dx = self.xs[i + 1] - self.xs[i]
         return (self.zs[i + 1] - self.zs[i]) / dx if dx > 0 else 0.0
 
-    def _profile(self, x0: float, x1: float) -> list[tuple[float, float]]:
+    def climb(self, x0: float, x1: float) -> float:
+        """Height climbed (m) going from x0 to x1: h(x1) - h(x0)."""
+        return self.height(x1) - self.height(x0)
+
+    def profile(self, x0: float, x1: float) -> list[tuple[float, float]]:
         """The profile's points from x0 to x1 (x0 <= x1): both ends and every vertex between."""
         inside = range(bisect_right(self.xs, x0), bisect_right(self.xs, x1))
         return [(x0, self.height(x0)), *((self.xs[i], self.zs[i]) for i in inside), (x1, self.height(x1))]
 
     def highest(self, x0: float, x1: float) -> float:
         """Highest ground between x0 and x1 (m)."""
-        return max(z for _, z in self._profile(min(x0, x1), max(x0, x1)))
+        return max(z for _, z in self.profile(min(x0, x1), max(x0, x1)))
 
     def support(self, x: float, half: float) -> tuple[float, float]:
         """(z, slope) at x of the line a rigid sole from x - half to x + half rests on, pressed down at x.
@@ -88,7 +92,7 @@ class Terrain:
         if half <= 0.0:
             return self.height(x), self.slope(x)
         hull: list[tuple[float, float]] = []
-        for point in self._profile(x - half, x + half):
+        for point in self.profile(x - half, x + half):
             while len(hull) > 1 and _cross(hull[-2], hull[-1], point) >= 0.0:
                 hull.pop()
             hull.append(point)

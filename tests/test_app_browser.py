@@ -22,7 +22,9 @@ from playwright import sync_api
 
 from app.server import App
 from app.session import Session
+from biped.params import params_for_preset
 from biped.report import VELOCITY_TITLE
+from biped.terrain import terrain_spec
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -262,3 +264,32 @@ def test_the_analysis_tab_renders_plotly_figures(tab: Tab) -> None:
     wait_until(lambda: tab.session.analysis.updates >= 2, timeout=30.0, what="two redraws, a step apart")
     tab.page.locator(".js-plotly-plot .main-svg").first.wait_for(timeout=30_000)
     assert tab.page.locator(".js-plotly-plot").count() == 3
+
+
+TERRAIN_SCREENSHOT = SCREENSHOT.with_name("screenshot-terrain.png")
+TERRAIN_PRESETS = {"ramp up 5°": 1, "ramp down 5°": -1, "stairs up 4 cm": 1, "stairs down 4 cm": -1, "rough 2 cm": 0}
+"""Each terrain preset and the sign of the height it climbs."""
+
+
+def choose_preset(tab: Tab, name: str) -> None:
+    """Pick a preset from the Robot folder's dropdown, as a user does."""
+    target = tab.page.locator("label", has_text="Preset").first.get_attribute("for")
+    tab.page.locator(f'[id="{target}"]').click()
+    tab.page.get_by_role("option", name=name, exact=True).click()
+
+
+@pytest.mark.parametrize("preset", TERRAIN_PRESETS)
+def test_terrain_presets_walk(tab: Tab, preset: str) -> None:
+    tab.play()
+    choose_preset(tab, preset)
+    spec = terrain_spec(params_for_preset(preset).ground)
+    wait_until(lambda: tab.session.sim.terrain.spec == spec, what=f"the {spec} ground")
+    wait_until(lambda: tab.session.sim.step_count >= 14 or tab.session.sim.fall, timeout=30.0, what="14 steps")
+    sim = tab.session.sim
+    assert sim.fall is None, f"{preset}: {sim.fall}"
+    climb = TERRAIN_PRESETS[preset]
+    assert climb * sim.climb() > 0.05 if climb else abs(sim.climb()) < 0.05
+    tab.page.get_by_text("height climbed").wait_for()
+    if preset == "stairs up 4 cm":
+        assert tab.session.scene.overlays is not None
+        TERRAIN_SCREENSHOT.write_bytes(tab.page.screenshot())
