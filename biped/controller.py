@@ -346,6 +346,10 @@ class Controller:
         x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
         v_d = self._speed_for_ground(plan)
         u = 0.0
+        if gait.strategy != "regression" and self._fixed_footholds():  # the ankle strategy, as under regression
+            v_star = v_d if gait.strategy == "thesis" else placement.touchdown_speed_for_mean(v_d, T, Tc)
+            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
+            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
         if gait.strategy == "raibert":
             p = placement.raibert((x_end - plan.x0) / T_now, v_d, T, gait.k_raibert)
         elif gait.strategy == "regression":
@@ -361,7 +365,13 @@ class Controller:
         return x_end, v_end, p, u
 
     def _fixed_footholds(self) -> bool:
-        """True on stairs: the next foothold is a tread's, not the law's."""
+        """True on stairs: the next foothold is a tread's, not the law's.
+
+        Every law then also moves the stance CoP (the regression law's ankle
+        strategy, `placement.cop_offset`, towards the touchdown speed the law aims
+        at): with the foothold fixed and only the step's timing left to the law,
+        the laws without it fell within 40 treads going up.
+        """
         return self.terrain.tread is not None
 
     def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
