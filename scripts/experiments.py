@@ -14,6 +14,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from experiments_terrain import HEADING as TERRAIN_HEADING
+
 from biped.files import write_atomic
 from biped.params import params_for_variant, with_overrides
 from biped.telemetry import SUMMARY_FROM_STEP
@@ -178,7 +180,10 @@ def main() -> None:
     with ProcessPoolExecutor(args.jobs) as pool:
         summaries = list(pool.map(run, *zip(*tasks), [args.steps] * len(tasks)))
     rows, candidates = summaries[: len(EXPERIMENTS)], summaries[len(EXPERIMENTS) :]
-    write_atomic(args.out, render(list(zip(EXPERIMENTS, rows)), list(zip(CANDIDATES, candidates)), args.steps))
+    page = render(list(zip(EXPERIMENTS, rows)), list(zip(CANDIDATES, candidates)), args.steps)
+    old = Path(args.out).read_text(encoding="utf-8") if Path(args.out).exists() else ""
+    terrain = old.partition(f"\n{TERRAIN_HEADING}\n")  # scripts/experiments_terrain.py writes that section
+    write_atomic(args.out, page + (f"\n{TERRAIN_HEADING}\n{terrain[2]}" if terrain[1] else ""))
     if args.json:
         print(json.dumps([{k: v for k, v in s.items() if k != "params"} for s in summaries], indent=2))
 
