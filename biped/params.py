@@ -187,11 +187,6 @@ class TerrainParams:
     rough_spacing: float = _p(0.4, "m", "-", 0.1, 2.0, "rough ground: distance between heights", "reset")  # m
     run_up: float = _p(2.0, "m", "-", 0.5, 20.0, "flat ground before the terrain starts", "reset")  # m
 
-    @property
-    def slope_rad(self) -> float:
-        """Slope angle (rad)."""
-        return math.radians(self.slope_deg)
-
 
 @dataclass(frozen=True)
 class Params:
