@@ -365,14 +365,14 @@ class Controller:
         return x_end, v_end, p, u
 
     def _fixed_footholds(self) -> bool:
-        """True on stairs: the next foothold is a tread's, not the law's.
+        """True on stairs with treads shorter than two feet: the next foothold is a tread's, not the law's.
 
         Every law then also moves the stance CoP (the regression law's ankle
         strategy, `placement.cop_offset`, towards the touchdown speed the law aims
         at): with the foothold fixed and only the step's timing left to the law,
         the laws without it fell within 40 treads going up.
         """
-        return self.terrain.tread is not None
+        return self.terrain.stairs_for(self._half_foot())
 
     def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
         """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
@@ -417,10 +417,10 @@ class Controller:
         as its touchdown speed (`placement.touchdown_speed_for_mean`). A step length
         fitted to the stair run, as human stair gait does (McFadyen and Winter 1988).
         """
-        v_d, tread, T = self.params.gait.v_d, self.terrain.tread, plan.gait.T_step
-        if tread is None or v_d == 0.0:
+        v_d, T = self.params.gait.v_d, plan.gait.T_step
+        if not self._fixed_footholds() or v_d == 0.0:
             return v_d
-        v = math.copysign(tread / T, v_d)
+        v = math.copysign(self.terrain.tread / T, v_d)
         return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.gait.strategy == "thesis" else v
 
     def _on_ground(self, plan: StepPlan) -> tuple[StepPlan, float]:

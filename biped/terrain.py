@@ -114,31 +114,34 @@ class Terrain:
         risers = self.risers
         return risers[1] - risers[0] if len(risers) > 1 else None
 
+    def stairs_for(self, half: float) -> bool:
+        """True when the treads are stair treads for a foot `half` long each way: shorter than two feet."""
+        return self.tread is not None and _is_stair(0.0, self.tread, half)
+
     def foothold(self, x: float, half: float, overhang: float, stance_x: float) -> float:
         """Shift (m) that puts a foot centred at x, `half` long each way, on one tread; 0 without risers.
 
         The tread is the stance foot's or a neighbour, the one nearest x; a stair
-        tread (an ankle window shorter than a foot) takes one foot at a time, so
-        never the stance foot's own. The foot may reach `overhang` past a tread's
-        edge where the next tread is lower (never into a higher riser). On a stair
-        tread the shift goes to the window's middle, which leaves the most room for
-        a landing error either way; on longer ground, to the window's nearest point.
+        tread (shorter than two feet) takes one foot at a time, so never the stance
+        foot's own. The foot may reach `overhang` past a tread's edge where the next
+        tread is lower (never into a higher riser). On a stair tread the shift goes
+        to the middle of the ankle's window, which leaves the most room for a landing
+        error either way; on longer ground, to the window's nearest point.
         """
         risers = self.risers
         if not risers:
             return 0.0
         edges = (-math.inf, *risers, math.inf)
-        windows = [self._ankle_window(a, b, half, overhang) for a, b in pairwise(edges)]
         own = bisect_right(edges, stance_x) - 1
-        lo, hi = windows[own]
-        near = (own - 1, own + 1) if hi - lo < 2 * half else (own - 1, own, own + 1)
-        best = math.inf
+        near = (own - 1, own + 1) if _is_stair(edges[own], edges[own + 1], half) else (own - 1, own, own + 1)
+        best, aim = math.inf, x
         for j in near:
-            if 0 <= j < len(windows):
-                lo, hi = windows[j]
+            if 0 <= j < len(edges) - 1:
+                a, b = edges[j], edges[j + 1]
+                lo, hi = self._ankle_window(a, b, half, overhang)
                 c = min(max(x, lo), hi)
                 if abs(c - x) < abs(best):
-                    best, aim = c - x, c if hi - lo > 2 * half else (lo + hi) / 2
+                    best, aim = c - x, (lo + hi) / 2 if _is_stair(a, b, half) else c
         return aim - x
 
     def _ankle_window(self, a: float, b: float, half: float, overhang: float) -> tuple[float, float]:
@@ -152,6 +155,11 @@ class Terrain:
         """The profile's straight pieces as ((x, z), (x, z)) end points, risers included."""
         points = list(zip(self.xs, self.zs))
         return [(a, b) for a, b in pairwise(points) if a != b]
+
+
+def _is_stair(a: float, b: float, half: float) -> bool:
+    """True for a tread from a to b shorter than two feet `half` long each way."""
+    return b - a < 4.0 * half
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:
