@@ -117,3 +117,12 @@ def test_a_bad_terrain_exits_2_with_one_line_naming_the_forms(command: list[str]
     out = run(*command, "--terrain", "hill:3")
     assert out.returncode == 2 and out.stdout == ""
     assert out.stderr.count("\n") == 1 and SPEC_FORMS in out.stderr
+
+
+def test_the_same_terrain_and_seed_give_the_same_run() -> None:
+    def figures(spec: str) -> tuple:
+        summary = walk(ground(spec), steps=25).summary
+        return summary["distance_m"], summary["climb_m"], summary["mean_velocity_mps"]
+
+    for spec in ("rough:0.02:3", "stairs:-0.04:0.45"):
+        assert figures(spec) == figures(spec)
