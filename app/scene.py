@@ -336,9 +336,9 @@ class RobotScene:
         swing = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path)
         if changed("swing", "points", swing):
             nodes.swing.points = _segments(swing)
-        capture = _round(overlay.capture_point, 2 * POSITION_STEP)
+        capture = (_round(overlay.capture_point, 2 * POSITION_STEP), _round(overlay.stance_foot[1], POSITION_STEP))
         if changed("capture", "x", capture):
-            _place(nodes.capture, (capture, OVERLAY_Y, 0.1))
+            _place(nodes.capture, (capture[0], OVERLAY_Y, capture[1] + 0.1))
         predicted = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted)
         if changed("predicted", "points", predicted):
             nodes.predicted.points = _segments(predicted, BEHIND_TRAIL_Y)

@@ -290,6 +290,14 @@ def test_terrain_presets_walk(tab: Tab, preset: str) -> None:
     climb = TERRAIN_PRESETS[preset]
     assert climb * sim.climb() > 0.05 if climb else abs(sim.climb()) < 0.05
     tab.page.get_by_text("height climbed").wait_for()
-    if preset == "stairs up 4 cm":
-        assert tab.session.scene.overlays is not None
-        TERRAIN_SCREENSHOT.write_bytes(tab.page.screenshot())
+
+
+def test_a_fresh_tab_on_stairs_shows_the_constraint_line(open_tab: Callable[..., Tab]) -> None:
+    tab = open_tab()
+    choose_preset(tab, "stairs up 4 cm")
+    wait_until(lambda: tab.session.sim.step_count >= 10, timeout=30.0, what="10 steps up the stairs")
+    assert tab.session.sim.fall is None and tab.session.scene.overlays is not None
+    png = tab.page.screenshot()
+    assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"
+    TERRAIN_SCREENSHOT.write_bytes(png)
+    tab.page.close()
