@@ -54,6 +54,12 @@ numbers refer to /work/shared/reference/dynamic-walking-thesis.tex):
   p the law acted on, then the next step's predicted touchdown speed and its
   measured mean hip speed. Landing errors and the stance servo's lag thus end up
   in the fitted intercepts.
+- Uneven ground (`biped.terrain`): the hip follows the thesis's constraint line
+  (`line_height`), the laws run unchanged in x, the IK takes both feet's ground
+  and the feet lie flat on it (`_on_ground`). Stairs with treads shorter than
+  two feet fix the foothold to a tread, so the speed is fitted to the tread,
+  the step's duration is chosen by the law (`_time_step`) and every law uses
+  the ankle strategy (`_fixed_footholds`).
 """
 
 from __future__ import annotations
@@ -452,6 +458,7 @@ class Controller:
         return fitted, target
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
+        """The ideal LIPM's step map for this gait; (T_step, h_c) is remembered as the model's basis."""
         self._model_basis = (gait.T_step, gait.h_c)
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)
 
