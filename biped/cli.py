@@ -30,6 +30,7 @@ from .params import (
 )
 from .report import html_report
 from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, rows_csv, sweep
+from .terrain import SPEC_FORMS, parse_terrain
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import Push, walk
 
@@ -113,8 +114,14 @@ def _add_robot(parser: argparse.ArgumentParser) -> None:
     )
 
 
-def _add_params(parser: argparse.ArgumentParser) -> None:
+def _add_terrain(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--terrain", default="flat", metavar="SPEC", help=f"the ground: {SPEC_FORMS} (default flat)")
+
+
+def _add_params(parser: argparse.ArgumentParser, terrain: bool = True) -> None:
     _add_robot(parser)
+    if terrain:
+        _add_terrain(parser)
     parser.add_argument(
         "--param", type=_param, action="append", default=[], metavar="NAME=VALUE", help="override a parameter"
     )
@@ -154,7 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     w.add_argument("--steps-csv", metavar="FILE", help="write per-step telemetry as CSV")
     w.add_argument("--report", metavar="FILE.html", help="write a self-contained plotly report")
     b = sub.add_parser("bench", help="physics-only against full-stack speed")
-    _add_params(b)
+    _add_params(b, terrain=False)
     b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
     b.add_argument("--rounds", type=_positive_int, default=5, help="timing rounds; each figure is their median")
     b.add_argument("--json", action="store_true", help="print one JSON object")
@@ -178,6 +185,7 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument("--json", action="store_true", help="print one JSON object")
     g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
     _add_robot(g)
+    _add_terrain(g)
     g.add_argument(
         "--param",
         action="append",
@@ -204,12 +212,13 @@ def _on_installed_engine(params: Params) -> Params:
 
 
 def base_params(args: argparse.Namespace) -> Params:
-    """The parameters named by --robot and --engine."""
-    return _on_installed_engine(params_for_engine(args.engine, params_for_variant(args.robot)))
+    """The parameters named by --robot and --engine on the --terrain ground (flat without the option)."""
+    terrain = parse_terrain(getattr(args, "terrain", "flat"))
+    return _on_installed_engine(with_overrides(params_for_engine(args.engine, params_for_variant(args.robot)), terrain))
 
 
 def params_from_args(args: argparse.Namespace) -> Params:
-    """The parameters named by --robot, --engine and --param; exits 2 on a bad one or a missing engine."""
+    """The parameters named by --robot, --engine, --terrain and --param; exits 2 on a bad one or a missing engine."""
     try:
         params = with_overrides(base_params(args), dict(args.param))
     except ParamError as error:

@@ -24,6 +24,7 @@ from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
 from .robot import LEGS, ankles_held, has_feet, sole_height
 from .swing import pta_x, pta_z
+from .terrain import Terrain, terrain_profile
 
 _LAWS = {"thesis": placement.thesis, "deadbeat": placement.deadbeat, "capture_point": placement.capture_point}
 _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
@@ -32,6 +33,11 @@ _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
 _DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
 _U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
+_K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
+_OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
+_EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
+_STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
+_BISECTIONS = 20  # bisection steps of the stair step's duration
 _COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers
 
 
@@ -76,6 +82,12 @@ class StepPlan:
     hip_x: float  # measured world x of the hip at the step's start
     placed: tuple[float, float]  # (v_s, p) of the step that placed the stance foot; nan for the first
     u: float = 0.0  # CoP offset ahead of the stance ankle the LIPM reference assumes (regression only)
+    ground_s: float = 0.0  # ground height under the stance ankle (m)
+    ground_e: float = 0.0  # ground height under the swing target (m)
+    k: float = 0.0  # slope of the constraint line z = ground_s + h_c + k (x - stance_x) the hip follows
+    z_peak: float = 0.0  # world height of the swing sole's PTA peak (m): z_fm above the highest ground it passes
+    tilt_s: float = 0.0  # ground angle under the stance foot (rad, counter-clockwise): the foot lies flat on it
+    tilt_e: float = 0.0  # ground angle under the swing target (rad)
 
 
 class Controller:
@@ -85,8 +97,10 @@ class Controller:
     `steps`, `q_des`, `kp`, `kd`, `rates` (the servo's filtered rates), `model` (the regression law's fitted StepModel).
     """
 
-    def __init__(self, params: Params, obs: Observation) -> None:
+    def __init__(self, params: Params, obs: Observation, terrain: Terrain | None = None) -> None:
+        """`terrain` defaults to the ground of `params` (`biped.terrain`)."""
         self.params = params
+        self.terrain = terrain or terrain_profile(params.ground)
         self.ankles = has_feet(params) and not ankles_held(params)
         self.kp = self.kd = (0.0,) * 6  # joint PD gains of this tick (JOINTS order)
         self.q_des = [0.0] * 6
@@ -154,30 +168,50 @@ class Controller:
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
         """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
         plan = self.plan_
-        T, h_c = plan.gait.T_step, plan.gait.h_c
+        T = plan.gait.T_step
         xs = (lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
-        return [(plan.stance_x + x, h_c) for x in xs]
+        return [(plan.stance_x + x, self.line_height(x)) for x in xs]
+
+    def line_height(self, x: float) -> float:
+        """Height (m) of the constraint line z = k x + z_c at x from the stance ankle (thesis, "Extension
+        of LIPM for uneven terrain", after Kajita 1991): h_c above the stance ground there, slope k."""
+        plan = self.plan_
+        return plan.ground_s + plan.gait.h_c + plan.k * x
 
     def swing_target(self, t: float) -> tuple[float, float]:
         """Planned swing-ankle (x, z) in world coordinates at phase time t."""
         plan = self.plan_
         x, _ = pta_x(t, plan.x_fs, plan.x_fe, plan.gait.T_step)
-        z, _ = pta_z(t, plan.z_fs, plan.gait.z_fm, 0.0, plan.gait.T_m, plan.gait.T_step)
-        return plan.stance_x + x, z + sole_height(self.params)
+        z, _ = pta_z(t, plan.z_fs, plan.z_peak, plan.ground_e, plan.gait.T_m, plan.gait.T_step)
+        if self.terrain.risers:  # the sole stays above every stair edge under it, and a margin around it
+            reach = self._half_foot() + _EDGE_MARGIN
+            z = max(z, self.terrain.highest(plan.stance_x + x - reach, plan.stance_x + x + reach))
+        return plan.stance_x + x, z + self._ankle_height(plan.tilt_e)
+
+    def _ankle_height(self, tilt: float) -> float:
+        """Height (m) of the ankle above the ground under it, the foot lying flat on ground at angle `tilt`."""
+        return sole_height(self.params) / math.cos(tilt)
 
     def _set_targets(self, x_ref: float, t: float) -> None:
+        """Joint targets: the stance leg holds the hip on the constraint line, the swing leg follows the PTA.
+
+        The IK takes both ground heights: the hip's reference is the line's height
+        above the stance ankle, and the swing target is in world height. Both feet
+        lie flat on their ground (ankle angle plus the ground's angle).
+        """
         plan, r = self.plan_, self.params.robot
-        h = plan.gait.h_c - sole_height(self.params)
+        h = plan.gait.h_c + plan.k * x_ref - self._ankle_height(plan.tilt_s)
         stance = leg_ik(-x_ref, -h, r.thigh_l, r.shin_l)
         swing_x, swing_z = self.swing_target(t)
-        swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - plan.gait.h_c, r.thigh_l, r.shin_l)
+        hip_z = self.line_height(x_ref)
+        swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - hip_z, r.thigh_l, r.shin_l)
         self.ik_reachable = stance.reachable and swing.reachable
         hip_s, knee_s, ankle_s = joint_angles(stance, 0.0)
         hip_w, knee_w, ankle_w = joint_angles(swing, self.torso_angle if self._swing_ik_measured() else 0.0)
         s = 3 * plan.stance
         w = 3 * (1 - plan.stance)
-        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s]
-        self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w]
+        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s]
+        self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w + plan.tilt_e]
 
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
@@ -212,6 +246,8 @@ class Controller:
         Tc = time_constant(gait.h_c, self.params.robot.g)
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
+        ground = self.terrain
+        ground_s, slope_s = ground.support(stance_x, self._half_foot())
         plan = StepPlan(
             stance=stance,
             t_start=obs.t,
@@ -219,7 +255,7 @@ class Controller:
             x0=x0,
             xdot0=xdot0,
             x_fs=swing_x - stance_x,
-            z_fs=max(swing_z - sole_height(self.params), 0.0),
+            z_fs=max(swing_z - sole_height(self.params), ground.height(swing_x)),
             x_fe=0.0,
             p=0.0,
             v_s=0.0,
@@ -227,6 +263,8 @@ class Controller:
             Tc=Tc,
             hip_x=obs.hip[0],
             placed=placed,
+            ground_s=ground_s,
+            tilt_s=math.atan(slope_s),
         )
         return self._aim(plan)
 
@@ -240,28 +278,127 @@ class Controller:
         predicted with `placement.cop_end_state`), and spreads the rest of a large
         correction over steps (`_DV_MAX`).
         """
+        x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
+        aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
+        return self._time_step(aimed, foothold) if self._fixed_footholds() else aimed
+
+    def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
+        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
         gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
         xdot0 = plan.xdot0
         if gait.strategy == "regression":
             xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
-        x_end, v_end = lipm_state(plan.x0, xdot0, T, Tc)
-        v_d = self.params.gait.v_d
+        x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
+        v_d = self._speed_for_ground(plan)
         u = 0.0
+        if gait.strategy != "regression" and self._fixed_footholds():  # the ankle strategy, as under regression
+            v_star = v_d if gait.strategy == "thesis" else placement.touchdown_speed_for_mean(v_d, T, Tc)
+            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
+            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
         if gait.strategy == "raibert":
-            p = placement.raibert((x_end - plan.x0) / T, v_d, T, gait.k_raibert)
+            p = placement.raibert((x_end - plan.x0) / T_now, v_d, T, gait.k_raibert)
         elif gait.strategy == "regression":
             b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
             v_star = placement.periodic_speed(self.model, v_d, b_max)
-            u = placement.cop_offset(v_end, v_star, T, Tc, _U_MAX, _COP_EFFICIENCY)
-            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T, Tc, u, _COP_EFFICIENCY)
+            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
+            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
             p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
         else:
             p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
         if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
             p = min(max(p, -gait.p_max), gait.p_max)
-        return replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u)
+        return x_end, v_end, p, u
+
+    def _fixed_footholds(self) -> bool:
+        """True on stairs with treads shorter than two feet: the next foothold is a tread's, not the law's.
+
+        Every law then also moves the stance CoP (the regression law's ankle
+        strategy, `placement.cop_offset`, towards the touchdown speed the law aims
+        at): with the foothold fixed and only the step's timing left to the law,
+        the laws without it fell within 40 treads going up.
+        """
+        return self.terrain.stairs_for(self._half_foot())
+
+    def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
+        """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
+
+        Step timing adaptation (Khadiv et al. 2016, "Step timing adjustment: a step
+        toward generating robust gaits"): with the foothold fixed by the tread, the
+        law's other input is when to step. The duration T in `_STEP_TIME_RANGE`
+        times T_step solves foothold - x_end(T) = p(v_end(T)) by bisection (the
+        nearer end when no root lies within).
+        """
+        T0 = plan.gait.T_step
+        reach = foothold - plan.stance_x
+
+        def gap(T: float) -> float:
+            x_end, _, p, _ = self._law(plan, T)
+            return reach - x_end - p
+
+        lo, hi = (f * T0 for f in _STEP_TIME_RANGE)
+        g_lo, g_hi = gap(lo), gap(hi)
+        if g_lo > 0.0 > g_hi:
+            for _ in range(_BISECTIONS):
+                mid = 0.5 * (lo + hi)
+                lo, hi = (mid, hi) if gap(mid) > 0.0 else (lo, mid)
+            T = 0.5 * (lo + hi)
+        else:
+            T = lo if abs(g_lo) < abs(g_hi) else hi
+        x_end, v_end, _, u = self._law(plan, T)
+        return replace(plan, gait=replace(plan.gait, T_step=T), p=reach - x_end, v_s=v_end, u=u)
+
+    def _half_foot(self) -> float:
+        """Half the sole's length (m); 0 for point feet."""
+        return self.params.robot.foot_l / 2 if has_feet(self.params) else 0.0
+
+    def _speed_for_ground(self, plan: StepPlan) -> float:
+        """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
+
+        One foot a tread: a placement law left to its own step length (0.24 m at
+        v_d = 0.6) would land on the same tread one step and the next tread the
+        following, each foothold shift a speed kick of -sinh(tau)/Tc per metre. The
+        periodic LIPM gait's step length is v T (`biped.placement`), so v = tread / T
+        fits it; under `thesis`, whose v_d is a touchdown speed, the same mean speed
+        as its touchdown speed (`placement.touchdown_speed_for_mean`). A step length
+        fitted to the stair run, as human stair gait does (McFadyen and Winter 1988).
+        """
+        v_d, T = self.params.gait.v_d, plan.gait.T_step
+        if not self._fixed_footholds() or v_d == 0.0:
+            return v_d
+        v = math.copysign(self.terrain.tread / T, v_d)
+        return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.gait.strategy == "thesis" else v
+
+    def _on_ground(self, plan: StepPlan) -> tuple[StepPlan, float]:
+        """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.
+
+        The target moves to the nearest place where the whole foot rests on one
+        tread (`Terrain.foothold`; the law's p moves with it). The constraint
+        line's slope k joins the stance ground to the target's ground, so on a
+        uniform slope or stair the hip ends a step where the next one starts. The
+        swing sole peaks z_fm above the highest ground between its start and its
+        target, which clears a stair's edge.
+        """
+        ground = self.terrain
+        half = self._half_foot()
+        shift = ground.foothold(plan.stance_x + plan.x_fe, half, _OVERHANG * half, plan.stance_x)
+        target = plan.stance_x + (plan.x_fe + shift)
+        ground_e, slope_e = ground.support(target, half)
+        x_fe = plan.x_fe + shift
+        slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
+        fitted = replace(
+            plan,
+            x_fe=x_fe,
+            p=plan.p + shift,
+            ground_e=ground_e,
+            k=slope,
+            z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
+            tilt_e=math.atan(slope_e),
+        )
+        return fitted, target
 
     def _lipm_model(self, gait: GaitParams) -> placement.StepModel:
+        """The ideal LIPM's step map for this gait; (T_step, h_c) is remembered as the model's basis."""
+        self._model_basis = (gait.T_step, gait.h_c)
         return placement.lipm_step_model(gait.T_step, time_constant(gait.h_c, self.params.robot.g), _RLS_PRIOR)
 
     def _learn(self, obs: Observation) -> None:
@@ -272,7 +409,7 @@ class Controller:
         hip speed. A change of T_step or h_c restarts the model from the LIPM.
         """
         old, gait = self.plan_, self.params.gait
-        if (gait.T_step, gait.h_c) != (old.gait.T_step, old.gait.h_c):
+        if (gait.T_step, gait.h_c) != self._model_basis:
             self.model = self._lipm_model(gait)
         elif not math.isnan(old.placed[0]):
             v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)

@@ -24,6 +24,7 @@ SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
 EXCHANGES: tuple[str, ...] = ("clock", "contact")
 HANDOVERS: tuple[str, ...] = ("measured", "ideal")
 POSTURE_RESETS: tuple[str, ...] = ("auto", "exchange", "never")
+TERRAINS: tuple[str, ...] = ("flat", "slope", "stairs", "rough")
 
 
 class ParamError(ValueError):
@@ -179,6 +180,20 @@ class SimParams:
 
 
 @dataclass(frozen=True)
+class TerrainParams:
+    """The ground (`biped.terrain`): its kind and the numbers of each kind, built at reset."""
+
+    terrain: str = _choice("flat", TERRAINS, "-", "ground: flat, slope, stairs or rough (after a flat run-up)", "reset")
+    slope_deg: float = _p(5.0, "deg", "atan(k)", -20.0, 20.0, "slope angle, uphill positive", "reset")  # deg
+    stair_rise: float = _p(0.04, "m", "-", -0.1, 0.1, "stair riser height, negative for down", "reset")  # m
+    stair_run: float = _p(0.45, "m", "-", 0.2, 1.0, "stair tread length", "reset")  # m
+    rough_amp: float = _p(0.02, "m", "-", 0.0, 0.1, "rough ground: largest height either way", "reset")  # m
+    rough_seed: int = _p(1, "-", "-", 0, 1000, "rough ground: random seed of the profile", "reset")  # 1
+    rough_spacing: float = _p(0.4, "m", "-", 0.1, 2.0, "rough ground: distance between heights", "reset")  # m
+    run_up: float = _p(2.0, "m", "-", 0.5, 20.0, "flat ground before the terrain starts", "reset")  # m
+
+
+@dataclass(frozen=True)
 class Params:
     """All parameters of one run."""
 
@@ -186,6 +201,7 @@ class Params:
     gait: GaitParams = GaitParams()
     gains: GainParams = GainParams()
     sim: SimParams = SimParams()
+    ground: TerrainParams = TerrainParams()
     variant: str = _choice("feet-ankle-control", VARIANTS, "-", "thesis robot version", "reset")
 
     @property
@@ -210,7 +226,7 @@ class ParamSpec:
     """What is known of one parameter: where it lives, its unit, symbol, range and doc."""
 
     name: str
-    group: str  # "robot" | "gait" | "gains" | "sim" | "" (top level)
+    group: str  # "robot" | "gait" | "gains" | "sim" | "ground" | "" (top level)
     unit: str
     symbol: str
     default: Any
@@ -228,7 +244,13 @@ class ParamSpec:
 
 def _collect_specs() -> dict[str, ParamSpec]:
     specs: dict[str, ParamSpec] = {}
-    groups = {"robot": RobotParams, "gait": GaitParams, "gains": GainParams, "sim": SimParams}
+    groups = {
+        "robot": RobotParams,
+        "gait": GaitParams,
+        "gains": GainParams,
+        "sim": SimParams,
+        "ground": TerrainParams,
+    }
     for group, cls in groups.items():
         for f in fields(cls):
             specs[f.name] = _spec(group, f)
@@ -326,10 +348,17 @@ _THESIS_FINAL: dict[str, Any] = {
     "handover": "measured",
     "posture_reset": "never",
 }
+_STAIRS = {"variant": "feet-ankle-control", "terrain": "stairs", "stair_run": 0.45}
 PRESETS: dict[str, dict[str, Any]] = {
     "thesis-final": {**_THESIS_FINAL, "x0": 0.173},
     "thesis-x0-0.25": {**_THESIS_FINAL, "x0": 0.25},
+    "ramp up 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": 5.0},
+    "ramp down 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": -5.0},
+    "stairs up 4 cm": {**_STAIRS, "stair_rise": 0.04},
+    "stairs down 4 cm": {**_STAIRS, "stair_rise": -0.04},
+    "rough 2 cm": {"variant": "feet-ankle-control", "terrain": "rough", "rough_amp": 0.02, "rough_seed": 1},
 }
+"""Named runs: the thesis's final robot from its two starts, and the default robot on each terrain."""
 
 
 # Each engine's own defaults (`params_for_engine`): on Box2D, Gymnasium's BipedalWalker's

@@ -19,11 +19,12 @@ from .controller import Controller, Observation, StepPlan
 from .params import Params, live_params
 from .robot import LEGS, body_sizes, segments
 from .telemetry import StepRecord, Telemetry, Tick
+from .terrain import Terrain, terrain_profile
 
 KNEE_MIN = -2.9  # rad, the most a knee can fold
-GROUND_EXTENT = (-100.0, 100_000.0)  # m, the flat ground's ends
 MAX_PITCH = 1.0  # rad, torso lean counted as a fall
 MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
+LINE_MARGIN = 0.3  # m, how far the drawn constraint line reaches beyond the swing foot's start and target
 IDLE = [0.0] * 6  # motor commands once the robot has fallen
 BLOW_UP = "physics blow-up (non-finite or runaway state)"
 
@@ -55,10 +56,12 @@ class Overlay:
     target_foot: tuple[float, float]
     swing_path: list[tuple[float, float]]
     capture_point: float
+    constraint_line: tuple[tuple[float, float], tuple[float, float]]  # the hip's line z = k x + z_c over the step
 
 
 class SimulationCore:
-    """One biped on flat ground under the walking controller, on the engine a subclass builds."""
+    """One biped on the ground of its parameters (`biped.terrain`) under the walking controller,
+    on the engine a subclass builds."""
 
     _bodies: dict[str, object]  # engine bodies by segment name, torso first
     _contacts: list[int]  # ground contacts of each leg's foot (or point-foot tip)
@@ -82,6 +85,7 @@ class SimulationCore:
         self.params = self.requested = params or self.requested
         if seed is not None:
             self.seed = seed
+        self.terrain: Terrain = terrain_profile(self.params.ground)
         self._build()
         self._index_bodies()
         self._state = self._read_bodies()  # body states at the end of the last tick
@@ -92,7 +96,7 @@ class SimulationCore:
         self._impulse = 0.0
         self._tau = [0.0] * 6
         obs = self._observe()
-        self.controller = Controller(self.params, obs)
+        self.controller = Controller(self.params, obs, self.terrain)
         self._last_tick = self._tick()
         self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
         self._path: list[tuple[float, float]] = []
@@ -165,15 +169,24 @@ class SimulationCore:
             T = plan.gait.T_step
             self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
         _, x, z, vx, _ = self._state[0]
+        ends = (plan.x_fs - LINE_MARGIN, plan.x_fe + LINE_MARGIN)
         return Overlay(
             stance=c.stance_leg,
-            stance_foot=(plan.stance_x, 0.0),
-            pivot=(plan.stance_x + plan.u, 0.0),
+            stance_foot=(plan.stance_x, plan.ground_s),
+            pivot=(plan.stance_x + plan.u, plan.ground_s),
             com=(x, z),
-            target_foot=(plan.stance_x + plan.x_fe, 0.0),
+            target_foot=(plan.stance_x + plan.x_fe, plan.ground_e),
             swing_path=self._path,
             capture_point=x + plan.Tc * vx,
+            constraint_line=(
+                (plan.stance_x + ends[0], c.line_height(ends[0])),
+                (plan.stance_x + ends[1], c.line_height(ends[1])),
+            ),
         )
+
+    def climb(self) -> float:
+        """Height climbed (m): the ground under the CoM now less the ground under it at the start."""
+        return self.terrain.climb(self.start_x, self._com(self._state)[0])
 
     def _physics_tick(self, p: Params) -> tuple[list[BodyState], bool]:
         """A tick's physics steps, each under the joint servo: the bodies' states and whether they are finite."""
@@ -310,11 +323,11 @@ class SimulationCore:
         self._touchdown = None
 
     def _check_fall(self) -> None:
-        angle, _, z, _, _ = self._state[0]
+        angle, x, z, _, _ = self._state[0]
         reason = ""
         if self._part_contact:
             reason = "a part other than a foot touched the ground"
-        elif z < 0.5 * self.params.gait.h_c:
+        elif z - self.terrain.height(x) < 0.5 * self.params.gait.h_c:
             reason = "torso too low"
         elif abs(angle) > MAX_PITCH:
             reason = "torso tilted too far"

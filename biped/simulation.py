@@ -23,9 +23,9 @@ from .params import Params
 from .pd import box2d_motor, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
 from .sim_core import BLOW_UP, BodyState, Fall, Overlay, SimulationCore
-from .sim_core import GROUND_EXTENT as _GROUND_EXTENT
 from .sim_core import KNEE_MIN as _KNEE_MIN
 from .sim_core import MAX_SPEED as _MAX_SPEED
+from .terrain import Terrain
 
 _GROUND, _FOOT, _PART = 1, 2, 3
 _RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
@@ -75,10 +75,7 @@ class Simulation(SimulationCore):
         space.gravity = (0.0, -r.g)
         space.iterations = p.sim.iterations
         space.collision_slop = 0.001
-        ground = pymunk.Segment(space.static_body, (_GROUND_EXTENT[0], 0.0), (_GROUND_EXTENT[1], 0.0), 0.0)
-        ground.friction = r.mu
-        ground.collision_type = _GROUND
-        space.add(ground)
+        space.add(*_ground_shapes(space.static_body, self.terrain, r.mu))
         pose = initial_pose(p)
         rng = np.random.default_rng(self.seed)
         vx = p.gait.xdot0 + p.sim.init_noise * float(rng.standard_normal())
@@ -254,3 +251,20 @@ class Simulation(SimulationCore):
         batch.get_space_bodies(self._space, _POSE, buf)
         flat = memoryview(buf.float_buf()).cast("d").tolist()
         return [tuple(flat[i : i + 5]) for i in range(0, 5 * len(self._body_list), 5)]
+
+
+def _ground_shapes(body: pymunk.Body, terrain: Terrain, mu: float) -> list[pymunk.Segment]:
+    """The terrain's pieces as static segments with the ground's friction, neighbours joined.
+
+    Joined neighbours (`set_neighbors`) keep a foot from catching on the vertex between two pieces.
+    """
+    pieces = terrain.pieces()
+    shapes = [pymunk.Segment(body, a, b, 0.0) for a, b in pieces]
+    for i, shape in enumerate(shapes):
+        shape.friction = mu
+        shape.collision_type = _GROUND
+        if len(shapes) > 1:
+            shape.set_neighbors(
+                pieces[i - 1][0] if i > 0 else pieces[i][0], pieces[i + 1][1] if i + 1 < len(shapes) else pieces[i][1]
+            )
+    return shapes

@@ -32,7 +32,7 @@ from Box2D import b2
 from .params import Params
 from .pd import box2d_motor, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
-from .sim_core import GROUND_EXTENT, KNEE_MIN, BodyState, SimulationCore
+from .sim_core import KNEE_MIN, BodyState, SimulationCore
 
 VELOCITY_ITERATIONS, POSITION_ITERATIONS = 180, 60  # Gymnasium's BipedalWalker
 _NO_SELF_COLLISION = -1  # Box2D group index shared by the robot's fixtures
@@ -63,7 +63,7 @@ class _Contacts(Box2D.b2ContactListener):
 
 
 class Simulation(SimulationCore):
-    """One biped on flat ground under the walking controller, in Box2D."""
+    """One biped on the ground of its parameters under the walking controller, in Box2D."""
 
     @property
     def _part_contact(self) -> bool:
@@ -84,9 +84,8 @@ class Simulation(SimulationCore):
         self._contacts = self._listener.feet
         world = b2.world(gravity=(0.0, -r.g), doSleep=False, contactListener=self._listener)
         ground = world.CreateStaticBody(position=(0.0, b2.linearSlop - b2.polygonRadius))
-        ground.CreateEdgeFixture(
-            vertices=[(GROUND_EXTENT[0], 0.0), (GROUND_EXTENT[1], 0.0)], friction=r.mu, userData=_GROUND
-        )
+        for a, b in self.terrain.pieces():
+            ground.CreateEdgeFixture(vertices=[a, b], friction=r.mu, userData=_GROUND)
         pose = initial_pose(p)
         vx = p.gait.xdot0 + p.sim.init_noise * float(np.random.default_rng(self.seed).standard_normal())
         self._bodies: dict[str, b2.body] = {}
