@@ -12,6 +12,7 @@ from collections.abc import Iterable
 import numpy as np
 import plotly.graph_objects as go
 
+from .laws import law_for
 from .lipm import orbital_energy, time_constant
 from .params import Params
 from .placement import thesis, touchdown_speed_for_mean
@@ -24,8 +25,8 @@ LANDING_TITLE = "Landing offset p per step: commanded vs actual"
 
 def v_d_meaning(params: Params) -> str:
     """What v_d stands for under the run's strategy, in words for a caption."""
-    if params.gait.strategy == "thesis":
-        return "the thesis law aims v_d at the touchdown speed (the peak of a step)"
+    if law_for(params.gait.strategy).v_d_is_touchdown:
+        return f"the {params.gait.strategy} law aims v_d at the touchdown speed (the peak of a step)"
     return f"the {params.gait.strategy} law aims v_d at the mean speed of a step"
 
 
@@ -44,7 +45,7 @@ def fixed_point(params: Params) -> tuple[float, float]:
     """The ideal LIPM's periodic touchdown state (x, xdot) the strategy aims at (hip from the new ankle)."""
     g = params.gait
     Tc = time_constant(g.h_c, params.robot.g)
-    if g.strategy == "thesis":
+    if law_for(g.strategy).v_d_is_touchdown:
         return -thesis(g.v_d, g.v_d, g.T_step, Tc), g.v_d
     return -g.v_d * g.T_step / 2.0, touchdown_speed_for_mean(g.v_d, g.T_step, Tc)
 

@@ -19,6 +19,7 @@ from dataclasses import dataclass, replace
 
 from . import placement
 from .kinematics import joint_angles, leg_ik
+from .laws import ANKLE, Aim, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
@@ -26,29 +27,14 @@ from .robot import LEGS, ankles_held, has_feet, sole_height
 from .swing import pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
-_LAWS = {"thesis": placement.thesis, "deadbeat": placement.deadbeat, "capture_point": placement.capture_point}
 _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
 _RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is not the map)
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
-_B_MIN_FRACTION = 0.25  # the regression law's dv_next/dp stays at least this share of the LIPM's
-_DV_MAX = 0.4  # m/s, largest change of touchdown speed the regression law asks of one step
-_U_MAX = 0.12  # m, largest CoP offset of the regression stance reference (the foot reaches 0.19 each way)
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _BISECTIONS = 20  # bisection steps of the stair step's duration
-_COP_EFFICIENCY = 0.75  # share of the CoP offset's ideal LIPM speed change the robot delivers
-
-
-def _landing_speed_factor(x0: float, h_c: float) -> float:
-    """cos(alpha), tan(alpha) = x0 / h_c: the share of the measured hand-over speed the LIPM starts from.
-
-    The new stance foot lands x0 from under the hip, its LIPM leg at alpha from
-    vertical, and its impact takes out part of the hip's speed, the more the
-    longer the step. Chosen by measurement (docs/design.md, docs/experiments.md).
-    """
-    return h_c / math.hypot(h_c, x0)
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,6 +64,7 @@ class StepPlan:
     p: float  # commanded placement of the swing ankle ahead of the hip at the step's end
     v_s: float  # predicted hip speed at the step's end (`Controller._aim`), the law's input for p
     gait: GaitParams  # h_c, T_step and strategy frozen for this step
+    law: Law  # the foot-placement law of `gait.strategy`, resolved once a step
     Tc: float
     hip_x: float  # measured world x of the hip at the step's start
     placed: tuple[float, float]  # (v_s, p) of the step that placed the stance foot; nan for the first
@@ -158,7 +145,7 @@ class Controller:
         to the new stance hip (l. 503-506), "auto" is never for `thesis` (docs/design.md).
         """
         mode = self.params.gains.posture_reset
-        return mode == "exchange" or (mode == "auto" and self.plan_.gait.strategy != "thesis")
+        return (self.plan_.law.posture_reset if mode == "auto" else mode) == "exchange"
 
     def reference(self) -> tuple[float, float]:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
@@ -216,7 +203,7 @@ class Controller:
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
         mode = self.params.gait.swing_ik
-        return mode == "measured" or (mode == "auto" and self.plan_.gait.strategy != "thesis")
+        return (self.plan_.law.swing_ik if mode == "auto" else mode) == "measured"
 
     # -- leg exchange ------------------------------------------------------------------
     def _first_plan(self, obs: Observation) -> StepPlan:
@@ -260,6 +247,7 @@ class Controller:
             p=0.0,
             v_s=0.0,
             gait=gait,
+            law=law_for(gait.strategy),
             Tc=Tc,
             hip_x=obs.hip[0],
             placed=placed,
@@ -271,12 +259,10 @@ class Controller:
     def _aim(self, plan: StepPlan) -> StepPlan:
         """The plan with its swing target: the law's p ahead of the predicted end of the step.
 
-        The prediction is the LIPM's from the plan's hand-over. The regression law
-        starts it from the hand-over speed times cos(alpha), tan(alpha) = x0 / h_c
-        (`_landing_speed_factor`), moves the stance CoP by u to take the predicted
-        error of the touchdown speed out within the step (`placement.cop_offset`,
-        predicted with `placement.cop_end_state`), and spreads the rest of a large
-        correction over steps (`_DV_MAX`).
+        The prediction is the LIPM's from the law's start speed (`Law.start_speed`);
+        a law with the ankle strategy (and every law on stairs) moves the stance CoP
+        by u to take the predicted error of the touchdown speed out within the step
+        (`laws.ANKLE`); the law's placement answers the rest (`biped.laws`).
         """
         x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
         aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
@@ -284,28 +270,16 @@ class Controller:
 
     def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
         """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
-        gait, Tc, T = plan.gait, plan.Tc, plan.gait.T_step
-        xdot0 = plan.xdot0
-        if gait.strategy == "regression":
-            xdot0 *= _landing_speed_factor(plan.x0, gait.h_c)
+        law, gait, Tc, T = plan.law, plan.gait, plan.Tc, plan.gait.T_step
+        xdot0 = law.start_speed(plan.x0, plan.xdot0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
         v_d = self._speed_for_ground(plan)
         u = 0.0
-        if gait.strategy != "regression" and self._fixed_footholds():  # the ankle strategy, as under regression
-            v_star = v_d if gait.strategy == "thesis" else placement.touchdown_speed_for_mean(v_d, T, Tc)
-            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
-            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
-        if gait.strategy == "raibert":
-            p = placement.raibert((x_end - plan.x0) / T_now, v_d, T, gait.k_raibert)
-        elif gait.strategy == "regression":
-            b_max = -_B_MIN_FRACTION * math.sinh(T / Tc) / Tc
-            v_star = placement.periodic_speed(self.model, v_d, b_max)
-            u = placement.cop_offset(v_end, v_star, T_now, Tc, _U_MAX, _COP_EFFICIENCY)
-            x_end, v_end = placement.cop_end_state(plan.x0, xdot0, T_now, Tc, u, _COP_EFFICIENCY)
-            p = placement.regression(self.model, v_end, v_d, b_max, _DV_MAX)
-        else:
-            p = _LAWS[gait.strategy](v_end, v_d, T, Tc)
-        if gait.strategy != "thesis":  # the thesis's law runs unclamped, as in the thesis
+        if law.uses_ankle or self._fixed_footholds():
+            v_star = law.touchdown_speed(v_d, T, Tc, self.model)
+            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc)
+        p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
+        if law.clamped:
             p = min(max(p, -gait.p_max), gait.p_max)
         return x_end, v_end, p, u
 
@@ -366,7 +340,7 @@ class Controller:
         if not self._fixed_footholds() or v_d == 0.0:
             return v_d
         v = math.copysign(self.terrain.tread / T, v_d)
-        return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.gait.strategy == "thesis" else v
+        return placement.touchdown_speed_for_mean(v, T, plan.Tc) if plan.law.v_d_is_touchdown else v
 
     def _on_ground(self, plan: StepPlan) -> tuple[StepPlan, float]:
         """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.

@@ -2,9 +2,9 @@
 
     python scripts/compare_runs.py [REF]        (default REF: HEAD; the working tree is compared with it)
 
-Runs `walk --json` for every foot-placement law on every robot version, and `track --json`,
-in a temporary checkout of REF and in this tree, and compares the JSON without its wall-clock
-fields. Prints one JSON object and exits 1 when anything differs.
+Runs `walk --json` for every foot-placement law on every robot version and on a slope and
+stairs, and `track --json`, in a temporary checkout of REF and in this tree, and compares the
+JSON without its wall-clock fields. Prints one JSON object and exits 1 when anything differs.
 """
 
 from __future__ import annotations
@@ -24,8 +24,10 @@ from biped.params import STRATEGIES, VARIANTS  # noqa: E402
 from biped.walk import WALL_CLOCK_FIELDS  # noqa: E402
 
 WALK = ["walk", "--steps", "40"]
+TERRAINS = ("slope:5", "stairs:0.04:0.45")
 RUNS = [
     *([*WALK, "--robot", robot, "--param", f"strategy={law}"] for robot in VARIANTS for law in STRATEGIES),
+    *([*WALK, "--terrain", ground, "--param", f"strategy={law}"] for ground in TERRAINS for law in STRATEGIES),
     ["track", "--steps", "40", "--speeds", "0.3,0.9"],
 ]
 

@@ -6,11 +6,37 @@ import statistics
 import pytest
 
 from biped import placement
-from biped.controller import _COP_EFFICIENCY, _DV_MAX, _U_MAX, Controller, Observation
+from biped.controller import Controller, Observation
+from biped.laws import ANKLE, LAWS, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
+
+REGRESSION = LAWS["regression"]
+assert isinstance(REGRESSION, Regression)
+DV_MAX = REGRESSION.dv_max
+
+
+def test_every_strategy_has_one_law_object_that_says_what_v_d_means() -> None:
+    assert set(LAWS) == set(STRATEGIES)
+    thesis_law = law_for("thesis")
+    assert thesis_law.v_d_is_touchdown and not thesis_law.clamped  # the thesis's law, as written
+    assert (thesis_law.swing_ik, thesis_law.posture_reset) == ("upright", "never")
+    for name in set(STRATEGIES) - {"thesis"}:
+        law = law_for(name)
+        assert not law.v_d_is_touchdown and law.clamped
+        assert (law.swing_ik, law.posture_reset) == ("measured", "exchange")
+    assert [name for name, law in LAWS.items() if law.uses_ankle] == ["regression"]
+
+
+def test_a_law_aims_at_the_touchdown_speed_its_v_d_means() -> None:
+    T, Tc, model = 0.4, 0.336, placement.lipm_step_model(0.4, 0.336, (1e-3, 1e-3, 1.0))
+    assert law_for("thesis").touchdown_speed(0.6, T, Tc, model) == 0.6
+    periodic = placement.touchdown_speed_for_mean(0.6, T, Tc)
+    assert law_for("deadbeat").touchdown_speed(0.6, T, Tc, model) == periodic
+    # the regression law's starting model is the ideal LIPM's, so its periodic gait is the LIPM's
+    assert REGRESSION.touchdown_speed(0.6, T, Tc, model) == pytest.approx(periodic)
 
 
 def thesis(**overrides) -> Params:
@@ -123,11 +149,11 @@ def test_regression_law_takes_a_large_error_out_over_steps() -> None:
     b_max = -0.25 * math.sinh(T / Tc) / Tc
     (a, b, c), _ = model.theta
     for v_s in (-0.5, 0.2, 1.0, 1.8):
-        p = placement.regression(model, v_s, 0.6, b_max, _DV_MAX)
+        p = placement.regression(model, v_s, 0.6, b_max, DV_MAX)
         v_next = a * v_s + b * p + c
         v_star = placement.touchdown_speed_for_mean(0.6, T, Tc)
-        assert v_next == pytest.approx(min(max(v_star, v_s - _DV_MAX), v_s + _DV_MAX))
-    assert placement.regression(model, 0.8, 0.6, b_max, _DV_MAX) == pytest.approx(placement.deadbeat(0.8, 0.6, T, Tc))
+        assert v_next == pytest.approx(min(max(v_star, v_s - DV_MAX), v_s + DV_MAX))
+    assert placement.regression(model, 0.8, 0.6, b_max, DV_MAX) == pytest.approx(placement.deadbeat(0.8, 0.6, T, Tc))
 
 
 def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle_and_brakes_on_the_foot() -> None:
@@ -140,9 +166,9 @@ def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle
     speed = v * params.gait.h_c / math.hypot(params.gait.h_c, x0)
     regression = Controller(with_overrides(params, {"x0": x0, "xdot0": v}), obs)
     plan = regression.plan_
-    assert plan.xdot0 == v and plan.u == _U_MAX  # far too fast: the CoP goes forward on the foot as far as allowed
-    assert plan.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, _U_MAX, _COP_EFFICIENCY)[1])
+    assert plan.xdot0 == v and plan.u == ANKLE.u_max  # far too fast: the CoP goes forward on the foot as far as allowed
+    assert plan.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, ANKLE.u_max, ANKLE.efficiency)[1])
     assert plan.v_s < lipm_state(x0, speed, T, Tc)[1]
-    assert regression.reference() == pytest.approx(lipm_state_cop(x0, v, 0.0, Tc, _U_MAX))
+    assert regression.reference() == pytest.approx(lipm_state_cop(x0, v, 0.0, Tc, ANKLE.u_max))
     plan = Controller(with_overrides(params, {"strategy": "deadbeat", "x0": x0, "xdot0": v}), obs).plan_
     assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
