@@ -29,7 +29,8 @@ from .params import (
     with_overrides,
 )
 from .report import html_report
-from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, rows_csv, sweep
+from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, sweep
+from .telemetry import rows_csv
 from .terrain import SPEC_FORMS, parse_terrain
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import Push, walk

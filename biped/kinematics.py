@@ -51,12 +51,14 @@ def leg_ik(dx: float, dz: float, l_thigh: float, l_shin: float) -> LegAngles:
     return LegAngles(thigh=thigh, shin=thigh - (math.pi - interior), reachable=reachable)
 
 
+def segment_end(x: float, z: float, phi: float, length: float) -> tuple[float, float]:
+    """The point `length` along a segment that hangs from (x, z) at angle phi (the convention above)."""
+    return x + length * math.sin(phi), z - length * math.cos(phi)
+
+
 def leg_fk(thigh: float, shin: float, l_thigh: float, l_shin: float) -> tuple[float, float]:
-    """Ankle position (dx, dz) from the hip for absolute segment angles."""
-    return (
-        l_thigh * math.sin(thigh) + l_shin * math.sin(shin),
-        -l_thigh * math.cos(thigh) - l_shin * math.cos(shin),
-    )
+    """Ankle position (dx, dz) from the hip for absolute segment angles: thigh, then shin."""
+    return segment_end(*segment_end(0.0, 0.0, thigh, l_thigh), shin, l_shin)
 
 
 def joint_angles(leg: LegAngles, torso_angle: float) -> tuple[float, float, float]:

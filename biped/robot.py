@@ -9,10 +9,9 @@ version has four joints and ends each shin in a small round tip.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
-from .kinematics import LegAngles, leg_ik
+from .kinematics import LegAngles, leg_ik, segment_end
 from .params import Params
 
 LEGS: tuple[str, str] = ("left", "right")
@@ -97,8 +96,8 @@ def _leg_pose(
     params: Params, leg: str, hip_x: float, hip_z: float, angles: LegAngles
 ) -> dict[str, tuple[float, float, float]]:
     r = params.robot
-    kx, kz = hip_x + r.thigh_l * math.sin(angles.thigh), hip_z - r.thigh_l * math.cos(angles.thigh)
-    ax, az = kx + r.shin_l * math.sin(angles.shin), kz - r.shin_l * math.cos(angles.shin)
+    kx, kz = segment_end(hip_x, hip_z, angles.thigh, r.thigh_l)
+    ax, az = segment_end(kx, kz, angles.shin, r.shin_l)
     pose = {
         f"{leg}/thigh": ((hip_x + kx) / 2, (hip_z + kz) / 2, angles.thigh),
         f"{leg}/shin": ((kx + ax) / 2, (kz + az) / 2, angles.shin),
@@ -106,5 +105,5 @@ def _leg_pose(
     if has_feet(params):
         foot = angles.shin + r.xi_fixed if ankles_held(params) else 0.0
         half = r.foot_h / 2
-        pose[f"{leg}/foot"] = (ax + half * math.sin(foot), az - half * math.cos(foot), foot)
+        pose[f"{leg}/foot"] = (*segment_end(ax, az, foot, half), foot)
     return pose

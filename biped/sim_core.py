@@ -16,6 +16,7 @@ import math
 from dataclasses import dataclass
 
 from .controller import Controller, Observation, StepPlan
+from .kinematics import segment_end
 from .params import Params, live_params
 from .robot import LEGS, body_sizes, segments
 from .telemetry import StepRecord, Telemetry, Tick
@@ -246,7 +247,7 @@ class SimulationCore:
         ankles = []
         for index in self._shins:
             angle, x, z = state[index][:3]
-            ankles.append((x + half * math.sin(angle), z - half * math.cos(angle)))
+            ankles.append(segment_end(x, z, angle, half))
         angle, x, z, vx, vz = state[0]
         return Observation(
             t=self.time,

@@ -19,7 +19,7 @@ from typing import Any, TextIO
 from .engines import simulation_class
 from .parallel import parallel_map
 from .params import PARAM_SPECS, ParamError, Params, parse_value, with_overrides
-from .telemetry import mean_velocity_from
+from .telemetry import tracking
 from .walk import walk
 
 FROM_STEP = 20  # tracking is judged on the mean velocity from this step on
@@ -92,10 +92,7 @@ def run_walk(task: WalkTask) -> Row:
     seconds = 1.5 * task.steps * params.gait.T_step + 5.0
     result = walk(params, seed=task.seed, steps=task.steps, seconds=seconds)
     steps, ticks = list(result.telemetry.steps), list(result.telemetry.ticks)
-    v_mean = mean_velocity_from(steps, ticks, FROM_STEP)
-    v_d = params.gait.v_d
-    error = None if v_mean is None or v_d == 0 else 100.0 * (v_mean - v_d) / abs(v_d)
-    late = [s.v_touchdown for s in steps if s.index > FROM_STEP]
+    v_mean, error, touchdown = tracking(steps, ticks, params.gait.v_d, FROM_STEP)
     summary = result.summary
     return {
         **dict(task.overrides),
@@ -104,7 +101,7 @@ def run_walk(task: WalkTask) -> Row:
         "fall_reason": summary["fall_reason"],
         "mean_velocity_mps": v_mean,
         "velocity_error_pct": error,
-        "touchdown_speed_mps": sum(late) / len(late) if late else None,
+        "touchdown_speed_mps": touchdown,
         "error": None,
     }
 
@@ -159,18 +156,6 @@ def _key(row: Row, names: Sequence[str]) -> tuple[Any, ...]:
 def csv_fields(axes: Axes) -> list[str]:
     """The long table's columns: every swept parameter, then RESULT_FIELDS."""
     return [name for name, _ in axes] + list(RESULT_FIELDS)
-
-
-def rows_csv(rows: Iterable[Row], fields: Sequence[str] | None = None) -> str:
-    """CSV text of result rows: a header of `fields` (default: the first row's keys), then one line per row."""
-    rows = list(rows)
-    fields = list(fields or (rows[0] if rows else ()))
-    out = io.StringIO()
-    if fields:
-        writer = csv.DictWriter(out, fieldnames=fields)
-        writer.writeheader()
-        writer.writerows(rows)
-    return out.getvalue()
 
 
 def _flag(text: str) -> bool:

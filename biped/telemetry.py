@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 import io
 from collections import deque
+from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -62,15 +63,21 @@ def _flatten(record: Any) -> dict[str, Any]:
     return row
 
 
-def to_csv(records: list[Any]) -> str:
-    """CSV text of tick or step records, joint tuples spread into one column per joint."""
+def rows_csv(rows: Iterable[dict[str, Any]], fields: Sequence[str] | None = None) -> str:
+    """CSV text of rows: a header of `fields` (default: the first row's keys), then one line per row."""
+    rows = list(rows)
+    fields = list(fields or (rows[0] if rows else ()))
     out = io.StringIO()
-    rows = [_flatten(r) for r in records]
-    if rows:
-        writer = csv.DictWriter(out, fieldnames=list(rows[0]))
+    if fields:
+        writer = csv.DictWriter(out, fieldnames=fields)
         writer.writeheader()
         writer.writerows(rows)
     return out.getvalue()
+
+
+def to_csv(records: list[Any]) -> str:
+    """CSV text of tick or step records, joint tuples spread into one column per joint."""
+    return rows_csv(_flatten(r) for r in records)
 
 
 class Telemetry:
@@ -87,6 +94,19 @@ class Telemetry:
     def steps_csv(self) -> str:
         """All kept steps as CSV."""
         return to_csv(list(self.steps))
+
+
+def tracking(
+    steps: list[StepRecord], ticks: list[Tick], v_d: float, first_step: int
+) -> tuple[float | None, float | None, float | None]:
+    """How a walk tracked v_d from step `first_step` on: (mean velocity, its error in %, mean touchdown speed).
+
+    The error is 100 (v_mean - v_d) / |v_d|; None where there is nothing to average (or v_d = 0).
+    """
+    v_mean = mean_velocity_from(steps, ticks, first_step)
+    error = None if v_mean is None or v_d == 0 else 100.0 * (v_mean - v_d) / abs(v_d)
+    late = [s.v_touchdown for s in steps if s.index > first_step]
+    return v_mean, error, sum(late) / len(late) if late else None
 
 
 def mean_velocity_from(steps: list[StepRecord], ticks: list[Tick], first_step: int) -> float | None:

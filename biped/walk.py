@@ -9,7 +9,7 @@ from typing import Any
 from .engines import make_simulation
 from .params import Params
 from .sim_core import SimulationCore
-from .telemetry import SUMMARY_FROM_STEP, Telemetry, mean_velocity_from
+from .telemetry import SUMMARY_FROM_STEP, Telemetry, tracking
 
 
 @dataclass(frozen=True)
@@ -59,9 +59,8 @@ def walk(
 def summarise(sim: SimulationCore, params: Params, seed: int, wall_time: float) -> dict[str, Any]:
     """The run's figures: steps, fall, distance, mean velocity against v_d, speed of the run."""
     ticks, steps = list(sim.telemetry.ticks), list(sim.telemetry.steps)
-    v_mean = mean_velocity_from(steps, ticks, SUMMARY_FROM_STEP)
     v_d = params.gait.v_d
-    error = None if v_mean is None or v_d == 0 else 100.0 * (v_mean - v_d) / abs(v_d)
+    v_mean, error, touchdown = tracking(steps, ticks, v_d, SUMMARY_FROM_STEP)
     distance = ticks[-1].x_com - sim.start_x if ticks else 0.0
     return {
         "robot": params.variant,
@@ -78,17 +77,12 @@ def summarise(sim: SimulationCore, params: Params, seed: int, wall_time: float) 
         "mean_velocity_from_step": SUMMARY_FROM_STEP,
         "v_d": v_d,
         "velocity_error_pct": error,
-        "mean_touchdown_velocity_mps": _mean_touchdown_velocity(steps),
+        "mean_touchdown_velocity_mps": touchdown,
         "seed": seed,
         "wall_time_s": wall_time,
         "real_time_factor": sim.time / wall_time if wall_time > 0 else None,
         "params": params.flat(),
     }
-
-
-def _mean_touchdown_velocity(steps: list[Any]) -> float | None:
-    late = [s.v_touchdown for s in steps if s.index > SUMMARY_FROM_STEP]
-    return sum(late) / len(late) if late else None
 
 
 WALL_CLOCK_FIELDS = ("wall_time_s", "real_time_factor")

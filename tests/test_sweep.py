@@ -9,7 +9,8 @@ from biped.atlas import atlas_figure
 from biped.cli import main
 from biped.parallel import parallel_map
 from biped.params import ParamError, Params
-from biped.sweep import RESULT_FIELDS, csv_fields, grid_points, parse_axis, read_rows, rows_csv, sweep
+from biped.sweep import RESULT_FIELDS, csv_fields, grid_points, parse_axis, read_rows, sweep
+from biped.telemetry import rows_csv
 
 
 def test_axes_parse_ranges_lists_and_single_values() -> None:

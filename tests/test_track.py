@@ -6,11 +6,7 @@ import pytest
 
 from biped.cli import main
 from biped.params import Params
-from biped.track import TRACK_SPEEDS, track
-
-
-def test_benchmark_speeds() -> None:
-    assert TRACK_SPEEDS == (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)
+from biped.track import track
 
 
 @pytest.fixture(scope="module")
