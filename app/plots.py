@@ -10,11 +10,16 @@ import viser.uplot
 
 from biped.telemetry import Tick
 
+from .sim_host import on_grid
+
 WINDOW_SECONDS = 10.0
 SAMPLE_SECONDS = 0.05
 """Simulated time between plotted samples (20 per second)."""
-REFRESH_SECONDS = 0.1
-"""Wall time between chart updates sent to the browser (10 Hz)."""
+REFRESH_SECONDS = 0.2
+"""Wall time between chart updates sent to the browser (5 Hz): each resends the whole window."""
+QUANTUM = 2.0**-10
+"""Values are sent rounded to this (about 1e-3, below a pixel of the charts): the trailing zero
+bits of the rounded doubles let viser's compression shrink a chart update about fourfold."""
 
 VELOCITY_SERIES = (
     ("v_d (desired)", "#d62728", (6.0, 4.0)),
@@ -73,7 +78,8 @@ class _Strip:
     def flush(self) -> None:
         if self._dirty:
             self._dirty = False
-            self._handle.data = tuple(self._data[:, self._data.shape[1] - self._count :])
+            shown = self._data[:, self._data.shape[1] - self._count :]
+            self._handle.data = tuple(np.round(shown / QUANTUM) * QUANTUM)
 
 
 class LivePlots:
@@ -84,14 +90,12 @@ class LivePlots:
         """What v_d means under the running strategy (set by the session)."""
         self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
         self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
-        self._next_sample = -math.inf
         self._next_refresh = -math.inf
 
-    def sample(self, tick: Tick) -> None:
-        """Keep this tick if a sample is due."""
-        if tick.t < self._next_sample:
+    def sample(self, tick: Tick, dt: float) -> None:
+        """Keep this tick (``dt`` after the one before) if it is on the sampling grid."""
+        if not on_grid(tick.t, dt, SAMPLE_SECONDS):
             return
-        self._next_sample = tick.t + SAMPLE_SECONDS
         self._velocity.add((tick.t, tick.v_d, tick.v_ref, tick.vx_com))
         q_des, q = tick.q_des, tick.q
         self._angles.add((tick.t, tick.torso_pitch, q_des[0], q[0], q_des[1], q[1]))
@@ -99,7 +103,6 @@ class LivePlots:
     def clear(self) -> None:
         self._velocity.clear()
         self._angles.clear()
-        self._next_sample = -math.inf
 
     def refresh(self, now: float) -> None:
         if now >= self._next_refresh:

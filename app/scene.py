@@ -5,8 +5,9 @@ Following moves the world under a still camera: the robot's bodies (under the
 coordinates, and both frames are shifted by the robot's x. That costs two small
 messages a frame instead of a camera update (about ten times dearer in viser),
 and the user's own orbit and zoom are never overridden. Every node is set only
-when its rounded value changed, so a frame sends only what moved (a planted foot
-sends nothing).
+when its rounded value changed, so a frame sends only what moved: the robot's
+boxes in one message, the overlays that move every frame in another, those that
+change once a step in a third.
 """
 
 from __future__ import annotations
@@ -17,9 +18,10 @@ from collections.abc import Mapping, Sequence
 
 import numpy as np
 import viser
-from viser import _messages
 
 from biped.simulation import Overlay
+
+from .viser_internals import place, update
 
 Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane
 Point = tuple[float, float]
@@ -45,8 +47,11 @@ TRAIL_SECONDS, TRAIL_SAMPLE = 4.0, 0.2
 """The hip trail: its length and the simulated time between its points (and its updates)."""
 LANDINGS_SHOWN = 6
 """Recent steps whose commanded and actual landing points are marked."""
-COMMANDED_HEIGHT, LANDED_HEIGHT = 0.12, 0.06
-"""Heights of the landing ticks: the commanded one is taller, so both show where they coincide."""
+COMMANDED_HEIGHT, LANDED_HEIGHT, CAPTURE_HEIGHT = 0.12, 0.06, 0.2
+"""Heights of the landing ticks (the commanded one is taller, so both show where they coincide)
+and of the capture point's mark."""
+LEG_RGB, SWING_RGB, CAPTURE_RGB = (40, 160, 70), (230, 170, 30), (200, 40, 160)
+PREDICTED_RGB, COMMANDED_RGB, LANDED_RGB = (120, 200, 240), (220, 40, 40), (20, 120, 60)
 
 CAMERA_OFFSET = np.array([-0.9, -7.0, 1.7])
 """Camera position relative to its look-at point: from the side, a little from the front-left and above."""
@@ -71,19 +76,6 @@ def pitch_quaternion(angle: float) -> tuple[float, float, float, float]:
     return (math.cos(angle / 2), 0.0, -math.sin(angle / 2), 0.0)
 
 
-def _place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:
-    """``node.position = position`` without viser's per-call checks, which cost three quarters of a
-    frame's drawing (viser 1.1 internals; ``position`` must be floats and ``node`` not removed)."""
-    node._impl.position[:] = position
-    node._impl.api._queue_scene_message(_messages.SetPositionMessage(node.name, position))
-
-
-def _turn(node: viser.SceneNodeHandle, wxyz: tuple[float, float, float, float]) -> None:
-    """``node.wxyz = wxyz`` the same way as :func:`_place`."""
-    node._impl.wxyz[:] = wxyz
-    node._impl.api._queue_scene_message(_messages.SetOrientationMessage(node.name, wxyz))
-
-
 def _round(value: float, step: float) -> float:
     return round(value / step) * step
 
@@ -97,16 +89,33 @@ def _style(body: str) -> tuple[float, float, tuple[int, int, int]]:
 
 
 def _segments(points: Sequence[Point], y: float = OVERLAY_Y) -> np.ndarray:
-    """(N-1, 2, 3) line segments through consecutive sagittal points (a dot for one point)."""
-    xyz = np.array([(x, y, z) for x, z in points], dtype=np.float32)
+    """(N-1, 2, 3) line segments through consecutive sagittal points (a dot for one point, none for none)."""
+    xyz = np.array([(x, y, z) for x, z in points], dtype=np.float32).reshape(-1, 3)
     if len(xyz) == 1:
         xyz = np.repeat(xyz, 2, axis=0)
     return np.stack([xyz[:-1], xyz[1:]], axis=1)
 
 
 def _ticks(xs: Sequence[float], height: float) -> np.ndarray:
-    """(N, 2, 3) upright ticks from the ground at each x (one at x = 0 for none: hide the node then)."""
-    return np.array([[(x, OVERLAY_Y, 0.0), (x, OVERLAY_Y, height)] for x in xs or (0.0,)], dtype=np.float32)
+    """(N, 2, 3) upright marks from the ground at each x."""
+    return np.array([[(x, OVERLAY_Y, 0.0), (x, OVERLAY_Y, height)] for x in xs], dtype=np.float32).reshape(-1, 2, 3)
+
+
+def _set_lines(node: viser.LineSegmentsHandle, *parts: tuple[np.ndarray, tuple[int, int, int]]) -> None:
+    """Draw these groups of segments, each in its colour, as one node in one message."""
+    points = np.concatenate([segments for segments, _ in parts])
+    colors = np.concatenate([np.full((len(segments), 2, 3), rgb, dtype=np.uint8) for segments, rgb in parts])
+    if not len(points):  # Nothing to show: one invisible dot.
+        points, colors = np.zeros((1, 2, 3), dtype=np.float32), np.zeros((1, 2, 3), dtype=np.uint8)
+    update(node, points=points, colors=colors)
+
+
+def _unit_box() -> tuple[np.ndarray, np.ndarray]:
+    """Vertices and outward-facing triangles of a 1 m cube centred on the origin."""
+    vertices = np.array([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32)
+    quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
+    faces = np.array([tri for a, b, c, d in quads for tri in ((a, b, c), (a, c, d))], dtype=np.uint32)
+    return vertices, faces
 
 
 class _Sent:
@@ -130,14 +139,12 @@ class _Sent:
 
 @dataclasses.dataclass
 class _OverlayNodes:
-    leg: viser.LineSegmentsHandle
+    live: viser.LineSegmentsHandle
+    """What moves every frame: the LIPM leg, the swing foot's path, the capture point."""
     trail: viser.LineSegmentsHandle
     target: viser.BoxHandle
-    swing: viser.LineSegmentsHandle
-    capture: viser.BoxHandle
-    predicted: viser.LineSegmentsHandle
-    commanded: viser.LineSegmentsHandle
-    landed: viser.LineSegmentsHandle
+    steps: viser.LineSegmentsHandle
+    """What changes once a step: the LIPM's predicted hip path, the commanded and actual landings."""
 
 
 class Ground:
@@ -183,7 +190,12 @@ class Ground:
 
 
 class RobotScene:
-    """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``)."""
+    """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``).
+
+    The robot's boxes are the instances of one batched mesh (``/robot/bodies``): a frame
+    moves them all in one message. ``/robot/torso`` is a bare frame at the torso's position,
+    for tools that track the robot.
+    """
 
     def __init__(self, scene: viser.SceneApi) -> None:
         self._scene = scene
@@ -191,7 +203,8 @@ class RobotScene:
         self._sent = _Sent()
         self._roots: tuple[viser.FrameHandle, ...] = ()
         self._shift = 0.0
-        self._bodies: dict[str, viser.BoxHandle] = {}
+        self._bodies: viser.BatchedMeshHandle | None = None
+        self._torso: viser.FrameHandle | None = None
         self._sizes: dict[str, tuple[float, float]] = {}
         self._overlays: _OverlayNodes | None = None
         self._trail: list[Point] = []
@@ -202,23 +215,40 @@ class RobotScene:
         if not self._roots:
             at = (self._shift, 0.0, 0.0)
             self._roots = tuple(self._scene.add_frame(name, show_axes=False, position=at) for name in ROOTS)
-        for name in set(self._bodies) - set(sizes):
-            self._bodies.pop(name).remove()
-        for name, (sx, sz) in sizes.items():
-            if self._sizes.get(name) != (sx, sz) or name not in self._bodies:
-                _, depth, color = _style(name)
-                self._bodies[name] = self._scene.add_box(body_node(name), color=color, dimensions=(sx, depth, sz))
-                self._sent.forget(body_node(name))
+            self._torso = self._scene.add_frame(body_node("torso"), show_axes=False)
+        if self._bodies is not None and self._sizes == dict(sizes):
+            return
+        if self._bodies is not None:
+            self._bodies.remove()
+        names = tuple(sizes)
+        styles = [_style(name) for name in names]
+        vertices, faces = _unit_box()
+        self._bodies = self._scene.add_batched_meshes_simple(
+            body_node("bodies"),
+            vertices,
+            faces,
+            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(names), 1)),
+            batched_positions=np.zeros((len(names), 3), dtype=np.float32),
+            batched_scales=np.array([(sizes[n][0], d, sizes[n][1]) for n, (_, d, _) in zip(names, styles)]),
+            batched_colors=np.array([color for _, _, color in styles], dtype=np.uint8),
+            lod="off",
+        )
+        self._sent.forget("bodies")
         self._sizes = dict(sizes)
 
     def resend(self) -> None:
         """Create every node again (a recorder that starts now must see the whole scene)."""
         for root in self._roots:
             root.remove()
-        self._roots, self._bodies, self._overlays = (), {}, None
+        self._roots, self._bodies, self._torso, self._overlays = (), None, None, None
         self._ground.forget()
         self._sent.forget()
         self.build(dict(self._sizes))
+
+    @property
+    def bodies(self) -> viser.BatchedMeshHandle | None:
+        """The robot's boxes, one instance per body in the order of the sizes built."""
+        return self._bodies
 
     @property
     def overlays(self) -> _OverlayNodes | None:
@@ -246,22 +276,23 @@ class RobotScene:
         changed = self._sent.changed
         if follow:
             self._shift = -_round(overlay.com[0], POSITION_STEP)
-        for name, (x, z, angle) in poses.items():
-            handle = self._bodies.get(name)
-            if handle is None:
-                continue
-            position = (_round(x, POSITION_STEP), _style(name)[0], _round(z, POSITION_STEP))
-            if changed(handle.name, "position", position):
-                _place(handle, position)
-            angle = _round(angle, ANGLE_STEP)
-            if changed(handle.name, "angle", angle):
-                _turn(handle, pitch_quaternion(angle))
+        self._draw_robot(poses)
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, com = self._overlays, overlay.com
-        leg = tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *com))
-        if changed("leg", "points", leg):
-            nodes.leg.points = _segments([leg[:2], leg[2:]])
+        live = (
+            tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *com)),
+            tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path),
+            _round(overlay.capture_point, 2 * POSITION_STEP),
+        )
+        if changed("live", "lines", live):
+            leg, swing, capture = live
+            _set_lines(
+                nodes.live,
+                (_segments([leg[:2], leg[2:]]), LEG_RGB),
+                (_segments(swing), SWING_RGB),
+                (_ticks([capture], CAPTURE_HEIGHT), CAPTURE_RGB),
+            )
         if sim_time >= self._trail_next:
             self._trail_next = sim_time + TRAIL_SAMPLE
             self._trail.append(com)
@@ -269,30 +300,49 @@ class RobotScene:
             nodes.trail.points = _segments(self._trail)
         target = _round(overlay.target_foot[0], POSITION_STEP)
         if changed("target", "x", target):
-            _place(nodes.target, (target, 0.0, 0.005))
-        swing = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path)
-        if changed("swing", "points", swing):
-            nodes.swing.points = _segments(swing)
-        capture = _round(overlay.capture_point, 2 * POSITION_STEP)
-        if changed("capture", "x", capture):
-            _place(nodes.capture, (capture, OVERLAY_Y, 0.1))
-        predicted = tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted)
-        if changed("predicted", "points", predicted):
-            nodes.predicted.points = _segments(predicted, BEHIND_TRAIL_Y)
-        landings = tuple(landings[-LANDINGS_SHOWN:])
-        if changed("landings", "x", landings):
-            nodes.commanded.points = _ticks([commanded for commanded, _ in landings], COMMANDED_HEIGHT)
-            nodes.landed.points = _ticks([landed for _, landed in landings], LANDED_HEIGHT)
-            nodes.commanded.visible = nodes.landed.visible = bool(landings)
+            place(nodes.target, (target, 0.0, 0.005))
+        steps = (
+            tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted),
+            tuple(landings[-LANDINGS_SHOWN:]),
+        )
+        if changed("steps", "lines", steps):
+            path, shown = steps
+            _set_lines(
+                nodes.steps,
+                (_segments(path, BEHIND_TRAIL_Y), PREDICTED_RGB),
+                (_ticks([commanded for commanded, _ in shown], COMMANDED_HEIGHT), COMMANDED_RGB),
+                (_ticks([landed for _, landed in shown], LANDED_HEIGHT), LANDED_RGB),
+            )
         self._ground.cover(com[0])
         if changed("/", "shift", self._shift):
             for root in self._roots:
-                _place(root, (self._shift, 0.0, 0.0))
+                place(root, (self._shift, 0.0, 0.0))
+
+    def _draw_robot(self, poses: Mapping[str, Pose]) -> None:
+        """All boxes in one message, and the torso frame, when their rounded values changed."""
+        if self._bodies is None or self._torso is None:
+            return
+        names = [name for name in self._sizes if name in poses]
+        if len(names) != len(self._sizes):
+            return  # Poses of another robot (the frame before a Reset's first one).
+        rounded = tuple(
+            (_round(poses[n][0], POSITION_STEP), _round(poses[n][1], POSITION_STEP), _round(poses[n][2], ANGLE_STEP))
+            for n in names
+        )
+        if self._sent.changed("bodies", "poses", rounded):
+            update(
+                self._bodies,
+                batched_positions=np.array([(x, _style(n)[0], z) for n, (x, z, _) in zip(names, rounded)], np.float32),
+                batched_wxyzs=np.array([pitch_quaternion(a) for _, _, a in rounded], dtype=np.float32),
+            )
+        x, z, _ = rounded[names.index("torso")] if "torso" in names else (0.0, 0.0, 0.0)
+        if self._sent.changed("torso", "position", (x, z)):
+            place(self._torso, (x, 0.0, z))
 
     def _add_overlays(self, overlay: Overlay) -> _OverlayNodes:
         scene, dot = self._scene, _segments([overlay.com])
         return _OverlayNodes(
-            leg=scene.add_line_segments("/world/lipm/leg", dot, (40, 160, 70), thickness=0.025),
+            live=scene.add_line_segments("/world/lipm/live", dot, LEG_RGB, thickness=0.02),
             trail=scene.add_line_segments("/world/lipm/com_trail", dot, (150, 80, 190), thickness=0.012),
             target=scene.add_box(
                 "/world/lipm/target_footstep",
@@ -301,17 +351,7 @@ class RobotScene:
                 opacity=0.6,
                 cast_shadow=False,
             ),
-            swing=scene.add_line_segments("/world/lipm/swing_path", dot, (230, 170, 30), thickness=0.015),
-            capture=scene.add_box(
-                "/world/lipm/capture_point", color=(200, 40, 160), dimensions=(0.02, 0.3, 0.2), cast_shadow=False
-            ),
-            predicted=scene.add_line_segments("/world/lipm/predicted_path", dot, (120, 200, 240), thickness=0.035),
-            commanded=scene.add_line_segments(
-                "/world/lipm/landing_commanded", _ticks([], 0.0), (220, 40, 40), thickness=0.02, visible=False
-            ),
-            landed=scene.add_line_segments(
-                "/world/lipm/landing_actual", _ticks([], 0.0), (20, 120, 60), thickness=0.03, visible=False
-            ),
+            steps=scene.add_line_segments("/world/lipm/steps", dot, PREDICTED_RGB, thickness=0.03),
         )
 
 

@@ -31,7 +31,7 @@ from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from .loop import SimClock
 from .memory import release_memory
-from .plots import LivePlots
+from .plots import SAMPLE_SECONDS, LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
@@ -154,7 +154,8 @@ class Session:
             running = not (self.paused or self.sim.fall or self.error)
             ticks = self.clock.due(wall_dt, self.speed) if running else 0
             if ticks:
-                self._commands.append(Run(ticks))
+                # Only the ticks the charts plot come back, unless a recording needs them all.
+                self._commands.append(Run(ticks, 0.0 if self.recording else SAMPLE_SECONDS))
             if running:
                 self.clock.record(now, ticks * self.clock.control_dt)
             self._after_fall(now)
@@ -179,7 +180,7 @@ class Session:
             self.sim.update(result)
             completed = {step.index: step for step in result.steps}
             for tick in result.ticks:
-                self.plots.sample(tick)
+                self.plots.sample(tick, self.clock.control_dt)
                 if self.recording is not None:
                     self.recording.add(tick, completed.pop(tick.step, None))
             if self.recording is not None and (limit := self.recording.full):

@@ -8,6 +8,7 @@ is a small picklable value, so the host can live in another process
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from biped.params import Params
@@ -38,9 +39,14 @@ class Push:
 
 @dataclass(frozen=True, slots=True)
 class Run:
-    """Advance ``ticks`` control ticks (fewer if the robot falls)."""
+    """Advance ``ticks`` control ticks (fewer if the robot falls).
+
+    ``sample`` > 0: the frame carries only the ticks on that grid of simulated time
+    (what the charts plot) and the last one; 0: every tick (a recording needs them all).
+    """
 
     ticks: int
+    sample: float = 0.0  # s of simulated time between the ticks sent back
 
 
 @dataclass(frozen=True, slots=True)
@@ -70,11 +76,12 @@ class Frame:
     step_count: int
     start_x: float  # m, CoM x at the start of the run
     fall: Fall | None
-    ticks: tuple[Tick, ...]  # the ticks this batch ran, in order
+    ticks: tuple[Tick, ...]  # the ticks this batch ran that were asked for (see Run.sample), in order
     steps: tuple[StepRecord, ...]  # the steps completed during them
     restarted: bool  # the batch held a Reset
     params: Params | None = None  # the parameters in use, when the batch changed them
     view: View | None = None  # None when the simulation did not move
+    last: Tick | None = None  # the last tick this batch ran
 
 
 @dataclass(frozen=True, slots=True)
@@ -128,6 +135,7 @@ class SimHost:
     def _apply(self, key: int, commands: tuple[Command, ...]) -> Result | None:
         ticks: list[Tick] = []
         steps: list[StepRecord] = []
+        last: Tick | None = None
         restarted = changed = False
         for command in commands:
             if isinstance(command, Close):
@@ -142,6 +150,7 @@ class SimHost:
                     self._sims[key].reset(command.params)
                 ticks.clear()
                 steps.clear()
+                last = None
                 restarted = changed = True
             elif (sim := self._sims.get(key)) is None:
                 return self._stopped(key)
@@ -151,11 +160,11 @@ class SimHost:
             elif isinstance(command, Push):
                 sim.push(command.impulse)
             elif isinstance(command, Run):
-                _run(sim, command.ticks, ticks, steps)
+                last = _run(sim, command, ticks, steps) or last
         sim = self._sims.get(key)
         if sim is None:
             return self._stopped(key)
-        moved = restarted or bool(ticks)
+        moved = restarted or last is not None
         return Frame(
             time=sim.time,
             step_count=sim.step_count,
@@ -166,17 +175,28 @@ class SimHost:
             restarted=restarted,
             params=sim.params if changed else None,
             view=_view(sim) if moved else None,
+            last=last,
         )
 
 
-def _run(sim: Simulation, count: int, ticks: list[Tick], steps: list[StepRecord]) -> None:
-    for _ in range(count):
+def on_grid(t: float, dt: float, period: float) -> bool:
+    """Whether the tick at ``t`` (``dt`` after the one before) is the first of a new ``period`` of time."""
+    return math.floor(t / period + 1e-6) != math.floor((t - dt) / period + 1e-6)
+
+
+def _run(sim: Simulation, run: Run, ticks: list[Tick], steps: list[StepRecord]) -> Tick | None:
+    """Run the ticks, keep those asked for; the last one run (None if none)."""
+    last, dt = None, sim.params.sim.control_dt
+    for _ in range(run.ticks):
         if sim.fall is not None:
-            return
+            break
         before = sim.step_count
-        ticks.append(sim.step())
+        last = sim.step()
+        if run.sample <= 0.0 or on_grid(last.t, dt, run.sample):
+            ticks.append(last)
         if sim.step_count != before:
             steps.append(sim.telemetry.steps[-1])
+    return last
 
 
 def _view(sim: Simulation) -> View:

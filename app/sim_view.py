@@ -39,7 +39,7 @@ class SimView:
             self.params = frame.params
         self.time, self.step_count, self.start_x, self.fall = frame.time, frame.step_count, frame.start_x, frame.fall
         self.steps.extend(frame.steps)
-        if frame.ticks:
-            self.last_tick = frame.ticks[-1]
+        if frame.last is not None:
+            self.last_tick = frame.last
         if frame.view is not None:
             self.view = frame.view

@@ -11,17 +11,24 @@ import urllib.request
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 import viser
 
 from app.controls import PARAMS, PUSH_MAX
 from app.engine import LocalEngine
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.session import AUTO_RESET_AFTER, Session
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE
 
 FRAME = 1 / 30
+
+
+def marks(node: viser.LineSegmentsHandle, rgb: tuple[int, int, int]) -> np.ndarray:
+    """The segments of a merged overlay node drawn in this colour."""
+    return node.points[(node.colors[:, 0] == rgb).all(axis=1)]
 
 
 @pytest.fixture(scope="module")
@@ -325,20 +332,37 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     frames = Frames(session)
     frames.run(FRAME)
     nodes = session.scene.overlays
-    assert nodes is not None and not nodes.commanded.visible
-    predicted = nodes.predicted.points.copy()
+    assert nodes is not None and not len(marks(nodes.steps, COMMANDED_RGB))
+    predicted = marks(nodes.steps, PREDICTED_RGB).copy()
     while session.sim.step_count < 3:
         frames.run(FRAME)
     step = session.sim.steps[-1]
     frames.run(FRAME)  # A frame is drawn while the engine steps the next one: the scene is a frame behind.
-    assert nodes.commanded.visible and nodes.landed.visible
-    assert nodes.predicted.points[0, 0, 0] > predicted[0, 0, 0] + 0.1  # The prediction moved on with the robot.
-    assert nodes.commanded.points[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
-    assert nodes.landed.points[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
+    commanded, landed = marks(nodes.steps, COMMANDED_RGB), marks(nodes.steps, LANDED_RGB)
+    assert len(commanded) == len(landed) == 3
+    assert marks(nodes.steps, PREDICTED_RGB)[0, 0, 0] > predicted[0, 0, 0] + 0.1  # It moved on with the robot.
+    assert commanded[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
+    assert landed[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
+    assert len(marks(nodes.live, CAPTURE_RGB)) == 1 and len(marks(nodes.live, LEG_RGB)) == 1
     status = session.status_text()
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
     assert "aims v_d at the mean speed" in session.plots.caption.content
+
+
+def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    replay = session._server.get_scene_serializer()  # What the browsers are sent from now on.
+    snapshot = len(replay._messages)
+    assert session.sim.view is not None
+    x, z, _ = session.sim.view.poses["torso"]  # What this frame draws: the engine steps the next meanwhile.
+    frames.run(FRAME)
+    robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
+    assert [m["type"] for m in robot] == ["SceneNodeUpdateMessage", "SetPositionMessage"]
+    batch, torso = robot
+    assert set(batch["updates"]) == {"batched_positions", "batched_wxyzs"} and torso["name"] == "/robot/torso"
+    assert torso["position"] == pytest.approx((x, 0.0, z), abs=2e-3)
 
 
 def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, files: ThreadPoolExecutor) -> None:
