@@ -11,6 +11,7 @@ import viser.uplot
 from biped.telemetry import Tick
 
 from .sim_host import on_grid
+from .viser_internals import set_chart_data
 
 WINDOW_SECONDS = 10.0
 SAMPLE_SECONDS = 0.05
@@ -19,7 +20,7 @@ REFRESH_SECONDS = 0.2
 """Wall time between chart updates sent to the browser (5 Hz): each resends the whole window."""
 QUANTUM = 2.0**-10
 """Values are sent rounded to this (about 1e-3, below a pixel of the charts): the trailing zero
-bits of the rounded doubles let viser's compression shrink a chart update about fourfold."""
+bits of the rounded numbers let the compression shrink a chart update about fivefold."""
 
 VELOCITY_SERIES = (
     ("v_d (desired)", "#d62728", (6.0, 4.0)),
@@ -79,7 +80,7 @@ class _Strip:
         if self._dirty:
             self._dirty = False
             shown = self._data[:, self._data.shape[1] - self._count :]
-            self._handle.data = tuple(np.round(shown / QUANTUM) * QUANTUM)
+            set_chart_data(self._handle, np.round(shown / QUANTUM) * QUANTUM)
 
 
 class LivePlots:

@@ -140,11 +140,12 @@ class _Sent:
 @dataclasses.dataclass
 class _OverlayNodes:
     live: viser.LineSegmentsHandle
-    """What moves every frame: the LIPM leg, the swing foot's path, the capture point."""
+    """What moves every frame: the LIPM leg and the capture point."""
     trail: viser.LineSegmentsHandle
     target: viser.BoxHandle
     steps: viser.LineSegmentsHandle
-    """What changes once a step: the LIPM's predicted hip path, the commanded and actual landings."""
+    """What changes once a step: the LIPM's predicted hip path, the swing foot's planned path, the
+    commanded and actual landings."""
 
 
 class Ground:
@@ -282,15 +283,13 @@ class RobotScene:
         nodes, com = self._overlays, overlay.com
         live = (
             tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *com)),
-            tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path),
             _round(overlay.capture_point, 2 * POSITION_STEP),
         )
         if changed("live", "lines", live):
-            leg, swing, capture = live
+            leg, capture = live
             _set_lines(
                 nodes.live,
                 (_segments([leg[:2], leg[2:]]), LEG_RGB),
-                (_segments(swing), SWING_RGB),
                 (_ticks([capture], CAPTURE_HEIGHT), CAPTURE_RGB),
             )
         if sim_time >= self._trail_next:
@@ -303,13 +302,15 @@ class RobotScene:
             place(nodes.target, (target, 0.0, 0.005))
         steps = (
             tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted),
+            tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path),
             tuple(landings[-LANDINGS_SHOWN:]),
         )
         if changed("steps", "lines", steps):
-            path, shown = steps
+            path, swing, shown = steps
             _set_lines(
                 nodes.steps,
                 (_segments(path, BEHIND_TRAIL_Y), PREDICTED_RGB),
+                (_segments(swing), SWING_RGB),
                 (_ticks([commanded for commanded, _ in shown], COMMANDED_HEIGHT), COMMANDED_RGB),
                 (_ticks([landed for _, landed in shown], LANDED_HEIGHT), LANDED_RGB),
             )

@@ -1,4 +1,4 @@
-"""The viser 1.1 internals the scene uses to send a frame cheaply (pinned in pyproject; see the test).
+"""The viser 1.1 internals a frame is sent with cheaply (pinned in pyproject; tests/test_app_internals.py).
 
 viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same
@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import numpy as np
 import viser
 from viser import _messages
 
@@ -25,3 +26,13 @@ def update(node: viser.SceneNodeHandle, **props: Any) -> None:
     for name, value in props.items():
         setattr(node._impl.props, name, value)
     node._impl.api._queue_scene_message(_messages.SceneNodeUpdateMessage(node.name, props))
+
+
+def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
+    """``chart.data = tuple(columns)``, sent as a list of numbers instead of raw float64 buffers.
+
+    viser appends arrays to a message uncompressed; a list of rounded numbers goes
+    through its compression (a chart window shrinks about fivefold).
+    """
+    chart._impl.props.data = tuple(columns)
+    chart._queue_update("data", [column.tolist() for column in columns])

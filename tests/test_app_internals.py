@@ -1,0 +1,48 @@
+"""The viser internals of app.viser_internals still do what viser's public setters do, in one message."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import viser
+import viser.uplot
+
+from app.viser_internals import place, set_chart_data, update
+
+
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
+
+
+def test_place_and_update_set_the_handles_in_one_message_each(server: viser.ViserServer) -> None:
+    frame = server.scene.add_frame("/robot/torso", show_axes=False)
+    boxes = server.scene.add_batched_meshes_simple(
+        "/robot/bodies",
+        np.zeros((3, 3), np.float32),
+        np.array([[0, 1, 2]], np.uint32),
+        batched_wxyzs=np.tile(np.float32([1, 0, 0, 0]), (2, 1)),
+        batched_positions=np.zeros((2, 3), np.float32),
+    )
+    replay = server.get_scene_serializer()
+    snapshot = len(replay._messages)
+    positions, wxyzs = np.float32([[1, 2, 3], [4, 5, 6]]), np.tile(np.float32([0, 0, 1, 0]), (2, 1))
+    place(frame, (0.5, 0.0, 1.0))
+    update(boxes, batched_positions=positions, batched_wxyzs=wxyzs)
+    sent = [message for _, message in replay._messages[snapshot:]]
+    assert [m["type"] for m in sent] == ["SetPositionMessage", "SceneNodeUpdateMessage"]
+    assert set(sent[1]["updates"]) == {"batched_positions", "batched_wxyzs"}
+    assert tuple(frame.position) == (0.5, 0.0, 1.0)
+    assert np.array_equal(boxes.batched_positions, positions) and np.array_equal(boxes.batched_wxyzs, wxyzs)
+
+
+def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserServer) -> None:
+    series = (viser.uplot.Series(label="t"), viser.uplot.Series(label="y"))
+    chart = server.gui.add_uplot(data=(np.zeros(0), np.zeros(0)), series=series)
+    columns = np.array([[0.0, 0.5, 1.0], [1.0, 0.25, -2.0]])
+    set_chart_data(chart, columns)
+    assert len(chart.data) == 2 and all(np.array_equal(a, b) for a, b in zip(chart.data, columns))
