@@ -10,6 +10,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+from .engine import default_workers
 from .server import App
 
 
@@ -22,6 +23,17 @@ def port_number(text: str) -> int:
     if not 0 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"port must be between 0 and 65535 (0: any free port), got {port}")
     return port
+
+
+def positive_count(text: str) -> int:
+    """A whole number of at least 1."""
+    try:
+        count = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}; use 1 or more") from None
+    if count < 1:
+        raise argparse.ArgumentTypeError(f"must be 1 or more, got {count}")
+    return count
 
 
 def record_dir(text: str) -> Path:
@@ -86,6 +98,14 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--record-dir", type=record_dir, default=Path("recordings"), metavar="DIR",
         help="folder where the server keeps every recording, created on demand (default: %(default)s)",
     )  # fmt: skip
+    parser.add_argument(
+        "--workers", type=positive_count, default=default_workers(), metavar="N",
+        help="simulation worker processes (default %(default)s: one per core but one, at least 1)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--max-tabs", type=positive_count, default=None, metavar="N",
+        help="most tabs served at once; tab N+1 is told the class is full (default: no limit)",
+    )  # fmt: skip
     return parser.parse_args(argv)
 
 
@@ -97,7 +117,14 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
-    app = App(host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir)
+    app = App(
+        host=args.host,
+        port=args.port,
+        shared=args.shared,
+        record_dir=args.record_dir,
+        workers=args.workers,
+        max_tabs=args.max_tabs,
+    )
     mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
     if args.host in ("0.0.0.0", "::"):
         print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
@@ -106,6 +133,8 @@ def main(argv: Sequence[str] | None = None) -> None:
     else:
         print(f"Biped Lab is running at {app.url()} ({mode}).")
     print(f"Recordings are also kept in {args.record_dir.resolve()}.")
+    limit = f", at most {args.max_tabs} tabs" if args.max_tabs is not None else ""
+    print(f"{args.workers} simulation worker process{'es' if args.workers > 1 else ''}{limit}.")
     print("Press Ctrl-C to stop.", flush=True)
     try:
         app.server.sleep_forever()

@@ -16,7 +16,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Protocol
 
-from .sim_host import Batch, Failure, Result, SimHost
+from .sim_host import Batch, Close, Failure, Result, SimHost
 
 WORKER_STOP_SECONDS = 5.0
 """How long a stopping server waits for its worker to exit before killing it."""
@@ -119,3 +119,65 @@ class WorkerEngine:
                 env={**os.environ, "PYTHONPATH": path},
             )
         return process, Connection(ours.detach())
+
+
+def default_workers() -> int:
+    """Simulation workers for this machine: one per core but one (left to the server), at least one."""
+    try:
+        cores = len(os.sched_getaffinity(0))
+    except AttributeError:  # Not Linux.
+        cores = os.cpu_count() or 1
+    return max(1, cores - 1)
+
+
+class WorkerPool:
+    """Several worker processes stepping in parallel; each session lives on one, a new one on the least loaded.
+
+    A batch is split by worker, sent to all, and the results are merged; load is the
+    number of sessions a worker holds.
+    """
+
+    def __init__(self, workers: int) -> None:
+        self.workers = [WorkerEngine() for _ in range(max(1, workers))]
+        self._home: dict[int, WorkerEngine] = {}
+        self.simulations = 0
+
+    @property
+    def pids(self) -> list[int]:
+        return [worker.pid for worker in self.workers]
+
+    @property
+    def restarts(self) -> int:
+        """Workers started again after dying, in all."""
+        return sum(worker.restarts for worker in self.workers)
+
+    def load(self) -> list[int]:
+        """Sessions on each worker."""
+        homes = list(self._home.values())
+        return [homes.count(worker) for worker in self.workers]
+
+    def submit(self, batch: Batch) -> None:
+        parts: dict[WorkerEngine, Batch] = {}
+        for key, commands in batch.items():
+            worker = self._home.get(key)
+            if worker is None:
+                if Close() in commands:
+                    continue  # Never ran anywhere.
+                load = self.load()
+                worker = self._home[key] = self.workers[load.index(min(load))]
+            parts.setdefault(worker, {})[key] = commands
+            if Close() in commands:
+                del self._home[key]
+        for worker, part in parts.items():
+            worker.submit(part)
+
+    def collect(self) -> dict[int, Result]:
+        results: dict[int, Result] = {}
+        for worker in self.workers:
+            results |= worker.collect()
+        self.simulations = sum(worker.simulations for worker in self.workers)
+        return results
+
+    def close(self) -> None:
+        for worker in self.workers:
+            worker.close()

@@ -3,24 +3,33 @@
 from __future__ import annotations
 
 import collections
+import math
+import sys
 import threading
 import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Generic, Protocol, TypeVar
 
 from .engine import Engine, LocalEngine
 from .sim_host import Batch, Close, Command, Result
 
-FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0
+FRAME_HZ, MIN_FRAME_HZ = 30.0, 8.0
 """Scene frames per second: every session is advanced and drawn once a frame. When a
-frame's work fills most of its period the loop slows towards MIN_FRAME_HZ (a margin over
-the classroom target of 25 Hz), so the simulations keep real time; it speeds up again
-when the load falls."""
+frame's work fills most of its period the loop slows, down to MIN_FRAME_HZ: the scene's
+frame rate gives way first (each frame costs drawing and messages for every tab), so the
+simulations keep real time as long as they can; it speeds up again when the load falls."""
 BUSY, IDLE = 0.8, 0.5
 """Fractions of the frame period above which the frame rate falls, below which it rises."""
 
-MAX_LAG = 0.1
-"""Wall seconds of backlog a session may catch up on; anything older is dropped."""
+MAX_LAG = 1.5 / MIN_FRAME_HZ
+"""Wall seconds of backlog a session may catch up on; anything older is dropped. It covers
+a frame at the lowest frame rate with a margin, so only frames later still slow the runs."""
+
+AT_CAPACITY = 0.95
+"""Real-time factor below which every tab's status says the server is at capacity."""
+LOG_PERIOD = 60.0
+"""Wall seconds between the server log's capacity lines while it stays at capacity."""
 
 
 class SimClock:
@@ -69,6 +78,22 @@ class SimClock:
             return None
         (w0, s0), (w1, s1) = self._history[0], self._history[-1]
         return (s1 - s0) / (w1 - w0) if w1 > w0 else None
+
+
+@dataclass
+class Capacity:
+    """How the loop keeps up: the tabs it drives and the real-time factor it gives them."""
+
+    tabs: int = 0
+    real_time_factor: float | None = None  # simulated s per wall s at speed 1, None until known
+
+    def message(self) -> str | None:
+        """What every tab and the log say while the simulations cannot keep real time (else None)."""
+        rtf = self.real_time_factor
+        if rtf is None or rtf >= AT_CAPACITY:
+            return None
+        tabs = f"{self.tabs} tab" + ("s" if self.tabs != 1 else "")
+        return f"server at capacity: {tabs}, running at {rtf:.2f}x real time"
 
 
 class Steppable(Protocol):
@@ -123,6 +148,10 @@ class RealTimeLoop(Generic[S]):
         self._last: float | None = None
         self.frame_seconds = 0.0
         """Wall time the last frame's work took (all sessions)."""
+        self.capacity = Capacity()
+        """Shared with the sessions, whose status shows it."""
+        self._pace = SimClock(MAX_LAG, window=5.0)
+        self._next_log = -math.inf
 
     def add(self, key: object, session: S) -> None:
         with self._lock:
@@ -157,12 +186,22 @@ class RealTimeLoop(Generic[S]):
         results = self.engine.collect()
         for session in sessions.values():
             self._guard(session, session.receive, results.get(session.key))
+        self._keep_pace(now, wall_dt, len(sessions))
         self.frame_seconds = self._clock() - now
         load = self.frame_seconds / self.period
         if load > BUSY:
             self.period = min(self.period * 1.02, self._slowest)
         elif load < IDLE:
             self.period = max(self.period / 1.02, self._fastest)
+
+    def _keep_pace(self, now: float, wall_dt: float, tabs: int) -> None:
+        """Update the capacity the tabs show (a frame later than MAX_LAG drops the rest); log it once a minute."""
+        self._pace.record(now, min(wall_dt, MAX_LAG))
+        self.capacity.tabs, self.capacity.real_time_factor = tabs, self._pace.real_time_factor
+        message = self.capacity.message() if tabs else None
+        if message is not None and now >= self._next_log:
+            self._next_log = now + LOG_PERIOD
+            print(f"{time.strftime('%H:%M:%S')} Biped Lab: {message}", file=sys.stderr, flush=True)
 
     @staticmethod
     def _guard(session: S, method: Callable[..., T], *args: object) -> T | None:

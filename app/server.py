@@ -9,7 +9,7 @@ from pathlib import Path
 
 import viser
 
-from .engine import WorkerEngine
+from .engine import WorkerPool, default_workers
 from .loop import RealTimeLoop
 from .memory import release_memory
 from .scene import side_view
@@ -23,24 +23,40 @@ class App:
     """Serves the page; per-browser sessions are built on connect and removed on disconnect."""
 
     def __init__(
-        self, host: str = "127.0.0.1", port: int = 8080, shared: bool = False, record_dir: Path | None = None
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        shared: bool = False,
+        record_dir: Path | None = None,
+        workers: int | None = None,
+        max_tabs: int | None = None,
     ) -> None:
+        """``workers``: simulation processes (None: one per core but one); ``max_tabs``: tabs served
+        at once (None: no limit), a tab beyond them is told the class is full."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         self.host = host
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
         side_view(self.server.initial_camera)
-        self.engine = WorkerEngine()
-        """The worker process that runs every session's simulation."""
+        self.engine = WorkerPool(default_workers() if workers is None else workers)
+        """The worker processes that run the sessions' simulations."""
         self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine)
+        self.max_tabs = max_tabs
+        self._admitted: set[int] = set()
         self._lock = threading.Lock()
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
         if shared:
             shared_session = Session(
-                self.server, self.server.gui, self.server.scene, owner=None, files=self._files, record_dir=record_dir
+                self.server,
+                self.server.gui,
+                self.server.scene,
+                owner=None,
+                files=self._files,
+                record_dir=record_dir,
+                capacity=self.loop.capacity,
             )
             self.loop.add(SHARED, shared_session)
         else:
@@ -66,8 +82,20 @@ class App:
         side_view(client.camera)
 
     def _connect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            full = self.max_tabs is not None and len(self._admitted) >= self.max_tabs
+            if not full:
+                self._admitted.add(client.client_id)
+        if full:
+            client.gui.add_markdown(
+                f"**This class is full:** this server runs at most {self.max_tabs} tabs at once and all are in use. "
+                "Reload this page when a tab has been closed, or ask your teacher."
+            )
+            return
         try:
-            session = Session(self.server, client.gui, client.scene, client, self._files, self._record_dir)
+            session = Session(
+                self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
+            )
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
             raise
@@ -79,6 +107,7 @@ class App:
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
+            self._admitted.discard(client.client_id)
             session = self.loop.remove(client.client_id)
         if session is not None:
             session.close()

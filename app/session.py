@@ -29,7 +29,7 @@ from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
-from .loop import SimClock
+from .loop import Capacity, SimClock
 from .memory import release_memory
 from .plots import SAMPLE_SECONDS, LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
@@ -57,9 +57,12 @@ class Session:
         owner: viser.ClientHandle | None,
         files: Executor,
         record_dir: Path | None = None,
+        capacity: Capacity | None = None,
     ) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
+        """``record_dir``: where the server keeps a copy of every recording (None: nowhere);
+        ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._server = server
+        self._capacity = capacity
         self.key = next(_KEYS)
         self.owner = owner
         self._record_dir = record_dir
@@ -353,7 +356,9 @@ class Session:
         else:
             pace = f"real-time factor **{rtf:.2f}**" if rtf is not None else "real-time factor –"
             pace += f" at speed {self.speed:g}x"
-        lines = [
+        overload = self._capacity.message() if self._capacity is not None else None
+        lines = [f"**{overload}**: every robot walks in slow motion."] if overload else []
+        lines += [
             f"**t = {sim.time:.2f} s** · **{sim.step_count}** steps · distance **{distance:.2f} m** · "
             f"mean velocity **{mean:.2f} m/s**",
             pace,

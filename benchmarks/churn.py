@@ -90,7 +90,7 @@ def heap_in_use_mib() -> float | None:
 
 def settled_memory(app: App) -> dict:
     """This process's memory after a full collection: RSS as is and after ``malloc_trim``, glibc heap and Python
-    blocks in use; and the RSS of the worker process that runs the simulations."""
+    blocks in use; and the RSS of the worker processes that run the simulations (summed)."""
     gc.collect()
     untrimmed = rss_mib()
     trim_heap()
@@ -100,7 +100,7 @@ def settled_memory(app: App) -> dict:
         "rss_mib_untrimmed": round(untrimmed, 1),
         "heap_in_use_mib": None if heap is None else round(heap, 1),
         "python_blocks": sys.getallocatedblocks(),
-        "worker_rss_mib": round(rss_mib(app.engine.pid), 1),
+        "worker_rss_mib": round(sum(rss_mib(pid) for pid in app.engine.pids), 1),
     }
 
 

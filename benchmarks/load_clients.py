@@ -7,12 +7,15 @@ camera message (as a browser's orbit controls do), and decodes what it receives.
 Per client it reports the rate of scene frames (websocket messages that move
 a node of the robot or the world), the real-time factor of its simulation measured from the
 simulated time in its status panel against the wall clock, the factor the app
-itself reports, and the bytes received. JSON on stdout.
+itself reports, the bytes received, and what its status says of overload (the
+"server at capacity" line) or of a full class. JSON on stdout; "holds" is the
+classroom target: every client at real time (RTF >= 0.98), >= 25 scene frames a
+second and at most 50 kB/s.
 
     python benchmarks/load_clients.py --url http://127.0.0.1:8080 --clients 20 --seconds 20 [--pid PID]
 
 With --pid (the server's process id) it also reports the CPU use of the server and of
-its simulation worker process.
+each of its simulation worker processes.
 """
 
 from __future__ import annotations
@@ -33,6 +36,10 @@ import zstandard
 
 SIM_TIME = re.compile(r"t = (-?[0-9.]+) s")
 APP_RTF = re.compile(r"real-time factor \*\*([0-9.]+)\*\*")
+CAPACITY = re.compile(r"server at capacity: [0-9]+ tabs?, running at [0-9.]+x real time")
+FULL = "This class is full"
+HOLDS_RTF, HOLDS_SCENE_HZ, HOLDS_KBYTES = 0.98, 25.0, 50.0
+"""The classroom target every client must meet."""
 SCENE_UPDATES = {"SetPositionMessage", "SetOrientationMessage", "SceneNodeUpdateMessage"}
 SCENE_ROOTS = ("/robot/", "/world")
 
@@ -46,6 +53,8 @@ class ClientStats:
     bytes: int = 0
     sim_times: list[tuple[float, float]] = field(default_factory=list)  # (wall, simulated time)
     app_rtf: float | None = None
+    capacity: str | None = None  # the status's overload line, as last seen
+    full: bool = False  # told the class is full
     connected_at: float | None = None
     error: str | None = None
 
@@ -105,10 +114,14 @@ async def run_client(ws_url: str, version: str, stats: ClientStats, start: float
                         look_at, camera_moved = list(message["look_at"]), True
                     elif kind in SCENE_UPDATES and str(message.get("name", "")).startswith(SCENE_ROOTS):
                         scene_frame = True
+                    elif kind == "GuiMarkdownMessage" and FULL in str(message.get("props", {}).get("_markdown", "")):
+                        stats.full = True
                     elif kind == "GuiUpdateMessage" and measuring:
                         text = str(message.get("updates", {}).get("_markdown", ""))
                         if (t := SIM_TIME.search(text)) is not None:
                             stats.sim_times.append((arrived, float(t.group(1))))
+                            found = CAPACITY.search(text)
+                            stats.capacity = None if found is None else found.group(0)
                         if (rtf := APP_RTF.search(text)) is not None:
                             stats.app_rtf = float(rtf.group(1))
                 if camera_moved:
@@ -163,9 +176,11 @@ async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: 
         cpu0 = cpu_by_process(pid)
     await asyncio.gather(*tasks)
     cpu = worker_cpu = None
+    workers: list[float] = []
     if pid is not None:
         used = {p: (t - cpu0[p]) / seconds for p, t in cpu_by_process(pid).items() if p in cpu0}
-        cpu, worker_cpu = used.pop(pid), sum(used.values())
+        cpu, workers = used.pop(pid), [round(c, 3) for c in used.values()]
+        worker_cpu = sum(used.values())
     per_client = [
         {
             "client": i,
@@ -175,23 +190,32 @@ async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: 
             "kbytes_per_s": round(s.bytes / seconds / 1000, 1),
             "messages_per_s": round(s.messages / seconds, 1),
             "connect_s": None if s.connected_at is None else round(s.connected_at - begin, 3),
+            "capacity_notice": s.capacity,
+            "told_full": s.full,
             "error": s.error,
         }
         for i, s in enumerate(stats)
     ]
-    rates = [c["scene_hz"] for c in per_client]
-    rtfs = [c["rtf"] if c["rtf"] is not None else 0.0 for c in per_client]
+    served = [c for c in per_client if not c["told_full"]] or per_client  # All full: report them anyway.
+    rates = [c["scene_hz"] for c in served]
+    rtfs = [c["rtf"] if c["rtf"] is not None else 0.0 for c in served]
+    kbytes = [c["kbytes_per_s"] for c in served]
     return {
         "url": url,
         "clients": clients,
         "seconds": seconds,
+        "told_full": sum(c["told_full"] for c in per_client),
         "min_scene_hz": min(rates),
-        "mean_scene_hz": round(sum(rates) / clients, 2),
+        "mean_scene_hz": round(sum(rates) / len(served), 2),
         "min_rtf": min(rtfs),
-        "mean_rtf": round(sum(rtfs) / clients, 3),
-        "holds": min(rtfs) >= 0.95 and min(rates) >= 25.0,
+        "mean_rtf": round(sum(rtfs) / len(served), 3),
+        "max_kbytes_per_s": max(kbytes),
+        "holds": min(rtfs) >= HOLDS_RTF and min(rates) >= HOLDS_SCENE_HZ and max(kbytes) <= HOLDS_KBYTES,
+        "told_at_capacity": sum(c["capacity_notice"] is not None for c in served),
+        "capacity_notice_example": next((c["capacity_notice"] for c in served if c["capacity_notice"]), None),
         "server_cpu_cores": None if cpu is None else round(cpu, 3),
         "worker_cpu_cores": None if worker_cpu is None else round(worker_cpu, 3),
+        "worker_cpu_cores_each": workers,
         "cpu_per_client": None if cpu is None or worker_cpu is None else round((cpu + worker_cpu) / clients, 4),
         "per_client": per_client,
     }

@@ -42,6 +42,18 @@ def test_each_client_gets_its_own_robot_in_real_time_and_is_torn_down(app: App) 
         assert app.sessions == {}
 
 
+def test_a_tab_beyond_max_tabs_is_told_the_class_is_full_and_the_others_run() -> None:
+    app = App(host="127.0.0.1", port=0, workers=1, max_tabs=2)
+    try:
+        report = run_benchmark(app, clients=3)
+    finally:
+        app.stop()
+    assert report["told_full"] == 1 and [c["error"] for c in report["per_client"]] == [None] * 3
+    served = [c for c in report["per_client"] if not c["told_full"]]
+    assert len(served) == 2 and all(c["rtf"] == pytest.approx(1.0, abs=0.05) for c in served)
+    assert report["told_at_capacity"] == 0
+
+
 def test_the_benchmark_rejects_bad_arguments() -> None:
     result = subprocess.run([sys.executable, str(BENCHMARK), "--clients", "0"], capture_output=True, text=True)
     assert result.returncode == 2

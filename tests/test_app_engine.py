@@ -7,7 +7,7 @@ import sys
 
 import pytest
 
-from app.engine import LocalEngine, WorkerEngine
+from app.engine import LocalEngine, WorkerEngine, WorkerPool, default_workers
 from app.sim_host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
 from biped.params import Params, with_overrides
 
@@ -36,15 +36,38 @@ def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
     assert worker._process.returncode == 0  # It exits when the server closes its socket.
 
 
+def test_a_pool_puts_each_new_session_on_the_least_loaded_worker_and_runs_them_the_same() -> None:
+    local, pool = LocalEngine(), WorkerPool(2)
+    try:
+        batches = [
+            {key: (Reset(PARAMS), Run(10 * key)) for key in (1, 2, 3)},
+            {1: (Close(),), 2: (Push(0.1), Run(20)), 3: (Run(20),)},
+            {4: (Reset(PARAMS), Run(5)), 2: (Run(1),), 3: (Run(1),)},
+        ]
+        loads = []
+        for batch in batches:
+            local.submit(batch)
+            pool.submit(batch)
+            assert pool.collect() == local.collect()
+            loads.append(pool.load())
+        assert loads == [[2, 1], [1, 1], [2, 1]] and pool.simulations == 3
+    finally:
+        pool.close()
+    assert default_workers() >= 1
+
+
 def test_a_frame_says_what_the_batch_did() -> None:
     host = SimHost()
     first = frame(host.handle({7: (Reset(PARAMS), Run(40))})[7])
     assert first.restarted and first.params == PARAMS and first.view is not None
-    assert len(first.ticks) == 40 and first.time == pytest.approx(0.4)
+    assert len(first.ticks) == 40 and first.time == pytest.approx(0.4) and first.last == first.ticks[-1]
+    sampled = frame(host.handle({7: (Run(40, sample=0.05),)})[7])
+    assert [round(tick.t, 2) for tick in sampled.ticks] == [0.45, 0.5, 0.55, 0.6, 0.65, 0.7, 0.75, 0.8]
+    assert sampled.last is not None and sampled.last.t == pytest.approx(0.8)
     assert [step.index for step in first.steps] == list(range(1, first.step_count + 1))
     idle = frame(host.handle({7: ()})[7])
     assert not idle.restarted and idle.ticks == () and idle.view is None and idle.params is None
-    assert idle.time == first.time
+    assert idle.time == sampled.time and idle.last is None
     assert host.handle({7: (Close(),)}) == {} and len(host) == 0
     assert isinstance(host.handle({7: (Run(1),)})[7], Failure)
 

@@ -175,6 +175,8 @@ def test_a_browser_can_only_address_its_own_robot() -> None:
         (["--nope"], "--record-dir"),
         (["--record-dir", __file__], "is not a folder"),
         (["--record-dir", "/proc/no/such"], "cannot write recordings"),
+        (["--workers", "0"], "1 or more"),
+        (["--max-tabs", "two"], "1 or more"),
     ],
 )
 def test_bad_command_lines_exit_2_with_one_line(args: list[str], names: str) -> None:

@@ -139,6 +139,25 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
     assert loop.period == pytest.approx(1 / 30)
 
 
+def test_late_frames_make_every_status_say_the_server_is_at_capacity(
+    make_session: Callable[[], Session], capsys: pytest.CaptureFixture[str]
+) -> None:
+    sessions = [make_session() for _ in range(2)]
+    frames = Frames(sessions[0])
+    for session in sessions:
+        session._capacity = frames.loop.capacity  # As the server gives every session its loop's.
+    frames.loop.add(sessions[1].key, sessions[1])
+    frames.run(2.0)
+    assert frames.loop.capacity.message() is None and "capacity" not in sessions[1].status_text()
+    frames.run(6.0, frame=0.3)  # Each frame takes 0.3 s of wall time: only MAX_LAG of it is simulated.
+    assert frames.loop.capacity.real_time_factor == pytest.approx(MAX_LAG / 0.3)
+    line = "**server at capacity: 2 tabs, running at 0.6"
+    assert all(session.status_text().startswith(line) for session in sessions)
+    assert capsys.readouterr().err.count("server at capacity: 2 tabs") == 1  # Once a minute in the log.
+    frames.run(8.0)
+    assert frames.loop.capacity.message() is None
+
+
 def test_session_keeps_pace_with_the_wall_clock_at_each_speed(session: Session) -> None:
     frames = Frames(session)
     frames.run(1.0)
