@@ -47,7 +47,16 @@ def _series(specs: tuple[tuple[str, str, tuple[float, float] | None], ...]) -> t
 
 
 class _Strip:
-    """A ring buffer of samples behind one uPlot chart."""
+    """A ring buffer of samples behind one uPlot chart.
+
+    The chart is never sent empty data: viser 1.1's chart keeps the x range it shows
+    relative to the data's span, and a chart built (or cleared) with no points has a span
+    of -inf, which turns that range into NaN for good: the chart stays blank whatever
+    data follows. That was the empty-chart race: a tab whose chart was built before the
+    first samples arrived (the first tab of a fresh server, whose worker was still
+    starting) never drew. So the chart starts with one blank point, and a cleared
+    chart keeps its old data until the new run's first sample replaces it.
+    """
 
     def __init__(self, gui: viser.GuiApi, title: str, unit: str, specs: tuple, height: int) -> None:
         size = int(WINDOW_SECONDS / SAMPLE_SECONDS)
@@ -55,7 +64,7 @@ class _Strip:
         self._count = 0
         self._dirty = False
         self._handle = gui.add_uplot(
-            data=tuple(self._data[:, :0]),
+            data=(np.zeros(1), *np.full((len(specs), 1), np.nan)),  # One blank point at t = 0 (see above).
             series=_series(specs),
             title=title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
@@ -74,17 +83,16 @@ class _Strip:
     def clear(self) -> None:
         self._data[:] = np.nan
         self._count = 0
-        self._dirty = True
 
     def flush(self) -> None:
-        if self._dirty:
+        if self._dirty and self._count:
             self._dirty = False
             shown = self._data[:, self._data.shape[1] - self._count :]
             set_chart_data(self._handle, np.round(shown / QUANTUM) * QUANTUM)
 
 
 class LivePlots:
-    """Samples ticks by simulated time and refreshes the charts at 10 Hz of wall time."""
+    """Samples ticks by simulated time and refreshes the charts at 5 Hz of wall time."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.caption = gui.add_markdown("")
