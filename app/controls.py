@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Callable, Mapping
+from collections.abc import Awaitable, Callable, Mapping
 from typing import Literal, Protocol
 
 import viser
@@ -86,7 +86,6 @@ class Controls:
         variant: str,
     ) -> None:
         self._gui = gui
-        self._quiet = False
         self.status = gui.add_markdown("Starting…")
         with gui.add_folder("Run"):
             self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH, hint="Restart the run from t = 0 (R).")
@@ -147,14 +146,17 @@ class Controls:
         )
 
     def _wire(self, commands: Commands) -> None:
-        Handle = viser.GuiInputHandle | viser.GuiButtonHandle
+        Handle = viser.GuiInputHandle | viser.GuiButtonHandle | viser.GuiButtonGroupHandle
 
         def on(handle: Handle, action: Callable[[viser.GuiEvent], object]) -> None:
-            def callback(event: viser.GuiEvent) -> None:
-                if not self._quiet:  # Ignore the echo of values the panel itself shows.
+            async def callback(event: viser.GuiEvent) -> None:
+                # A coroutine: viser runs it on its event loop in the order the browser sent its
+                # input (plain callbacks race on its thread pool: a click sent before Reset could
+                # land after it). It only queues work for the loop, so it never blocks.
+                if event.client_id is not None:  # None: the echo of a value the panel itself set.
                     action(event)
 
-            (handle.on_click if isinstance(handle, viser.GuiButtonHandle) else handle.on_update)(callback)
+            (handle.on_update if isinstance(handle, viser.GuiInputHandle) else handle.on_click)(callback)
 
         def choose_preset(name: str) -> None:
             if name != CHOOSE:
@@ -163,9 +165,9 @@ class Controls:
         on(self.reset, lambda _: commands.reset())
         on(self.pause, lambda _: commands.toggle_pause())
         on(self.step, lambda _: commands.step_once())
-        self.speed.on_click(_choice(SPEEDS, commands.set_speed))
+        on(self.speed, _choice(SPEEDS, commands.set_speed))
         on(self.record, lambda event: commands.toggle_record(event.client))
-        self.push.on_click(_choice(PUSHES, commands.push))
+        on(self.push, _choice(PUSHES, commands.push))
         on(self.push_impulse, lambda event: commands.set_push_impulse(event.target.value))
         on(self.follow, lambda event: commands.set_follow(event.target.value))
         on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
@@ -181,24 +183,21 @@ class Controls:
             ("Reset", "R", lambda _: commands.reset()),
             ("Step (while paused)", "S", lambda _: commands.step_once()),
             ("Record start / stop", "C", lambda event: commands.toggle_record(event.client)),
-            ("Camera follows robot on / off", "F", lambda _: self.toggle_follow()),
+            ("Camera follows robot on / off", "F", lambda _: self.toggle_follow(commands)),
         )
         for label, key, action in keys:
-            self._gui.add_command(label, hotkey=key).on_trigger(action)
+            self._gui.add_command(label, hotkey=key).on_trigger(_in_order(action))
 
-    def toggle_follow(self) -> None:
+    def toggle_follow(self, commands: Commands) -> None:
         self.follow.value = not self.follow.value
+        commands.set_follow(self.follow.value)
 
     def show_values(self, values: Mapping[str, Value], variant: str, preset: str | None) -> None:
-        """Move the inputs (and the version and preset dropdowns) to these values, without echoing them back."""
-        self._quiet = True
-        try:
-            self.variant.value = variant
-            self.preset.value = preset or CHOOSE
-            for name, handle in self.inputs.items():
-                handle.value = values[name]
-        finally:
-            self._quiet = False
+        """Move the inputs (and the version and preset dropdowns) to these values (their echo is ignored)."""
+        self.variant.value = variant
+        self.preset.value = preset or CHOOSE
+        for name, handle in self.inputs.items():
+            handle.value = values[name]
 
     def show_paused(self, paused: bool) -> None:
         self.pause.label = "Play" if paused else "Pause"
@@ -217,6 +216,15 @@ class Controls:
 def _choice(table: Mapping[str, float], action: Callable[[float], None]) -> Callable[[viser.GuiEvent], None]:
     """A button-group callback that ignores a label not in ``table`` (only a hostile client sends one)."""
     return lambda event: action(table[event.target.value]) if event.target.value in table else None
+
+
+def _in_order(action: Callable[[viser.CommandEvent], object]) -> Callable[[viser.CommandEvent], Awaitable[None]]:
+    """A hotkey callback as a coroutine, run in input order on viser's event loop (see Controls._wire)."""
+
+    async def callback(event: viser.CommandEvent) -> None:
+        action(event)
+
+    return callback
 
 
 def _setter(commands: Commands, name: str) -> Callable[[viser.GuiEvent], None]:

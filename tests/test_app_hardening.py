@@ -238,3 +238,45 @@ def test_a_click_storm_on_record_builds_no_files(
     assert session.recording is None and list(tmp_path.iterdir()) == []
     assert "Recording dropped: shorter than 0.2 s" in session.status_text()
     assert server._websock_server._record_handles == []  # No dropped replay is fed for good.
+
+
+def test_a_reset_after_a_storm_of_input_holds_on_the_first_click() -> None:
+    """Everything sent before Reset acts before it: no queued push or slider lands on the new run."""
+    app = App(host="127.0.0.1", port=0, workers=1)
+    stream: list[object] = []
+
+    async def storm() -> None:
+        tab = await Tab.open(app.url())
+        for _ in range(60):
+            await tab.pump(0.5)
+            if tab.sim_time is not None and tab.sim_time > 0.5:
+                break
+        (session,) = app.sessions.values()
+        v_d = next(label for label in tab.elements if label.startswith("v_d"))
+        prepare = session.prepare
+
+        def recorded(now: float, wall_dt: float) -> tuple:
+            commands = prepare(now, wall_dt)
+            stream.extend(commands)
+            return commands
+
+        session.prepare = recorded  # type: ignore[method-assign]
+        versions = tab.elements["Robot version"].options
+        for i in range(150):  # Each version change restarts the run and moves every slider from the server.
+            await tab.update("Robot version", versions[i % len(versions)])
+            await tab.update("Push the torso", "push forward ▶")
+            await tab.update(v_d, 0.3 + 0.01 * (i % 50))
+        await tab.update("Robot version", "feet-ankle-control")
+        await tab.click("Reset")
+        await tab.pump(3.0)
+        await tab.close()
+        assert session.sim.fall is None and session.error is None and session.sim.step_count >= 3
+
+    try:
+        asyncio.run(storm())
+    finally:
+        app.stop()
+    kinds = [type(command).__name__ for command in stream]
+    last_reset = len(kinds) - 1 - kinds[::-1].index("Reset")
+    assert kinds.count("Push") == 150 and "Push" not in kinds[last_reset:]
+    assert "SetParams" not in kinds[last_reset:]
