@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import warnings
 from concurrent.futures import ThreadPoolExecutor
@@ -111,7 +112,8 @@ class App:
             session = self.loop.remove(client.client_id)
         if session is not None:
             session.close()
-            self._files.submit(release_memory)
+            with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
+                self._files.submit(release_memory)
 
     def stop(self) -> None:
         """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""
