@@ -14,13 +14,16 @@ from typing import Generic, Protocol, TypeVar
 from .engine import Engine, LocalEngine
 from .sim_host import Batch, Close, Command, Result
 
-FRAME_HZ, MIN_FRAME_HZ = 30.0, 8.0
+FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0, 8.0
 """Scene frames per second: every session is advanced and drawn once a frame. When a
-frame's work fills most of its period the loop slows, down to MIN_FRAME_HZ: the scene's
-frame rate gives way first (each frame costs drawing and messages for every tab), so the
-simulations keep real time as long as they can; it speeds up again when the load falls."""
+frame's work fills most of its period the loop slows towards TARGET_FRAME_HZ (a margin
+over the classroom target of 25 Hz); below it, only while a frame's work exceeds its whole
+period, down to MIN_FRAME_HZ. So the scene's frame rate gives way first (each frame costs
+drawing and messages for every tab) and the simulations keep real time as long as they
+can; it speeds up again when the load falls."""
 BUSY, IDLE = 0.8, 0.5
-"""Fractions of the frame period above which the frame rate falls, below which it rises."""
+"""Fractions of the frame period above which the frame rate falls (above the target rate;
+below it, 1), below which it rises."""
 
 MAX_LAG = 1.5 / MIN_FRAME_HZ
 """Wall seconds of backlog a session may catch up on; anything older is dropped. It covers
@@ -132,12 +135,14 @@ class RealTimeLoop(Generic[S]):
         engine: Engine | None = None,
         frame_hz: float = FRAME_HZ,
         min_frame_hz: float = MIN_FRAME_HZ,
+        target_frame_hz: float = TARGET_FRAME_HZ,
         clock: Callable[[], float] = time.perf_counter,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
         self.engine: Engine = engine or LocalEngine()
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
+        self._target = 1.0 / target_frame_hz
         self._clock = clock
         self._sleep = sleep
         self._sessions: dict[object, S] = {}
@@ -189,7 +194,7 @@ class RealTimeLoop(Generic[S]):
         self._keep_pace(now, wall_dt, len(sessions))
         self.frame_seconds = self._clock() - now
         load = self.frame_seconds / self.period
-        if load > BUSY:
+        if load > (BUSY if self.period < self._target else 1.0):
             self.period = min(self.period * 1.02, self._slowest)
         elif load < IDLE:
             self.period = max(self.period / 1.02, self._fastest)

@@ -127,12 +127,18 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
             raise AssertionError(error)
 
     work = Work()
-    loop: RealTimeLoop[Work] = RealTimeLoop(frame_hz=30.0, min_frame_hz=25.0, clock=lambda: work.now)
+    loop: RealTimeLoop[Work] = RealTimeLoop(
+        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now
+    )
     loop.add("work", work)
-    work.seconds = 1 / 30  # A whole 30 Hz frame period of work.
+    work.seconds = 1 / 30  # A whole 30 Hz frame period of work: 25 Hz has room for it.
     for _ in range(100):
         loop.run_once()
-    assert loop.period == pytest.approx(1 / 25)
+    assert loop.period == pytest.approx(1 / 25, rel=0.021)
+    work.seconds = 1 / 12  # More than a 25 Hz frame: the scene gives way, down to what the work allows.
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 12, rel=0.021)
     work.seconds = 0.1 / 30
     for _ in range(100):
         loop.run_once()
