@@ -268,7 +268,11 @@ def test_a_reset_after_a_storm_of_input_holds_on_the_first_click() -> None:
             await tab.update(v_d, 0.3 + 0.01 * (i % 50))
         await tab.update("Robot version", "feet-ankle-control")
         await tab.click("Reset")
-        await tab.pump(3.0)
+        await tab.pump(0.5)
+        for _ in range(60):  # Until the new run has walked 2 s (a loaded machine runs slower than real time).
+            await tab.pump(0.5)
+            if session.sim.time >= 2.0:
+                break
         await tab.close()
         assert session.sim.fall is None and session.error is None and session.sim.step_count >= 3
 
