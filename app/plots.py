@@ -10,11 +10,17 @@ import viser.uplot
 
 from biped.telemetry import Tick
 
+from .sim_host import on_grid
+from .viser_internals import set_chart_data
+
 WINDOW_SECONDS = 10.0
 SAMPLE_SECONDS = 0.05
 """Simulated time between plotted samples (20 per second)."""
-REFRESH_SECONDS = 0.1
-"""Wall time between chart updates sent to the browser (10 Hz)."""
+REFRESH_SECONDS = 0.2
+"""Wall time between chart updates sent to the browser (5 Hz): each resends the whole window."""
+QUANTUM = 2.0**-10
+"""Values are sent rounded to this (about 1e-3, below a pixel of the charts): the trailing zero
+bits of the rounded numbers let the compression shrink a chart update about fivefold."""
 
 VELOCITY_SERIES = (
     ("v_d (desired)", "#d62728", (6.0, 4.0)),
@@ -41,7 +47,16 @@ def _series(specs: tuple[tuple[str, str, tuple[float, float] | None], ...]) -> t
 
 
 class _Strip:
-    """A ring buffer of samples behind one uPlot chart."""
+    """A ring buffer of samples behind one uPlot chart.
+
+    The chart is never sent empty data: viser 1.1's chart keeps the x range it shows
+    relative to the data's span, and a chart built (or cleared) with no points has a span
+    of -inf, which turns that range into NaN for good: the chart stays blank whatever
+    data follows. That was the empty-chart race: a tab whose chart was built before the
+    first samples arrived (the first tab of a fresh server, whose worker was still
+    starting) never drew. So the chart starts with one blank point, and a cleared
+    chart keeps its old data until the new run's first sample replaces it.
+    """
 
     def __init__(self, gui: viser.GuiApi, title: str, unit: str, specs: tuple, height: int) -> None:
         size = int(WINDOW_SECONDS / SAMPLE_SECONDS)
@@ -49,7 +64,7 @@ class _Strip:
         self._count = 0
         self._dirty = False
         self._handle = gui.add_uplot(
-            data=tuple(self._data[:, :0]),
+            data=(np.zeros(1), *np.full((len(specs), 1), np.nan)),  # One blank point at t = 0 (see above).
             series=_series(specs),
             title=title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
@@ -68,30 +83,28 @@ class _Strip:
     def clear(self) -> None:
         self._data[:] = np.nan
         self._count = 0
-        self._dirty = True
 
     def flush(self) -> None:
-        if self._dirty:
+        if self._dirty and self._count:
             self._dirty = False
-            self._handle.data = tuple(self._data[:, self._data.shape[1] - self._count :])
+            shown = self._data[:, self._data.shape[1] - self._count :]
+            set_chart_data(self._handle, np.round(shown / QUANTUM) * QUANTUM)
 
 
 class LivePlots:
-    """Samples ticks by simulated time and refreshes the charts at 10 Hz of wall time."""
+    """Samples ticks by simulated time and refreshes the charts at 5 Hz of wall time."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.caption = gui.add_markdown("")
         """What v_d means under the running strategy (set by the session)."""
         self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
         self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
-        self._next_sample = -math.inf
         self._next_refresh = -math.inf
 
-    def sample(self, tick: Tick) -> None:
-        """Keep this tick if a sample is due."""
-        if tick.t < self._next_sample:
+    def sample(self, tick: Tick, dt: float) -> None:
+        """Keep this tick (``dt`` after the one before) if it is on the sampling grid."""
+        if not on_grid(tick.t, dt, SAMPLE_SECONDS):
             return
-        self._next_sample = tick.t + SAMPLE_SECONDS
         self._velocity.add((tick.t, tick.v_d, tick.v_ref, tick.vx_com))
         q_des, q = tick.q_des, tick.q
         self._angles.add((tick.t, tick.torso_pitch, q_des[0], q[0], q_des[1], q[1]))
@@ -99,7 +112,6 @@ class LivePlots:
     def clear(self) -> None:
         self._velocity.clear()
         self._angles.clear()
-        self._next_sample = -math.inf
 
     def refresh(self, now: float) -> None:
         if now >= self._next_refresh:

@@ -30,9 +30,9 @@ from biped.robot import total_mass
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .atlas import AtlasPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
-from .loop import SimClock
+from .loop import Capacity, SimClock
 from .memory import release_memory
-from .plots import LivePlots
+from .plots import SAMPLE_SECONDS, LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
@@ -58,9 +58,12 @@ class Session:
         owner: viser.ClientHandle | None,
         files: Executor,
         record_dir: Path | None = None,
+        capacity: Capacity | None = None,
     ) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
+        """``record_dir``: where the server keeps a copy of every recording (None: nowhere);
+        ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._server = server
+        self._capacity = capacity
         self.key = next(_KEYS)
         self.owner = owner
         self._record_dir = record_dir
@@ -157,7 +160,8 @@ class Session:
             running = not (self.paused or self.sim.fall or self.error)
             ticks = self.clock.due(wall_dt, self.speed) if running else 0
             if ticks:
-                self._commands.append(Run(ticks))
+                # Only the ticks the charts plot come back, unless a recording needs them all.
+                self._commands.append(Run(ticks, 0.0 if self.recording else SAMPLE_SECONDS))
             if running:
                 self.clock.record(now, ticks * self.clock.control_dt)
             self._after_fall(now)
@@ -182,7 +186,7 @@ class Session:
             self.sim.update(result)
             completed = {step.index: step for step in result.steps}
             for tick in result.ticks:
-                self.plots.sample(tick)
+                self.plots.sample(tick, self.clock.control_dt)
                 if self.recording is not None:
                     self.recording.add(tick, completed.pop(tick.step, None))
             if self.recording is not None and (limit := self.recording.full):
@@ -357,7 +361,9 @@ class Session:
         else:
             pace = f"real-time factor **{rtf:.2f}**" if rtf is not None else "real-time factor –"
             pace += f" at speed {self.speed:g}x"
-        lines = [
+        overload = self._capacity.message() if self._capacity is not None else None
+        lines = [f"**{overload}**: every robot walks in slow motion."] if overload else []
+        lines += [
             f"**t = {sim.time:.2f} s** · **{sim.step_count}** steps · distance **{distance:.2f} m** · "
             f"mean velocity **{mean:.2f} m/s**",
             pace,

@@ -11,17 +11,24 @@ import urllib.request
 from collections.abc import Callable, Iterator
 from concurrent.futures import ThreadPoolExecutor
 
+import numpy as np
 import pytest
 import viser
 
 from app.controls import PARAMS, PUSH_MAX
 from app.engine import LocalEngine
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.session import AUTO_RESET_AFTER, Session
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE
 
 FRAME = 1 / 30
+
+
+def marks(node: viser.LineSegmentsHandle, rgb: tuple[int, int, int]) -> np.ndarray:
+    """The segments of a merged overlay node drawn in this colour."""
+    return node.points[(node.colors[:, 0] == rgb).all(axis=1)]
 
 
 @pytest.fixture(scope="module")
@@ -120,16 +127,41 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
             raise AssertionError(error)
 
     work = Work()
-    loop: RealTimeLoop[Work] = RealTimeLoop(frame_hz=30.0, min_frame_hz=25.0, clock=lambda: work.now)
+    loop: RealTimeLoop[Work] = RealTimeLoop(
+        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now
+    )
     loop.add("work", work)
-    work.seconds = 1 / 30  # A whole 30 Hz frame period of work.
+    work.seconds = 1 / 30  # A whole 30 Hz frame period of work: 25 Hz has room for it.
     for _ in range(100):
         loop.run_once()
-    assert loop.period == pytest.approx(1 / 25)
+    assert loop.period == pytest.approx(1 / 25, rel=0.021)
+    work.seconds = 1 / 12  # More than a 25 Hz frame: the scene gives way, down to what the work allows.
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 12, rel=0.021)
     work.seconds = 0.1 / 30
     for _ in range(100):
         loop.run_once()
     assert loop.period == pytest.approx(1 / 30)
+
+
+def test_late_frames_make_every_status_say_the_server_is_at_capacity(
+    make_session: Callable[[], Session], capsys: pytest.CaptureFixture[str]
+) -> None:
+    sessions = [make_session() for _ in range(2)]
+    frames = Frames(sessions[0])
+    for session in sessions:
+        session._capacity = frames.loop.capacity  # As the server gives every session its loop's.
+    frames.loop.add(sessions[1].key, sessions[1])
+    frames.run(2.0)
+    assert frames.loop.capacity.message() is None and "capacity" not in sessions[1].status_text()
+    frames.run(6.0, frame=0.3)  # Each frame takes 0.3 s of wall time: only MAX_LAG of it is simulated.
+    assert frames.loop.capacity.real_time_factor == pytest.approx(MAX_LAG / 0.3)
+    line = "**server at capacity: 2 tabs, running at 0.6"
+    assert all(session.status_text().startswith(line) for session in sessions)
+    assert capsys.readouterr().err.count("server at capacity: 2 tabs") == 1  # Once a minute in the log.
+    frames.run(8.0)
+    assert frames.loop.capacity.message() is None
 
 
 def test_session_keeps_pace_with_the_wall_clock_at_each_speed(session: Session) -> None:
@@ -325,20 +357,37 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     frames = Frames(session)
     frames.run(FRAME)
     nodes = session.scene.overlays
-    assert nodes is not None and not nodes.commanded.visible
-    predicted = nodes.predicted.points.copy()
+    assert nodes is not None and not len(marks(nodes.steps, COMMANDED_RGB))
+    predicted = marks(nodes.steps, PREDICTED_RGB).copy()
     while session.sim.step_count < 3:
         frames.run(FRAME)
     step = session.sim.steps[-1]
     frames.run(FRAME)  # A frame is drawn while the engine steps the next one: the scene is a frame behind.
-    assert nodes.commanded.visible and nodes.landed.visible
-    assert nodes.predicted.points[0, 0, 0] > predicted[0, 0, 0] + 0.1  # The prediction moved on with the robot.
-    assert nodes.commanded.points[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
-    assert nodes.landed.points[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
+    commanded, landed = marks(nodes.steps, COMMANDED_RGB), marks(nodes.steps, LANDED_RGB)
+    assert len(commanded) == len(landed) == 3
+    assert marks(nodes.steps, PREDICTED_RGB)[0, 0, 0] > predicted[0, 0, 0] + 0.1  # It moved on with the robot.
+    assert commanded[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
+    assert landed[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
+    assert len(marks(nodes.live, CAPTURE_RGB)) == 1 and len(marks(nodes.live, LEG_RGB)) == 1
     status = session.status_text()
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
     assert "aims v_d at the mean speed" in session.plots.caption.content
+
+
+def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    replay = session._server.get_scene_serializer()  # What the browsers are sent from now on.
+    snapshot = len(replay._messages)
+    assert session.sim.view is not None
+    x, z, _ = session.sim.view.poses["torso"]  # What this frame draws: the engine steps the next meanwhile.
+    frames.run(FRAME)
+    robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
+    assert [m["type"] for m in robot] == ["SceneNodeUpdateMessage", "SetPositionMessage"]
+    batch, torso = robot
+    assert set(batch["updates"]) == {"batched_positions", "batched_wxyzs"} and torso["name"] == "/robot/torso"
+    assert torso["position"] == pytest.approx((x, 0.0, z), abs=2e-3)
 
 
 def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, files: ThreadPoolExecutor) -> None:
