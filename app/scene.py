@@ -59,6 +59,8 @@ COMMANDED_HEIGHT, LANDED_HEIGHT, CAPTURE_HEIGHT = 0.12, 0.06, 0.2
 and of the capture point's mark."""
 LEG_RGB, SWING_RGB, CAPTURE_RGB = (40, 160, 70), (230, 170, 30), (200, 40, 160)
 PREDICTED_RGB, COMMANDED_RGB, LANDED_RGB = (120, 200, 240), (220, 40, 40), (20, 120, 60)
+POINT_FOOT_MARK = 0.06
+"""Length of the target footstep marker for a robot without feet (m)."""
 LINE_RGB = (60, 60, 60)
 """The constraint line the hip follows (dashed)."""
 
@@ -294,6 +296,8 @@ class RobotScene:
         )
         self._sent.forget("bodies")
         self._sizes = dict(sizes)
+        if self._overlays is not None:
+            self._overlays.target.dimensions = self._footprint()
 
     def resend(self) -> None:
         """Create every node again (a recorder that starts now must see the whole scene)."""
@@ -338,13 +342,13 @@ class RobotScene:
         """
         changed = self._sent.changed
         if follow:
-            self._shift = -_round(overlay.com[0], POSITION_STEP)
+            self._shift = -_round(overlay.hip[0], POSITION_STEP)
         self._draw_robot(poses)
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
-        nodes, com = self._overlays, overlay.com
+        nodes, hip = self._overlays, overlay.hip
         live = (
-            tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *com)),
+            tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *hip)),
             _round(overlay.capture_point, 2 * POSITION_STEP),
         )
         if changed("live", "lines", live):
@@ -356,7 +360,7 @@ class RobotScene:
             )
         if sim_time >= self._trail_next:
             self._trail_next = sim_time + TRAIL_SAMPLE
-            self._trail.append(com)
+            self._trail.append(hip)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
             nodes.trail.points = _segments(self._trail)
         target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
@@ -379,7 +383,7 @@ class RobotScene:
                 (_ticks([landed for _, landed in shown], LANDED_HEIGHT, terrain), LANDED_RGB),
                 (_dashes(*line), LINE_RGB),
             )
-        self._ground.cover(com[0])
+        self._ground.cover(hip[0])
         if changed("/", "shift", self._shift):
             for root in self._roots:
                 place(root, (self._shift, 0.0, 0.0))
@@ -405,15 +409,20 @@ class RobotScene:
         if self._sent.changed("torso", "position", (x, z)):
             place(self._torso, (x, 0.0, z))
 
+    def _footprint(self) -> tuple[float, float, float]:
+        """The target footstep marker's size: the robot's foot (a small square for point feet)."""
+        foot = self._sizes.get("left/foot")
+        return (foot[0] if foot else POINT_FOOT_MARK, 0.4, 0.01)
+
     def _add_overlays(self, overlay: Overlay) -> _OverlayNodes:
-        scene, dot = self._scene, _segments([overlay.com])
+        scene, dot = self._scene, _segments([overlay.hip])
         return _OverlayNodes(
             live=scene.add_line_segments("/world/lipm/live", dot, LEG_RGB, thickness=0.02),
-            trail=scene.add_line_segments("/world/lipm/com_trail", dot, (150, 80, 190), thickness=0.012),
+            trail=scene.add_line_segments("/world/lipm/hip_trail", dot, (150, 80, 190), thickness=0.012),
             target=scene.add_box(
                 "/world/lipm/target_footstep",
                 color=(220, 40, 40),
-                dimensions=(0.38, 0.4, 0.01),
+                dimensions=self._footprint(),
                 opacity=0.6,
                 cast_shadow=False,
             ),

@@ -327,7 +327,7 @@ class Session:
     def _draw_frame(self, now: float) -> None:
         view = self.sim.view
         if view is not None and self.error is None and (self._dirty or self._drawn != self.sim.time):
-            if all(map(math.isfinite, view.overlay.com)):
+            if all(map(math.isfinite, view.overlay.hip)):
                 if self.recording is not None:
                     self.recording.frame(self.sim.time)
                 landings = [(step.x_target, step.x_touchdown) for step in self.sim.steps]

@@ -33,7 +33,7 @@ from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, sweep
 from .telemetry import rows_csv
 from .terrain import SPEC_FORMS, parse_terrain
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
-from .walk import Push, walk
+from .walk import TimedPush, walk
 
 T = TypeVar("T")
 
@@ -57,12 +57,12 @@ def _param(text: str) -> tuple[str, str]:
     return name.strip(), value.strip()
 
 
-def _push(text: str) -> Push:
+def _push(text: str) -> TimedPush:
     when, sep, impulse = text.partition(":")
     try:
         if not sep:
             raise ValueError
-        return Push(time=float(when), impulse=float(impulse))
+        return TimedPush(time=float(when), impulse=float(impulse))
     except ValueError:
         raise argparse.ArgumentTypeError(f"expected TIME:IMPULSE in s and N s, got {text!r}") from None
 

@@ -53,7 +53,7 @@ class Overlay:
     stance: str
     stance_foot: tuple[float, float]
     pivot: tuple[float, float]  # the LIPM's centre of pressure: the stance ankle plus the ankle strategy's offset u
-    com: tuple[float, float]
+    hip: tuple[float, float]  # the torso's centre, the LIPM point the controller steers
     target_foot: tuple[float, float]
     swing_path: list[tuple[float, float]]
     capture_point: float
@@ -160,7 +160,7 @@ class SimulationCore:
         return body_sizes(self.params)
 
     def overlay(self) -> Overlay:
-        """Stance foot, LIPM pivot, CoM, target footstep, planned swing path and capture point, for drawing.
+        """Stance foot, LIPM pivot, hip, target footstep, planned swing path and capture point, for drawing.
 
         Drawn from the last finite state; the swing path is computed once per plan.
         """
@@ -175,7 +175,7 @@ class SimulationCore:
             stance=c.stance_leg,
             stance_foot=(plan.stance_x, plan.ground_s),
             pivot=(plan.stance_x + plan.u, plan.ground_s),
-            com=(x, z),
+            hip=(x, z),
             target_foot=(plan.stance_x + plan.x_fe, plan.ground_e),
             swing_path=self._path,
             capture_point=x + plan.Tc * vx,

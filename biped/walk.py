@@ -13,7 +13,7 @@ from .telemetry import SUMMARY_FROM_STEP, Telemetry, tracking
 
 
 @dataclass(frozen=True)
-class Push:
+class TimedPush:
     """A horizontal impulse on the torso (N s, + forward) at a simulated time (s)."""
 
     time: float
@@ -33,7 +33,7 @@ def walk(
     seed: int = 0,
     steps: int | None = None,
     seconds: float | None = None,
-    pushes: tuple[Push, ...] = (),
+    pushes: tuple[TimedPush, ...] = (),
 ) -> WalkResult:
     """Walk until `steps` steps, `seconds` of simulated time or a fall, whichever comes first.
 

@@ -10,7 +10,7 @@ from biped.params import Params
 from biped.robot import total_mass
 from biped.simulation import Simulation
 from biped.track import PushTrial, largest_push, push_summary, push_trial, recovery
-from biped.walk import Push, walk
+from biped.walk import TimedPush, walk
 
 
 def test_queued_pushes_add_up_and_act_at_the_next_tick() -> None:
@@ -27,7 +27,7 @@ def test_queued_pushes_add_up_and_act_at_the_next_tick() -> None:
 
 def test_a_backward_push_slows_the_walk() -> None:
     free = walk(Params(), seconds=6.0).telemetry.ticks[-1].x_com
-    pushed = walk(Params(), seconds=6.0, pushes=(Push(time=3.0, impulse=-0.3),)).telemetry.ticks[-1].x_com
+    pushed = walk(Params(), seconds=6.0, pushes=(TimedPush(time=3.0, impulse=-0.3),)).telemetry.ticks[-1].x_com
     assert pushed < free - 0.05
 
 
