@@ -10,6 +10,8 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import NoReturn
 
+import segno
+
 from .server import App
 
 
@@ -80,6 +82,10 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         "--port", type=port_number, default=8080, help="port (default %(default)s; the next free one if taken)"
     )
     parser.add_argument(
+        "--teacher-port", type=port_number, default=8081,
+        help="port of the teacher's page, on 127.0.0.1 only (default %(default)s; the next free one if taken)",
+    )  # fmt: skip
+    parser.add_argument(
         "--shared", action="store_true", help="one robot that every browser sees and controls (for a projector)"
     )
     parser.add_argument(
@@ -97,14 +103,22 @@ def main(argv: Sequence[str] | None = None) -> None:
     """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
     signal.signal(signal.SIGTERM, _interrupt)
-    app = App(host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir)
+    everywhere = args.host in ("0.0.0.0", "::")
+    app = App(
+        host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir,
+        teacher_port=args.teacher_port, lan=lan_address() if everywhere else None,
+    )  # fmt: skip
     mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
-    if args.host in ("0.0.0.0", "::"):
+    if everywhere:
         print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
-        print(f"Anyone on this network can open {app.url(lan_address())}")
+        print(f"Anyone on this network can open {app.class_url()}")
         print(f"On this machine: {app.url('localhost')}")
     else:
         print(f"Biped Lab is running at {app.url()} ({mode}).")
+    if app.teacher is not None:
+        print(f"Teacher's page (this machine only, not for students): {app.teacher.url()}")
+        print(f"Students join at {app.class_url()}, or scan:")
+        segno.make(app.class_url(), error="m").terminal(compact=True)
     print(f"Recordings are also kept in {args.record_dir.resolve()}.")
     print("Press Ctrl-C to stop.", flush=True)
     try:

@@ -87,8 +87,11 @@ class Controls:
     ) -> None:
         self._gui = gui
         self._quiet = False
+        self._locked: frozenset[str] = frozenset()
         self.status = gui.add_markdown("Starting…")
-        with gui.add_folder("Run"):
+        self.folders: dict[str, viser.GuiFolderHandle] = {}
+        """Every folder of the panel by title."""
+        with gui.add_folder("Run") as self.folders["Run"]:
             self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH, hint="Restart the run from t = 0 (R).")
             self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Pause or play (space).")
             self.step = gui.add_button(
@@ -114,7 +117,7 @@ class Controls:
             self.push_effect = gui.add_markdown("")
             self.follow = gui.add_checkbox("Camera follows robot", True, hint="Off: the camera stays put (F).")
             self.auto_reset = gui.add_checkbox("Auto-reset after a fall", False)
-        with gui.add_folder("Robot"):
+        with gui.add_folder("Robot") as self.folders["Robot"]:
             self.variant = gui.add_dropdown(
                 "Robot version", VARIANTS, initial_value=variant, hint="The thesis's robot versions; restarts the run."
             )
@@ -124,9 +127,25 @@ class Controls:
             self.defaults = gui.add_button("Restore defaults", hint="Thesis values of this robot version; restarts.")
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
         for index, (folder, names) in enumerate(FOLDERS.items()):
-            with gui.add_folder(folder, expand_by_default=index < 2):
+            with gui.add_folder(folder, expand_by_default=index < 2) as self.folders[folder]:
                 for name in names:
                     self.inputs[name] = self._input(PARAM_SPECS[name], values[name])
+        self.members: dict[str, tuple[viser.GuiInputHandle | viser.GuiButtonHandle, ...]] = {
+            "Run": (
+                self.reset,
+                self.pause,
+                self.step,
+                self.speed,
+                self.record,
+                self.push,
+                self.push_impulse,
+                self.follow,
+                self.auto_reset,
+            ),
+            "Robot": (self.variant, self.preset, self.defaults),
+            **{folder: tuple(self.inputs[name] for name in names) for folder, names in FOLDERS.items()},
+        }
+        """The inputs of every folder, which a lock disables."""
         self._wire(commands)
         self._add_hotkeys(commands)
 
@@ -151,10 +170,12 @@ class Controls:
 
         def on(handle: Handle, action: Callable[[viser.GuiEvent], object]) -> None:
             def callback(event: viser.GuiEvent) -> None:
-                if not self._quiet:  # Ignore the echo of values the panel itself shows.
+                # Ignore the echo of values the panel itself shows, and a locked input (a hostile client).
+                if not self._quiet and not handle.disabled:
                     action(event)
 
-            (handle.on_click if isinstance(handle, viser.GuiButtonHandle) else handle.on_update)(callback)
+            clickable = isinstance(handle, viser.GuiButtonHandle | viser.GuiButtonGroupHandle)
+            (handle.on_click if clickable else handle.on_update)(callback)
 
         def choose_preset(name: str) -> None:
             if name != CHOOSE:
@@ -163,9 +184,9 @@ class Controls:
         on(self.reset, lambda _: commands.reset())
         on(self.pause, lambda _: commands.toggle_pause())
         on(self.step, lambda _: commands.step_once())
-        self.speed.on_click(_choice(SPEEDS, commands.set_speed))
+        on(self.speed, _choice(SPEEDS, commands.set_speed))
         on(self.record, lambda event: commands.toggle_record(event.client))
-        self.push.on_click(_choice(PUSHES, commands.push))
+        on(self.push, _choice(PUSHES, commands.push))
         on(self.push_impulse, lambda event: commands.set_push_impulse(event.target.value))
         on(self.follow, lambda event: commands.set_follow(event.target.value))
         on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
@@ -184,7 +205,20 @@ class Controls:
             ("Camera follows robot on / off", "F", lambda _: self.toggle_follow()),
         )
         for label, key, action in keys:
-            self._gui.add_command(label, hotkey=key).on_trigger(action)
+            self._gui.add_command(label, hotkey=key).on_trigger(self._unless_locked("Run", action))
+
+    def _unless_locked(
+        self, folder: str, action: Callable[[viser.CommandEvent], object]
+    ) -> Callable[[viser.CommandEvent], object]:
+        return lambda event: None if folder in self._locked else action(event)
+
+    def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
+        """Leave the ``hidden`` folders (titles) off the panel and disable the inputs of the ``locked`` ones."""
+        self._locked = locked | hidden
+        for title, folder in self.folders.items():
+            folder.visible = title not in hidden
+            for handle in self.members[title]:
+                handle.disabled = title in self._locked or (handle is self.step and self.pause.label == "Pause")
 
     def toggle_follow(self) -> None:
         self.follow.value = not self.follow.value
@@ -203,7 +237,7 @@ class Controls:
     def show_paused(self, paused: bool) -> None:
         self.pause.label = "Play" if paused else "Pause"
         self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
-        self.step.disabled = not paused
+        self.step.disabled = not paused or "Run" in self._locked
 
     def show_push(self, impulse: float, mass: float) -> None:
         """Say what velocity change the push impulse gives a robot of this mass."""

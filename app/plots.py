@@ -48,16 +48,25 @@ class _Strip:
         self._data = np.full((len(specs) + 1, size), np.nan)
         self._count = 0
         self._dirty = False
-        self._handle = gui.add_uplot(
-            data=tuple(self._data[:, :0]),
-            series=_series(specs),
-            title=title,
+        self._title, self._unit, self._specs = title, unit, specs
+        self._handles: list[viser.GuiUplotHandle] = []
+        self.view(gui, height)
+
+    def view(self, gui: viser.GuiApi, height: int, order: float | None = None) -> viser.GuiUplotHandle:
+        """Another chart of the same samples where ``gui`` adds elements now (the first is made by the constructor)."""
+        handle = gui.add_uplot(
+            data=tuple(self._data[:, self._data.shape[1] - self._count :]),
+            series=_series(self._specs),
+            title=self._title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
-            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=unit)),
+            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=self._unit)),
             legend=viser.uplot.Legend(show=True, live=False),
             height=height,
             aspect=1.6,
+            order=order,
         )
+        self._handles.append(handle)
+        return handle
 
     def add(self, row: tuple[float, ...]) -> None:
         self._data[:, :-1] = self._data[:, 1:]  # In place: np.roll would allocate a new array each sample.
@@ -70,10 +79,16 @@ class _Strip:
         self._count = 0
         self._dirty = True
 
+    def set_line_width(self, width: float) -> None:
+        for handle in self._handles:
+            handle.series = tuple({**s, "width": width} if i else s for i, s in enumerate(handle.series))
+
     def flush(self) -> None:
         if self._dirty:
             self._dirty = False
-            self._handle.data = tuple(self._data[:, self._data.shape[1] - self._count :])
+            data = tuple(self._data[:, self._data.shape[1] - self._count :])
+            for handle in self._handles:
+                handle.data = data
 
 
 class LivePlots:
@@ -100,6 +115,15 @@ class LivePlots:
         self._velocity.clear()
         self._angles.clear()
         self._next_sample = -math.inf
+
+    def velocity_view(self, gui: viser.GuiApi, height: int, order: float) -> viser.GuiUplotHandle:
+        """A second CoM velocity chart (for a phone's main panel, where the side panel does not show)."""
+        return self._velocity.view(gui, height, order)
+
+    def set_line_width(self, width: float) -> None:
+        """Line width of both charts in pixels (thick for a projector)."""
+        self._velocity.set_line_width(width)
+        self._angles.set_line_width(width)
 
     def refresh(self, now: float) -> None:
         if now >= self._next_refresh:

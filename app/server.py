@@ -9,25 +9,35 @@ from pathlib import Path
 
 import viser
 
+from .classroom import Classroom
 from .engine import WorkerEngine
 from .loop import RealTimeLoop
 from .memory import release_memory
 from .scene import side_view
 from .session import Session
+from .teacher import TeacherPage
 
-SHARED = "shared"
-"""Key of the one session in --shared mode."""
+SHARED, TEACHER = "shared", "teacher"
+"""Keys of the one session in --shared mode, and of the teacher's own robot."""
 
 
 class App:
     """Serves the page; per-browser sessions are built on connect and removed on disconnect."""
 
     def __init__(
-        self, host: str = "127.0.0.1", port: int = 8080, shared: bool = False, record_dir: Path | None = None
+        self,
+        host: str = "127.0.0.1",
+        port: int = 8080,
+        shared: bool = False,
+        record_dir: Path | None = None,
+        teacher_port: int | None = None,
+        lan: str | None = None,
     ) -> None:
+        """``teacher_port``: the teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this
+        machine's address on the class network, when listening on all interfaces."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
-        self.host = host
+        self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
         side_view(self.server.initial_camera)
@@ -38,6 +48,11 @@ class App:
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
+        self.classroom = Classroom(self.server, self.loop, self.class_url)
+        self.teacher: TeacherPage | None = None
+        if teacher_port is not None and not shared:
+            self.teacher = TeacherPage(self, self.classroom, teacher_port, self._files, record_dir)
+            self.loop.add(TEACHER, self.teacher.session)
         if shared:
             shared_session = Session(
                 self.server, self.server.gui, self.server.scene, owner=None, files=self._files, record_dir=record_dir
@@ -56,10 +71,14 @@ class App:
     def url(self, host: str | None = None) -> str:
         return f"http://{host or self.host}:{self.port}"
 
+    def class_url(self) -> str:
+        """Where students open the class: the LAN address when listening on all interfaces."""
+        return self.url(self.lan) if self.lan else self.url()
+
     @property
     def sessions(self) -> dict[object, Session]:
-        """Live sessions by client id (SHARED in --shared mode)."""
-        return self.loop.sessions()
+        """Live student sessions by client id (SHARED in --shared mode); not the teacher's nor any ghost."""
+        return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
 
     @staticmethod
     def _look_from_the_side(client: viser.ClientHandle) -> None:
@@ -73,6 +92,7 @@ class App:
             raise
         with self._lock:
             if client.client_id in self.server.get_clients():
+                self.classroom.join(client, session)
                 self.loop.add(client.client_id, session)
                 return
         session.close()  # The tab closed while its panel was being built.
@@ -80,6 +100,7 @@ class App:
     def _disconnect(self, client: viser.ClientHandle) -> None:
         with self._lock:
             session = self.loop.remove(client.client_id)
+            self.classroom.leave(client.client_id)
         if session is not None:
             session.close()
             self._files.submit(release_memory)
@@ -90,4 +111,6 @@ class App:
         for session in self.loop.sessions().values():
             session.close()
         self._files.shutdown(wait=True)
+        if self.teacher is not None:
+            self.teacher.stop()
         self.server.stop()

@@ -33,6 +33,7 @@ from .loop import SimClock
 from .memory import release_memory
 from .plots import LivePlots
 from .recording import MIN_SECONDS, Recording, keep, replay_serializer
+from .runs import RunLog
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
 from .sim_view import SimView
@@ -89,6 +90,8 @@ class Session:
         self._status = ""
         self._drawn = -1.0
         self._run_params = self._base
+        self.runs = RunLog(self._base)
+        """What the current run did, for the lesson's checks and the class."""
 
         self.controls = Controls(gui, self, self._values, self._base.variant)
         side = gui.add_panel()
@@ -100,6 +103,8 @@ class Session:
             gui.add_markdown(HELP)
         side.dock_left()
         side.set_width(360)
+        self.side = side
+        """The side panel: the classroom adds its tabs to it."""
         self.scene = RobotScene(scene)
         self.scene.build(self.sim.body_sizes())
         self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
@@ -126,7 +131,7 @@ class Session:
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
-        self._actions.put(lambda: self._commands.append(Push(direction * self.push_impulse)))
+        self._actions.put(lambda: self._push(direction * self.push_impulse))
 
     def set_push_impulse(self, impulse: float) -> None:
         self._actions.put(lambda: self._set_push_impulse(impulse))
@@ -134,6 +139,21 @@ class Session:
     def choose(self, variant: str | None = None, preset: str | None = None) -> None:
         """Switch robot version or preset, or (neither) restore the defaults; restarts the run."""
         self._actions.put(lambda: self._choose(variant, preset))
+
+    def load(self, variant: str, values: dict[str, Value]) -> None:
+        """Switch to this robot version with these values over its defaults (checked already); restarts."""
+        self._actions.put(lambda: self._load(variant, values))
+
+    def set_paused(self, paused: bool) -> None:
+        self._actions.put(lambda: self._toggle_pause() if self.paused != paused else None)
+
+    def call_soon(self, action: Callable[[], None]) -> None:
+        """Run ``action`` in the loop thread before the next frame (where the session's state may be read)."""
+        self._actions.put(action)
+
+    def setup(self) -> tuple[str, dict[str, Value]]:
+        """The robot version and the panel's values (read in the loop thread)."""
+        return self._base.variant, dict(self._values)
 
     def set_follow(self, follow: bool) -> None:
         self._actions.put(lambda: setattr(self, "follow", follow))
@@ -177,6 +197,7 @@ class Session:
                 self.error = self.error or result.error
                 return
             self.sim.update(result)
+            self.runs.add(result)
             completed = {step.index: step for step in result.steps}
             for tick in result.ticks:
                 self.plots.sample(tick)
@@ -223,6 +244,7 @@ class Session:
         self._commands.append(Reset(params))
         self.sim = SimView(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
         self._run_params = params
+        self.runs.restart(params)
         self.error, self._fell_at, self._dirty = None, None, True
         self.clock.clear()
         self.plots.clear()
@@ -240,6 +262,13 @@ class Session:
         self.push_impulse = min(max(value, 0.0), PUSH_MAX) if math.isfinite(value) else PUSH_IMPULSE
         self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
 
+    def _push(self, impulse: float) -> None:
+        self._commands.append(Push(impulse))
+        self.runs.push(impulse, total_mass(self.sim.params))
+
+    def _load(self, variant: str, values: dict[str, Value]) -> None:
+        self._use(with_overrides(params_for_variant(variant), values), None)
+
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
         self.clock.clear()
@@ -256,6 +285,10 @@ class Session:
             self.notice = f"Ignored: {error}"
             self.controls.show_values(self._values, self._base.variant, None)
             return
+        self._use(base, preset)
+
+    def _use(self, base: Params, preset: str | None) -> None:
+        """Run from ``base`` (its values on the panel); restarts."""
         self._base = base
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         with self._changes_lock:

@@ -1,0 +1,221 @@
+"""The class: every student tab's session, what the teacher sends them, and what their runs and exercises give back.
+
+A student tab joins with the scenario of its link (:mod:`app.scenario`), gets a Lesson
+tab and a Side-by-side tab, and is listed for the teacher page. The teacher's
+commands go to each session's command methods (which only queue work for the loop);
+state is read in the loop thread (:meth:`Session.call_soon`) into plain rows.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from html import escape
+from urllib.parse import urlsplit
+
+import viser
+
+from .controls import Value
+from .ghost import GhostTab
+from .layout import Layout
+from .lesson import EXERCISES, LessonTab, Verdict
+from .loop import RealTimeLoop
+from .scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
+from .session import Session
+from .viser_internals import websocket_path
+
+
+@dataclass(frozen=True)
+class Row:
+    """One student tab on the teacher's table."""
+
+    name: str
+    state: str  # walking, fallen, paused, error
+    steps: int
+    mean_speed: float | None  # m/s over the settled steps of this run
+    v_d: float  # m/s
+    law: str
+    variant: str
+    change: str  # the last change of setup
+    changed_at: float  # wall time (time.monotonic) of that change
+    exercises: dict[str, bool]  # exercise key -> passed, for those checked
+
+
+@dataclass(frozen=True)
+class RunPoint:
+    """One student run in the class chart."""
+
+    name: str
+    v_d: float  # m/s
+    mean_speed: float | None  # m/s, None before any settled step
+    fell: bool
+    law: str
+    variant: str
+    T_step: float  # s
+
+
+@dataclass
+class Student:
+    session: Session
+    name: str
+    results: dict[str, tuple[str, Verdict]] = field(default_factory=dict)  # key -> (prediction, verdict)
+    setup: tuple[str, dict[str, Value]] | None = None
+    change: str = "joined"
+    changed_at: float = field(default_factory=time.monotonic)
+    ghost: GhostTab | None = None
+
+
+def _describe(before: tuple[str, dict[str, Value]], after: tuple[str, dict[str, Value]]) -> str:
+    """What differs between two setups, in a few words."""
+    parts = [f"robot {after[0]}"] if before[0] != after[0] else []
+    parts += [
+        f"{name} {before[1].get(name)} → {value}" for name, value in after[1].items() if before[1].get(name) != value
+    ]
+    return ", ".join(parts[:3]) + (" …" if len(parts) > 3 else "") or "reset"
+
+
+class Classroom:
+    """Student tabs by client id, and the runs of the class pooled."""
+
+    def __init__(self, server: viser.ViserServer, loop: RealTimeLoop, class_url: Callable[[], str]) -> None:
+        self._server, self._loop = server, loop
+        self._class_url = class_url
+        self._lock = threading.Lock()
+        self.students: dict[int, Student] = {}
+        self.rows: dict[int, Row] = {}
+        """The table, refreshed by :meth:`refresh` (in the loop thread)."""
+        self.runs: dict[tuple[int, int], RunPoint] = {}
+        """Every run of the class by (session key, run number); a run's last state is kept."""
+
+    # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
+    def join(self, client: viser.ClientHandle, session: Session) -> Scenario:
+        """Apply the tab's link to its session and add the classroom tabs; the scenario applied."""
+        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query)
+        student = Student(session, scenario.name)
+        if scenario.variant != session.setup()[0] or scenario.values:
+            session.load(scenario.variant, scenario.values)
+        session.controls.arrange(*self._titles(scenario))
+        if notices:
+            session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
+        layout = Layout(client.gui, session.plots, session.side, client.camera, session.controls.status.order)
+        with session.side.add_tab("Lesson", icon=viser.Icon.SCHOOL):
+            name = client.gui.add_text("Your name", scenario.name, hint="Shown on the teacher's page.")
+            name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
+            layout.add_toggles(scenario.projector)
+            self._add_link(client.gui, session)
+            LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
+        with session.side.add_tab("Side by side", icon=viser.Icon.USERS):
+            student.ghost = GhostTab(client.gui, session, client.scene, self._loop)
+        if scenario.ghost:
+            session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
+        with self._lock:
+            self.students[client.client_id] = student
+        return scenario
+
+    def leave(self, client_id: int) -> None:
+        with self._lock:
+            student = self.students.pop(client_id, None)
+            self.rows.pop(client_id, None)
+        if student is not None and student.ghost is not None:
+            student.ghost.close()
+
+    @staticmethod
+    def _titles(scenario: Scenario) -> tuple[frozenset[str], frozenset[str]]:
+        return frozenset(FOLDER_KEYS[k] for k in scenario.hidden), frozenset(FOLDER_KEYS[k] for k in scenario.locked)
+
+    def _add_link(self, gui: viser.GuiApi, session: Session) -> None:
+        shown = gui.add_html("")
+        button = gui.add_button("Copy link to this setup", icon=viser.Icon.LINK, hint="A link that opens this setup.")
+
+        def show() -> None:
+            variant, values = session.setup()
+            link = scenario_link(self._class_url(), Scenario(variant=variant, values=values))
+            shown.content = copy_box(link)
+
+        button.on_click(lambda _: session.call_soon(show))
+
+    def _reporter(self, student: Student) -> Callable[[str, str, Verdict], None]:
+        def report(key: str, prediction: str, verdict: Verdict) -> None:
+            student.results[key] = (prediction, verdict)
+
+        return report
+
+    # -- the teacher's commands ----------------------------------------------------------
+    def _each(self) -> list[Student]:
+        with self._lock:
+            return list(self.students.values())
+
+    def send_setup(self, variant: str, values: dict[str, Value]) -> int:
+        """Every student's robot to this setup (restarts their runs); how many were sent."""
+        students = self._each()
+        for student in students:
+            student.session.load(variant, dict(values))
+        return len(students)
+
+    def reset_all(self) -> None:
+        for student in self._each():
+            student.session.reset()
+
+    def pause_all(self, paused: bool) -> None:
+        for student in self._each():
+            student.session.set_paused(paused)
+
+    def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
+        """Hide or lock these folders (titles) on every student panel; the others are shown and free."""
+        for student in self._each():
+            student.session.call_soon(lambda s=student.session: s.controls.arrange(hidden, locked))
+
+    def snapshot(self) -> tuple[list[Row], dict[tuple[int, int], RunPoint]]:
+        """The table's rows and the class's runs as last refreshed."""
+        with self._lock:
+            return list(self.rows.values()), dict(self.runs)
+
+    # -- state, read in the loop thread ----------------------------------------------------
+    def refresh(self) -> None:
+        """Ask every session for its row and run point (they arrive within a frame)."""
+        with self._lock:
+            students = dict(self.students)
+        for client_id, student in students.items():
+            student.session.call_soon(lambda c=client_id, s=student: self._note(c, s))
+
+    def _note(self, client_id: int, student: Student) -> None:
+        session, run = student.session, student.session.runs
+        setup = session.setup()
+        if student.setup is not None and setup != student.setup:
+            student.change, student.changed_at = _describe(student.setup, setup), time.monotonic()
+        student.setup = setup
+        if session.error:
+            state = "error"
+        elif run.fall is not None:
+            state = "fallen"
+        else:
+            state = "paused" if session.paused else "walking"
+        gait = run.params.gait
+        name = student.name or f"tab {client_id}"
+        speed = run.mean_speed()
+        row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, run.params.variant, student.change,
+                  student.changed_at, {k: v.passed for k, (_, v) in student.results.items()})  # fmt: skip
+        point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, run.params.variant, gait.T_step)
+        with self._lock:
+            if client_id in self.students:
+                self.rows[client_id] = row
+                if run.step_count > 0:
+                    self.runs[(session.key, run.number)] = point
+
+
+def copy_box(link: str) -> str:
+    """HTML of a field with ``link`` and a Copy button (it works on http://, where the clipboard API is missing)."""
+    safe = escape(link, quote=True)
+    return (
+        '<div style="display:flex;gap:4px;align-items:center">'
+        f'<input readonly value="{safe}" style="flex:1;min-width:0;font-size:12px" '
+        'onfocus="this.select()" aria-label="Link to this setup"/>'
+        "<button onclick=\"const f=this.previousElementSibling;f.select();document.execCommand('copy');"
+        "this.textContent='Copied'\">Copy</button></div>"
+        f'<a href="{safe}" target="_blank" style="font-size:12px">open the link</a>'
+    )
+
+
+EXERCISE_KEYS = tuple(exercise.key for exercise in EXERCISES)

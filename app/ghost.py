@@ -1,0 +1,156 @@
+"""A ghost robot: a second simulation in the same scene, under another foot-placement law, from the same start.
+
+The ghost is a :class:`~app.loop.Steppable` of its own (its simulation runs in the
+engine beside its owner's), restarted with every run of its owner, paused and sped
+up with it. It is drawn as translucent boxes behind the owner's robot, under the
+``/world`` frame that following shifts, and a chart plots both robots' speeds.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import viser
+
+from biped.params import STRATEGIES, Params
+from biped.robot import body_sizes
+
+from .loop import RealTimeLoop, SimClock
+from .plots import SAMPLE_SECONDS, _Strip
+from .session import _KEYS, Session
+from .sim_host import Command, Failure, Reset, Result, Run, SetParams
+from .sim_view import SimView
+
+GHOST_Y, GHOST_OPACITY, GHOST_COLOR = 0.55, 0.35, (120, 200, 150)
+"""The ghost stands behind the robot (the camera looks from -y), translucent green."""
+ROUND = 2e-3
+"""Positions and angles are sent rounded to this (m, rad), only when they changed."""
+NONE = "(no ghost)"
+SERIES = (
+    ("v_d (desired)", "#d62728", (6.0, 4.0)),
+    ("v you (CoM)", "#1f77b4", None),
+    ("v ghost (CoM)", "#2ca02c", None),
+)
+
+
+def ghost_params(params: Params, strategy: str) -> Params:
+    """The owner's parameters under another foot-placement law."""
+    return dataclasses.replace(params, gait=dataclasses.replace(params.gait, strategy=strategy))
+
+
+class Ghost:
+    """The ghost's simulation and its boxes in the owner's scene."""
+
+    def __init__(self, owner: Session, scene: viser.SceneApi, strategy: str, chart: _Strip) -> None:
+        self.key = next(_KEYS)
+        self.owner, self.strategy, self._scene, self._chart = owner, strategy, scene, chart
+        self.sim = SimView(ghost_params(owner.runs.params, strategy), 0)
+        self.clock = SimClock(owner.clock.control_dt)
+        self._run = -1  # the owner's run the ghost follows
+        self._params = owner.sim.params
+        self._boxes: dict[str, viser.BoxHandle] = {}
+        self._sent: dict[str, tuple[float, ...]] = {}
+        self._world: object = None
+        self._next_sample = -math.inf
+        self.error: str | None = None
+
+    def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
+        owner, commands = self.owner, []
+        if owner.closed:
+            return ()
+        if owner.runs.number != self._run:
+            self._run, self._params = owner.runs.number, owner.sim.params
+            self.sim = SimView(ghost_params(owner.runs.params, self.strategy), 0)
+            self.clock.clear()
+            self.error, self._next_sample = None, -math.inf
+            self._chart.clear()
+            commands.append(Reset(self.sim.params))
+        elif owner.sim.params is not self._params:  # The owner moved a slider: the ghost follows.
+            self._params = owner.sim.params
+            commands.append(SetParams(ghost_params(owner.sim.params, self.strategy)))
+        if not (owner.paused or self.sim.fall or self.error) and (ticks := self.clock.due(wall_dt, owner.speed)):
+            commands.append(Run(ticks))
+        return tuple(commands)
+
+    def receive(self, result: Result | None) -> None:
+        if isinstance(result, Failure):
+            self.error = result.error
+        elif result is not None:
+            self.sim.update(result)
+
+    def draw(self, now: float) -> None:
+        view, tick, mine = self.sim.view, self.sim.last_tick, self.owner.sim.last_tick
+        if view is None or self.owner.closed:
+            return
+        if self.owner.scene.overlays is not self._world:  # The owner's scene was (re)built: so are the boxes.
+            self._world = self.owner.scene.overlays
+            self._build()
+        for name, (x, z, angle) in view.poses.items():
+            pose = tuple(round(v / ROUND) * ROUND for v in (x, z, angle))
+            if name in self._boxes and self._sent.get(name) != pose:
+                self._sent[name] = pose
+                box = self._boxes[name]
+                box.position = (pose[0], GHOST_Y, pose[1])
+                box.wxyz = (math.cos(pose[2] / 2), 0.0, -math.sin(pose[2] / 2), 0.0)
+        if mine is not None and tick is not None and mine.t >= self._next_sample:
+            self._next_sample = mine.t + SAMPLE_SECONDS
+            self._chart.add((mine.t, mine.v_d, mine.vx_com, tick.vx_com))
+        self._chart.flush()
+
+    def _build(self) -> None:
+        for box in self._boxes.values():
+            box.remove()
+        self._sent.clear()
+        self._boxes = {
+            name: self._scene.add_box(
+                f"/world/ghost/{name}", color=GHOST_COLOR, dimensions=(sx, 0.05, sz), opacity=GHOST_OPACITY
+            )
+            for name, (sx, sz) in body_sizes(self.sim.params).items()
+        }
+
+    def fail(self, error: Exception) -> None:
+        self.error = f"{type(error).__name__}: {error}"
+
+    def close(self) -> None:
+        """Remove the boxes (the loop frees the simulation)."""
+        for box in self._boxes.values():
+            box.remove()
+        self._boxes = {}
+
+
+class GhostTab:
+    """The Side-by-side tab: which law the ghost walks under, and the chart of both speeds."""
+
+    def __init__(self, gui: viser.GuiApi, owner: Session, scene: viser.SceneApi, loop: RealTimeLoop) -> None:
+        self._owner, self._scene, self._loop = owner, scene, loop
+        gui.add_markdown(
+            "A **ghost** robot (translucent green, behind yours) walks the same setup from the same start "
+            "under another foot-placement law. Reset restarts both."
+        )
+        self.law = gui.add_dropdown("Ghost's law", (NONE, *STRATEGIES), initial_value=NONE)
+        self.chart = _Strip(gui, "CoM velocity: you and the ghost", "m/s", SERIES, 220)
+        self.ghost: Ghost | None = None
+        self.law.on_update(lambda event: owner.call_soon(lambda: self.show(str(event.target.value))))
+
+    @property
+    def strategy(self) -> str | None:
+        return self.ghost.strategy if self.ghost is not None else None
+
+    def show(self, strategy: str | None) -> None:
+        """Walk a ghost under ``strategy`` (None or NONE: no ghost); call in the loop thread."""
+        strategy = strategy if strategy in STRATEGIES else None
+        if strategy == self.strategy:
+            return
+        if self.ghost is not None:
+            self._loop.remove(("ghost", self.ghost.key))
+            self.ghost.close()
+            self.ghost = None
+        if strategy is not None:
+            self.ghost = Ghost(self._owner, self._scene, strategy, self.chart)
+            self._loop.add(("ghost", self.ghost.key), self.ghost)
+            self._owner.reset()  # From the same start.
+        self.law.value = strategy or NONE
+
+    def close(self) -> None:
+        self.show(None)

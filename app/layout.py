@@ -1,0 +1,85 @@
+"""Projector mode (large fonts, thick chart lines, high contrast) and the layout of phones and tablets.
+
+On a narrow view viser 1.1 shows only the main control panel, as a sheet at the
+bottom that folds away, and none of the side panels. A tab's camera message carries
+the size of its view: a narrow or portrait one gets a velocity chart at the top of
+that sheet and a camera that frames the robot in the screen's upper part.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import viser
+
+from .plots import LivePlots
+from .scene import CAMERA_OFFSET, side_view
+
+PROJECTOR_CSS = (
+    "<style>html{font-size:135%}"
+    ".mantine-Text-root,.mantine-InputWrapper-label,.mantine-Button-label{font-weight:600}"
+    "body{color:#000}</style>"
+)
+"""What projector mode adds to the page: Mantine sizes everything in rem, so the root font size scales it all."""
+LINE_WIDTH, PROJECTOR_LINE_WIDTH = 2.0, 5.0
+"""Chart line widths (px): normal and projector."""
+BRAND = (40, 100, 180)
+PHONE_WIDTH = 900
+"""Views narrower than this (CSS px) get the phone and tablet layout."""
+PHONE_CHART_HEIGHT = 170
+"""Height (px) of the velocity chart at the top of a phone's control panel."""
+SMALL_LOOK, SMALL_DISTANCE = np.array([0.3, 0.0, -0.9]), 1.3
+"""Where a phone's camera looks, relative to the robot (low, so the robot stands above the control sheet),
+and how much farther than the default camera it stands."""
+
+
+class Layout:
+    """Projector mode and the small-screen layout of one page (a tab, or the teacher's page)."""
+
+    def __init__(
+        self,
+        gui: viser.GuiApi,
+        plots: LivePlots,
+        side: viser.PanelHandle,
+        camera: viser.CameraHandle | None = None,
+        first: float = 0.0,
+    ) -> None:
+        """``first``: the order of the main panel's first element (the phone's chart goes above it)."""
+        self._gui, self._plots, self._side = gui, plots, side
+        self._css = gui.add_html("")
+        self._chart = plots.velocity_view(gui, PHONE_CHART_HEIGHT, first - 1.0)
+        self._chart.visible = False
+        self.projector = False
+        self.small: bool | None = None
+        if camera is not None:
+            camera.on_update(self._fit)
+
+    def add_toggles(self, projector: bool) -> None:
+        """A projector checkbox where the GUI context is now."""
+        box = self._gui.add_checkbox("Projector mode", projector, hint="Large fonts, thick chart lines, high contrast.")
+        box.on_update(lambda event: self.set_projector(bool(event.target.value)))
+        if projector:
+            self.set_projector(True)
+
+    def set_projector(self, on: bool) -> None:
+        self.projector = on
+        self._css.content = PROJECTOR_CSS if on else ""
+        self._gui.configure_theme(
+            show_share_button=False,
+            control_width="large",
+            brand_color=(0, 40, 120) if on else BRAND,
+            dark_mode=False,
+        )
+        self._plots.set_line_width(PROJECTOR_LINE_WIDTH if on else LINE_WIDTH)
+
+    def _fit(self, camera: viser.CameraHandle) -> None:
+        width, height = camera.image_width, camera.image_height
+        small = 0 < width < PHONE_WIDTH or 0 < width < height
+        if not width or small == self.small:
+            return
+        self.small = small
+        self._chart.visible = small
+        if small:
+            camera.position = SMALL_LOOK + SMALL_DISTANCE * CAMERA_OFFSET
+            camera.look_at = SMALL_LOOK
+        else:
+            side_view(camera)

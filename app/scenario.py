@@ -1,0 +1,135 @@
+"""Scenario links: a setup (parameters, robot version, law, folders shown or locked, a name) carried in a URL.
+
+viser 1.1's client opens its websocket at the page's path with the query stripped,
+or at the URL given by its ``?websocket=`` parameter, and its HTTP server serves only
+its own files. So a link is the plain class page with ``?websocket=`` pointing back
+at the same server with the scenario in the websocket URL's query::
+
+    http://HOST:PORT/?websocket=ws%3A//HOST%3APORT/%3Fv_d%3D0.8%26lock%3Dgait%26name%3DAnn
+
+The server reads the scenario from the websocket request's path when the tab
+connects (:func:`app.viser_internals.websocket_path`). Nothing is stored in the
+browser, the link survives a reload, and a tab opened without it is a plain student tab.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from urllib.parse import parse_qsl, quote, urlencode, urlsplit
+
+from biped.params import (
+    STRATEGIES,
+    VARIANTS,
+    ParamError,
+    Params,
+    params_for_variant,
+    parse_value,
+    with_overrides,
+)
+
+from .controls import FOLDERS, Value
+
+FOLDER_KEYS = {
+    "run": "Run",
+    "robot": "Robot",
+    "gait": "Gait (LIPM)",
+    "posture": "Posture and filter",
+    "hip": "Hip gains",
+    "knee": "Knee gains",
+    "ankle": "Ankle gains",
+    "exchange": "Leg exchange",
+}
+"""Short names of the control folders in a link, and their titles on the panel."""
+assert set(FOLDERS) <= set(FOLDER_KEYS.values())
+NAME_LENGTH = 40
+"""Longest student name kept (characters)."""
+SWITCHES = ("hide", "lock", "name", "projector", "ghost")
+"""Link keys that are not parameters."""
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A setup a link carries. ``values`` are parameter overrides by name (the thesis's symbols where it has one)."""
+
+    variant: str = Params().variant
+    values: dict[str, Value] = field(default_factory=dict)
+    hidden: frozenset[str] = frozenset()  # folder keys (FOLDER_KEYS) left off the panel
+    locked: frozenset[str] = frozenset()  # folder keys shown but disabled
+    name: str = ""  # the student's name on the teacher page
+    projector: bool = False  # large fonts, thick lines
+    ghost: str | None = None  # foot-placement law of a ghost robot beside this one
+
+    def params(self) -> Params:
+        """The parameters this scenario runs."""
+        return with_overrides(params_for_variant(self.variant), self.values)
+
+
+def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:
+    names = {part.strip().lower() for part in text.split(",") if part.strip()}
+    if unknown := names - set(FOLDER_KEYS):
+        notices.append(f"{key}={','.join(sorted(unknown))} ignored: folders are {', '.join(FOLDER_KEYS)}")
+    return frozenset(names & set(FOLDER_KEYS))
+
+
+def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
+    """The scenario of a link's query (``v_d=0.8&lock=gait``) and one notice per value ignored.
+
+    A bad value falls back to the default for that value alone.
+    """
+    notices: list[str] = []
+    pairs = dict(parse_qsl(query.lstrip("?"), keep_blank_values=True))
+    variant = pairs.pop("variant", Params().variant)
+    if variant not in VARIANTS:
+        notices.append(f"variant={variant!r} ignored; choose one of: {', '.join(VARIANTS)}")
+        variant = Params().variant
+    values: dict[str, Value] = {}
+    for key, text in pairs.items():
+        if key in SWITCHES:
+            continue
+        try:
+            values[key] = parse_value(key, text)
+        except ParamError as error:
+            notices.append(f"{error}; using the default")
+    ghost = pairs.get("ghost") or None
+    if ghost is not None and ghost not in STRATEGIES:
+        notices.append(f"ghost={ghost!r} ignored; choose a law: {', '.join(STRATEGIES)}")
+        ghost = None
+    scenario = Scenario(
+        variant=variant,
+        values=values,
+        hidden=_folders(pairs.get("hide", ""), "hide", notices),
+        locked=_folders(pairs.get("lock", ""), "lock", notices),
+        name=pairs.get("name", "").strip()[:NAME_LENGTH],
+        projector=pairs.get("projector", "") in ("1", "true", "on", "yes"),
+        ghost=ghost,
+    )
+    return scenario, notices
+
+
+def scenario_query(scenario: Scenario) -> str:
+    """The query of a link to ``scenario``: only what differs from the robot version's defaults."""
+    defaults = params_for_variant(scenario.variant)
+    pairs: dict[str, str] = {}
+    if scenario.variant != Params().variant:
+        pairs["variant"] = scenario.variant
+    for name, value in scenario.values.items():
+        if value != defaults.get(name):
+            pairs[name] = f"{value:g}" if isinstance(value, float) else str(value)
+    for key, folders in (("hide", scenario.hidden), ("lock", scenario.locked)):
+        if folders:
+            pairs[key] = ",".join(k for k in FOLDER_KEYS if k in folders)
+    if scenario.name:
+        pairs["name"] = scenario.name
+    if scenario.projector:
+        pairs["projector"] = "1"
+    if scenario.ghost:
+        pairs["ghost"] = scenario.ghost
+    return urlencode(pairs)
+
+
+def scenario_link(class_url: str, scenario: Scenario) -> str:
+    """A link that opens the class page (``http://host:port``) with ``scenario`` applied."""
+    host = urlsplit(class_url).netloc
+    query = scenario_query(scenario)
+    websocket = f"ws://{host}/" + (f"?{query}" if query else "")
+    return f"http://{host}/?websocket={quote(websocket, safe='')}"

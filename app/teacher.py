@@ -1,0 +1,195 @@
+"""The teacher's page: a second viser server on 127.0.0.1 only, so no student on the network can reach it.
+
+It runs the teacher's own robot (its setup is what "Send my setup to all" sends), and
+beside it the class: how to join (URL, LAN address, QR code), a live table of every
+student tab, buttons that act on all of them, which folders students see, and the
+class chart that pools every student's runs.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from html import escape
+from pathlib import Path
+
+import numpy as np
+import plotly.graph_objects as go
+import segno
+import viser
+
+from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
+from .layout import Layout
+from .scenario import FOLDER_KEYS
+from .session import Session
+
+TEACHER_HOST = "127.0.0.1"
+"""The teacher's page listens on this machine's loopback only."""
+REFRESH_SECONDS, CHART_SECONDS = 1.0, 2.0
+"""Wall seconds between table refreshes, and between class chart redraws (when a run changed)."""
+QR_MODULE_PX = 12
+"""Pixels per QR module: about 400 px for a class URL, readable across a classroom from a projector."""
+FOLDER_STATES = ("shown", "locked", "hidden")
+LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
+
+
+def qr_image(text: str, module_px: int = QR_MODULE_PX) -> np.ndarray:
+    """A QR code of ``text`` as an RGB image (black on white, with the standard quiet zone)."""
+    matrix = np.array(segno.make(text, error="m").matrix, dtype=bool)
+    matrix = np.pad(matrix, 4)
+    pixels = np.where(matrix, 0, 255).astype(np.uint8)
+    pixels = np.kron(pixels, np.ones((module_px, module_px), dtype=np.uint8))
+    return np.repeat(pixels[:, :, None], 3, axis=2)
+
+
+def _ago(seconds: float) -> str:
+    return f"{seconds:.0f} s ago" if seconds < 90 else f"{seconds / 60:.0f} min ago"
+
+
+def table_html(rows: list[Row], now: float) -> str:
+    """The students' table."""
+    if not rows:
+        return "<p>No student tab yet: they join with the class URL or the QR code.</p>"
+    head = ("Name", "State", "Steps", "Mean speed / v_d", "Law", "Last change", "Exercises")
+    colors = {"walking": "#1a7f37", "fallen": "#c62828", "paused": "#555", "error": "#c62828"}
+    body = []
+    for row in sorted(rows, key=lambda r: r.name.lower()):
+        speed = f"{row.mean_speed:.2f}" if row.mean_speed is not None else "–"
+        done = " ".join(
+            ("✅" if row.exercises[k] else "❌") + str(i + 1) for i, k in enumerate(EXERCISE_KEYS) if k in row.exercises
+        )
+        cells = (
+            f"<b>{escape(row.name)}</b>",
+            f'<span style="color:{colors[row.state]}"><b>{row.state}</b></span>',
+            str(row.steps),
+            f"{speed} / {row.v_d:.2f}",
+            f"{escape(row.law)}<br><small>{escape(row.variant)}</small>",
+            f"{escape(row.change)}<br><small>{_ago(now - row.changed_at)}</small>",
+            done or "–",
+        )
+        body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
+    style = "border-collapse:collapse;width:100%;font-size:0.85em"
+    cell = "th,td{border-bottom:1px solid #ddd;padding:3px 4px;text-align:left;vertical-align:top}"
+    header = "".join(f"<th>{h}</th>" for h in head)
+    return f'<style>{cell}</style><table class="class-table" style="{style}"><tr>{header}</tr>{"".join(body)}</table>'
+
+
+def class_figure(points: list[RunPoint]) -> go.Figure:
+    """Mean speed against v_d of every run of the class, by law; falls marked with a cross."""
+    figure = go.Figure()
+    figure.add_scatter(
+        x=[-0.2, 1.5], y=[-0.2, 1.5], mode="lines", name="v = v_d", line={"color": "#999", "dash": "dash"}
+    )
+    for law in sorted({p.law for p in points}):
+        mine = [p for p in points if p.law == law]
+        figure.add_scatter(
+            x=[p.v_d for p in mine],
+            y=[p.mean_speed if p.mean_speed is not None else 0.0 for p in mine],
+            mode="markers",
+            name=law,
+            text=[f"{p.name}: {p.variant}, T_step {p.T_step:.2f} s" + (", fell" if p.fell else "") for p in mine],
+            marker={
+                "color": LAW_COLORS.get(law, "#ff7f0e"),
+                "symbol": ["x" if p.fell else "circle" for p in mine],
+                "size": [14 if p.fell else 10 for p in mine],
+            },
+        )
+    figure.update_layout(
+        title="The class's runs: mean speed against v_d (× fell)",
+        xaxis_title="v_d [m/s]",
+        yaxis_title="mean speed [m/s]",
+        margin={"l": 50, "r": 10, "t": 40, "b": 40},
+        legend={"orientation": "h", "y": -0.25},
+    )
+    return figure
+
+
+class TeacherPage:
+    """The teacher's server, its own robot, and the class panel."""
+
+    def __init__(self, app, classroom: Classroom, port: int, files, record_dir: Path | None) -> None:
+        self._classroom = classroom
+        self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
+        self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
+        self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
+                               record_dir=record_dir)  # fmt: skip
+        self.layout = Layout(self.server.gui, self.session.plots, self.session.side)
+        panel = self.server.gui.add_panel()
+        gui = self.server.gui
+        with panel.add_tab("Class", icon=viser.Icon.USERS):
+            self.table = gui.add_html(table_html([], time.monotonic()))
+            with gui.add_folder("Everyone"):
+                self.send = gui.add_button("Send my setup to all", icon=viser.Icon.SEND)
+                self.reset_all = gui.add_button("Reset all", icon=viser.Icon.REFRESH)
+                self.pause_all = gui.add_button("Pause all", icon=viser.Icon.PLAYER_PAUSE)
+                self.play_all = gui.add_button("Play all", icon=viser.Icon.PLAYER_PLAY)
+                self.said = gui.add_markdown("")
+            with gui.add_folder("Student panels", expand_by_default=False):
+                self.folders = {
+                    title: gui.add_dropdown(title, FOLDER_STATES, initial_value="shown")
+                    for title in FOLDER_KEYS.values()
+                }
+                self.arrange = gui.add_button("Apply to all", icon=viser.Icon.LOCK)
+            self.layout.add_toggles(False)
+        with panel.add_tab("Join", icon=viser.Icon.QRCODE):
+            self.join = gui.add_markdown("")
+            self.qr = gui.add_image(qr_image(app.class_url()), label="Scan to join", format="png")
+        with panel.add_tab("Class chart", icon=viser.Icon.CHART_DOTS):
+            self.chart = gui.add_plotly(class_figure([]), aspect=1.0)
+        panel.dock_right()
+        panel.set_width(480)
+        self.session.side.minimize()  # The teacher's own charts fold to a rail: the robot and the class show.
+        self._wire()
+        self.show_join(app)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._refresh_loop, name="biped-lab-teacher", daemon=True)
+        self._thread.start()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    def url(self) -> str:
+        return f"http://localhost:{self.port}"
+
+    def show_join(self, app) -> None:
+        lan = f"\n\nOn this network: **{app.url(app.lan)}**" if app.lan else ""
+        self.join.content = f"### Join the class\n\nOpen **{app.class_url()}**{lan}\n\nor scan:"
+
+    def _wire(self) -> None:
+        classroom, session = self._classroom, self.session
+
+        def send() -> None:
+            count = classroom.send_setup(*session.setup())
+            self.said.content = f"Sent my setup to {count} tab{'s' * (count != 1)}."
+
+        self.send.on_click(lambda _: session.call_soon(send))
+        self.reset_all.on_click(lambda _: classroom.reset_all())
+        self.pause_all.on_click(lambda _: classroom.pause_all(True))
+        self.play_all.on_click(lambda _: classroom.pause_all(False))
+
+        def arrange(_: object) -> None:
+            states = {title: handle.value for title, handle in self.folders.items()}
+            hidden = frozenset(t for t, s in states.items() if s == "hidden")
+            locked = frozenset(t for t, s in states.items() if s == "locked")
+            classroom.arrange_all(hidden, locked)
+            self.said.content = "Student panels: " + ", ".join(f"{t} {s}" for t, s in states.items() if s != "shown")
+
+        self.arrange.on_click(arrange)
+
+    def _refresh_loop(self) -> None:
+        drawn: dict[tuple[int, int], RunPoint] = {}
+        next_chart = 0.0
+        while not self._stop.wait(REFRESH_SECONDS):
+            self._classroom.refresh()
+            now = time.monotonic()
+            rows, runs = self._classroom.snapshot()
+            self.table.content = table_html(rows, now)
+            if now >= next_chart and runs != drawn:
+                next_chart, drawn = now + CHART_SECONDS, runs
+                self.chart.figure = class_figure(list(runs.values()))
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2.0)
+        self.server.stop()
