@@ -65,6 +65,7 @@ class Student:
     change: str = "joined"
     changed_at: float = field(default_factory=time.monotonic)
     ghost: GhostTab | None = None
+    lesson: LessonTab | None = None
 
 
 def _describe(before: tuple[str, dict[str, Value]], after: tuple[str, dict[str, Value]]) -> str:
@@ -105,7 +106,7 @@ class Classroom:
             name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
             layout.add_toggles(scenario.projector)
             self._add_link(client.gui, session)
-            LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
+            student.lesson = LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
         with session.side.add_tab("Side by side", icon=viser.Icon.USERS):
             student.ghost = GhostTab(client.gui, session, client.scene, self._loop)
         if scenario.ghost:

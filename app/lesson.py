@@ -65,11 +65,11 @@ def check_long_step(run: RunLog, longest_thesis: float = 0.4, margin: float = 0.
 
 def check_overshoot(run: RunLog, overshoot: float = 0.2) -> Verdict:
     """Under the thesis's law with no posture integral reset, touchdown speed above v_d by ``overshoot``."""
+    gait = run.params.gait
+    if gait.strategy != "thesis" or run.params.get("posture_reset") != "never":
+        return Verdict(False, "use the thesis's law with the posture integral never reset (preset thesis-final)")
     if problem := _walked(run):
         return Verdict(False, problem)
-    gait = run.params.gait
-    if gait.strategy != "thesis" or gait.posture_reset != "never":
-        return Verdict(False, "use the thesis's law with the posture integral never reset (preset thesis-final)")
     speed = run.touchdown_speed()
     assert speed is not None
     ok = speed >= gait.v_d + overshoot
@@ -78,16 +78,17 @@ def check_overshoot(run: RunLog, overshoot: float = 0.2) -> Verdict:
 
 def check_no_overshoot(run: RunLog, tolerance: float = 0.12) -> Verdict:
     """Under the thesis's law with a posture integral reset, touchdown speed within ``tolerance`` of v_d."""
-    if problem := _walked(run):
-        return Verdict(False, problem)
     gait = run.params.gait
     if gait.strategy != "thesis":
         return Verdict(False, "keep the thesis's law (strategy thesis) and change only the posture integral")
+    if problem := _walked(run):
+        return Verdict(False, problem)
     speed = run.touchdown_speed(last=6)
     assert speed is not None
-    ok = gait.posture_reset != "never" and abs(speed - gait.v_d) <= tolerance
+    ok = run.params.get("posture_reset") != "never" and abs(speed - gait.v_d) <= tolerance
     return Verdict(
-        ok, f"touchdown speed {speed:.2f} m/s against v_d = {gait.v_d:.2f}, posture integral: {gait.posture_reset}"
+        ok,
+        f"touchdown speed {speed:.2f} m/s against v_d = {gait.v_d:.2f}, posture integral: {run.params.get('posture_reset')}",
     )
 
 

@@ -150,7 +150,7 @@ class TeacherPage:
         return self.server.get_port()
 
     def url(self) -> str:
-        return f"http://localhost:{self.port}"
+        return f"http://{TEACHER_HOST}:{self.port}"
 
     def show_join(self, app) -> None:
         lan = f"\n\nOn this network: **{app.url(app.lan)}**" if app.lan else ""
