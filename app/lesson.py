@@ -86,10 +86,8 @@ def check_no_overshoot(run: RunLog, tolerance: float = 0.12) -> Verdict:
     speed = run.touchdown_speed(last=6)
     assert speed is not None
     ok = run.params.get("posture_reset") != "never" and abs(speed - gait.v_d) <= tolerance
-    return Verdict(
-        ok,
-        f"touchdown speed {speed:.2f} m/s against v_d = {gait.v_d:.2f}, posture integral: {run.params.get('posture_reset')}",
-    )
+    reset = run.params.get("posture_reset")
+    return Verdict(ok, f"touchdown speed {speed:.2f} m/s against v_d = {gait.v_d:.2f}, posture integral: {reset}")
 
 
 def check_push(run: RunLog, strongest: float = 0.6, after: int = 8) -> Verdict:

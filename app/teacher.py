@@ -21,6 +21,7 @@ import viser
 from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
 from .layout import Layout
 from .scenario import FOLDER_KEYS
+from .scene import side_view
 from .session import Session
 
 TEACHER_HOST = "127.0.0.1"
@@ -111,6 +112,7 @@ class TeacherPage:
         self._classroom = classroom
         self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
         self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
+        side_view(self.server.initial_camera)
         self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
                                record_dir=record_dir)  # fmt: skip
         self.layout = Layout(self.server.gui, self.session.plots, self.session.side)

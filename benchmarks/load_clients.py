@@ -12,7 +12,8 @@ itself reports, and the bytes received. JSON on stdout.
     python benchmarks/load_clients.py --url http://127.0.0.1:8080 --clients 20 --seconds 20 [--pid PID]
 
 With --pid (the server's process id) it also reports the CPU use of the server and of
-its simulation worker process.
+its simulation worker process. With --teacher-url one more client keeps the teacher's
+page open during the run (it is reported apart, not counted among the students).
 """
 
 from __future__ import annotations
@@ -150,13 +151,19 @@ def cpu_by_process(pid: int) -> dict[int, float]:
     return {p: cpu_seconds(p) for p in (pid, *children(pid))}
 
 
-async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: int | None) -> dict:
+async def benchmark(
+    url: str, clients: int, seconds: float, warmup: float, pid: int | None, teacher_url: str | None = None
+) -> dict:
     ws_url = re.sub(r"^http", "ws", url.rstrip("/"))
     version = importlib.metadata.version("viser")
     begin = time.perf_counter()
     start, stop = begin + warmup, begin + warmup + seconds
     stats = [ClientStats() for _ in range(clients)]
     tasks = [asyncio.create_task(run_client(ws_url, version, s, start, stop)) for s in stats]
+    teacher = ClientStats()
+    if teacher_url is not None:
+        teacher_ws = re.sub(r"^http", "ws", teacher_url.rstrip("/"))
+        tasks.append(asyncio.create_task(run_client(teacher_ws, version, teacher, start, stop)))
     cpu0: dict[int, float] = {}
     if pid is not None:
         await asyncio.sleep(max(start - time.perf_counter(), 0.0))
@@ -193,6 +200,13 @@ async def benchmark(url: str, clients: int, seconds: float, warmup: float, pid: 
         "server_cpu_cores": None if cpu is None else round(cpu, 3),
         "worker_cpu_cores": None if worker_cpu is None else round(worker_cpu, 3),
         "cpu_per_client": None if cpu is None or worker_cpu is None else round((cpu + worker_cpu) / clients, 4),
+        "teacher_page": None
+        if teacher_url is None
+        else {
+            "scene_hz": round(teacher.frames / seconds, 2),
+            "rtf": measured_rtf(teacher.sim_times),
+            "error": teacher.error,
+        },
         "per_client": per_client,
     }
 
@@ -204,10 +218,11 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seconds", type=float, default=20.0, help="length of the measured window")
     parser.add_argument("--warmup", type=float, default=5.0, help="seconds after connecting before measuring")
     parser.add_argument("--pid", type=int, help="server process id, to report its CPU use")
+    parser.add_argument("--teacher-url", help="the teacher's page, kept open by one more client during the run")
     args = parser.parse_args(argv)
     if args.clients < 1 or args.seconds <= 0 or args.warmup < 0:
         parser.error("--clients must be >= 1, --seconds > 0 and --warmup >= 0")
-    result = asyncio.run(benchmark(args.url, args.clients, args.seconds, args.warmup, args.pid))
+    result = asyncio.run(benchmark(args.url, args.clients, args.seconds, args.warmup, args.pid, args.teacher_url))
     json.dump(result, sys.stdout, indent=2)
     print()
 
