@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 from playwright import sync_api
-from test_app_browser import CHROMIUM, CHROMIUM_ARGS, NEAR_LEG_RGB
+from test_app_browser import CHROMIUM, CHROMIUM_ARGS
 from test_app_browser import wait_until as wait_for
 
 from app.__main__ import lan_address
@@ -85,11 +85,12 @@ def record(app: App, session: Session) -> Student:
     return next(s for s in app.classroom.students.values() if s.session is session)
 
 
-def near_leg_pixels(png: bytes) -> int:
+def leg_pixels(png: bytes) -> int:
+    """Pixels of a screenshot in the near leg's orange, however it is shaded."""
     from PIL import Image
 
-    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
-    return int((np.abs(rgb - np.array(NEAR_LEG_RGB)).max(axis=2) < 40).sum())
+    r, g, b = np.moveaxis(np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16), 2, 0)
+    return int(((r > 150) & (r - b > 90) & (g < 150)).sum())
 
 
 def test_a_scenario_link_opens_with_its_values_and_its_locked_folders(app: App, open_page) -> None:
@@ -164,9 +165,9 @@ def test_on_a_phone_the_robot_and_the_velocity_chart_are_on_screen(app: App, ope
     box = chart.bounding_box()
     assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= viewport["height"]
     png = page.screenshot()
-    assert near_leg_pixels(png) > 200  # The robot is drawn, not hidden behind the panel.
     if viewport is PHONE:
         (DOCS / "screenshot-phone.png").write_bytes(png)
+    assert leg_pixels(png) > 300  # The robot is drawn, not hidden behind the panel.
 
 
 EXERCISE_TITLES = {
@@ -206,7 +207,8 @@ def test_each_exercise_passes_when_done_and_fails_when_not(app: App, open_page) 
         assert verdict.passed is passed, (key, verdict.detail)
         page.get_by_text("Passed" if passed else "Not yet").first.wait_for()
 
-    page.get_by_label("Your prediction").first.fill("about 0.85")
+    label = page.locator("label", has_text="Your prediction").first
+    label.locator("xpath=ancestor::div[1]/..//input").fill("about 0.85")
     run(v_d=0.6)
     for key in ("speed", "overshoot", "push", "point_feet"):
         check(key, False)
@@ -229,13 +231,15 @@ def test_each_exercise_passes_when_done_and_fails_when_not(app: App, open_page) 
     check("push", True)
     run("point-feet", fall=True)
     check("point_feet", True)
-    assert all(passed for _, passed in ((k, v.passed) for k, (_, v) in me.results.items()))
+    assert all(verdict.passed for _, verdict in me.results.values())
     page.get_by_text(EXERCISE_TITLES["speed"], exact=True).click()  # Fold the first: the last ones show.
     page.screenshot(path=str(DOCS / "screenshot-lesson.png"))
-    app.classroom.refresh()
-    wait_until(lambda: all(app.classroom.rows.get(c, None) for c in app.classroom.students), what="rows")
-    (row,) = [r for r in app.classroom.rows.values() if r.name == "Dee"]
-    assert all(row.exercises[key] for key in EXERCISE_TITLES)
+
+    def on_the_teachers_table() -> bool:
+        rows = [row for row in app.classroom.snapshot()[0] if row.name == "Dee"]
+        return bool(rows) and all(rows[0].exercises.get(key) for key in EXERCISE_TITLES)
+
+    wait_until(on_the_teachers_table, what="the six passes on the teacher's table")
 
 
 VIEWPORT_LESSON = {"width": 1280, "height": 800}
