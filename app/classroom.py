@@ -88,6 +88,8 @@ class Classroom:
         self.rows: dict[int, Row] = {}
         """The table, refreshed by :meth:`refresh` (in the loop thread)."""
         self.runs: dict[tuple[int, int], RunPoint] = {}
+        self.arrangement: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset())
+        """Folders (titles) the teacher hid and locked for everyone, tabs that join later included."""
         """Every run of the class by (session key, run number); a run's last state is kept."""
 
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
@@ -97,7 +99,8 @@ class Classroom:
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
-        session.controls.arrange(*self._titles(scenario))
+        (hidden, locked), (class_hidden, class_locked) = self._titles(scenario), self.arrangement
+        session.controls.arrange(hidden | class_hidden, locked | class_locked)
         if notices:
             session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
         layout = Layout(client.gui, session.plots, session.side, client.camera, session.controls.status.order)
@@ -165,6 +168,7 @@ class Classroom:
 
     def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
         """Hide or lock these folders (titles) on every student panel; the others are shown and free."""
+        self.arrangement = (hidden, locked)
         for student in self._each():
             student.session.call_soon(lambda s=student.session: s.controls.arrange(hidden, locked))
 

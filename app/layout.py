@@ -78,6 +78,7 @@ class Layout:
             return
         self.small = small
         self._chart.visible = small
+        self._plots.touch()  # The shown view gets the samples at the next refresh.
         if small:
             camera.position = SMALL_LOOK + SMALL_DISTANCE * CAMERA_OFFSET
             camera.look_at = SMALL_LOOK

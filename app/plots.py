@@ -79,6 +79,9 @@ class _Strip:
         self._count = 0
         self._dirty = True
 
+    def touch(self) -> None:
+        self._dirty = True
+
     def set_line_width(self, width: float) -> None:
         for handle in self._handles:
             handle.series = tuple({**s, "width": width} if i else s for i, s in enumerate(handle.series))
@@ -88,7 +91,8 @@ class _Strip:
             self._dirty = False
             data = tuple(self._data[:, self._data.shape[1] - self._count :])
             for handle in self._handles:
-                handle.data = data
+                if handle.visible:  # A hidden view (a phone's chart on a laptop) costs nothing.
+                    handle.data = data
 
 
 class LivePlots:
@@ -115,6 +119,11 @@ class LivePlots:
         self._velocity.clear()
         self._angles.clear()
         self._next_sample = -math.inf
+
+    def touch(self) -> None:
+        """Send both charts' samples at the next refresh (a view was just shown)."""
+        self._velocity.touch()
+        self._angles.touch()
 
     def velocity_view(self, gui: viser.GuiApi, height: int, order: float) -> viser.GuiUplotHandle:
         """A second CoM velocity chart (for a phone's main panel, where the side panel does not show)."""

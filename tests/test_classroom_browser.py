@@ -134,6 +134,13 @@ def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_p
     wait_until(lambda: all(s.paused for _, s in tabs), 10, "every tab paused")
     teacher.get_by_role("button", name="Play all").click()
     wait_until(lambda: not any(s.paused for _, s in tabs), 10, "every tab playing")
+    app.teacher.folders["Gait (LIPM)"].value = "locked"
+    teacher.get_by_text("Student panels").click()
+    teacher.get_by_role("button", name="Apply to all").click()
+    wait_until(lambda: all(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d locked on every tab")
+    app.teacher.folders["Gait (LIPM)"].value = "shown"
+    teacher.get_by_role("button", name="Apply to all").click()
+    wait_until(lambda: not any(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d free again")
     teacher.screenshot(path=str(DOCS / "screenshot-teacher.png"))
     teacher.get_by_role("tab", name="Join").click()
     teacher.get_by_text("Join the class").wait_for()
