@@ -115,6 +115,7 @@ class TeacherPage:
         side_view(self.server.initial_camera)
         self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
                                record_dir=record_dir)  # fmt: skip
+        self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
         self.layout = Layout(self.server.gui, self.session.plots, self.session.side)
         panel = self.server.gui.add_panel()
         gui = self.server.gui
