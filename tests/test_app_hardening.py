@@ -197,10 +197,13 @@ def test_default_bind_is_local_and_all_interfaces_are_announced(
         """Stands in for App: nothing listens, so nothing is exposed to the network."""
 
         def __init__(self, **kwargs: object) -> None:
-            self.port, self.server = 8080, Server()
+            self.port, self.server, self.lan, self.teacher = 8080, Server(), kwargs.get("lan"), None
 
         def url(self, host: str | None = None) -> str:
             return f"http://{host}:{self.port}"
+
+        def class_url(self) -> str:
+            return self.url(str(self.lan))
 
         def stop(self) -> None:
             pass
