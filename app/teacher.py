@@ -176,7 +176,8 @@ class TeacherPage:
             hidden = frozenset(t for t, s in states.items() if s == "hidden")
             locked = frozenset(t for t, s in states.items() if s == "locked")
             classroom.arrange_all(hidden, locked)
-            self.said.content = "Student panels: " + ", ".join(f"{t} {s}" for t, s in states.items() if s != "shown")
+            changed = ", ".join(f"{t} {s}" for t, s in states.items() if s != "shown")
+            self.said.content = f"Student panels: {changed or 'every folder shown and free'}."
 
         self.arrange.on_click(arrange)
 
