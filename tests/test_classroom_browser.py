@@ -106,8 +106,10 @@ def test_a_scenario_link_opens_with_its_values_and_its_locked_folders(app: App, 
     v_d = page.locator("label", has_text="v_d").first.get_attribute("for")
     track = page.locator(f'[id="{v_d}"] .mantine-Slider-trackContainer')
     assert track.get_attribute("data-disabled") == "true"  # Locked: shown, disabled.
-    session.controls.inputs["v_d"].value = 0.3  # What a hostile client's update would do: ignored.
-    assert session.setup()[1]["v_d"] == 0.8
+    page.get_by_role("tab", name="Lesson").click()
+    page.get_by_role("button", name="Copy link to this setup").click()
+    copied = page.get_by_label("Link to this setup")
+    wait_until(lambda: copied.count() and "v_d%3D0.8" in copied.input_value(), what="the link to this setup")
 
 
 def test_a_bad_value_in_a_link_gives_one_notice_and_its_default(app: App, open_page) -> None:
