@@ -87,14 +87,15 @@ class App:
     def _connect(self, client: viser.ClientHandle) -> None:
         try:
             session = Session(self.server, client.gui, client.scene, client, self._files, self._record_dir)
+            self.classroom.join(client, session)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
             raise
         with self._lock:
             if client.client_id in self.server.get_clients():
-                self.classroom.join(client, session)
                 self.loop.add(client.client_id, session)
                 return
+        self.classroom.leave(client.client_id)
         session.close()  # The tab closed while its panel was being built.
 
     def _disconnect(self, client: viser.ClientHandle) -> None:
