@@ -88,8 +88,11 @@ class Controls:
         variant: str,
     ) -> None:
         self._gui = gui
+        self._locked: frozenset[str] = frozenset()
         self.status = gui.add_markdown("Starting…")
-        with gui.add_folder("Run"):
+        self.folders: dict[str, viser.GuiFolderHandle] = {}
+        """Every folder of the panel by title."""
+        with gui.add_folder("Run") as self.folders["Run"]:
             self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH, hint="Restart the run from t = 0 (R).")
             self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Pause or play (space).")
             self.step = gui.add_button(
@@ -115,7 +118,7 @@ class Controls:
             self.push_effect = gui.add_markdown("")
             self.follow = gui.add_checkbox("Camera follows robot", True, hint="Off: the camera stays put (F).")
             self.auto_reset = gui.add_checkbox("Auto-reset after a fall", False)
-        with gui.add_folder("Robot"):
+        with gui.add_folder("Robot") as self.folders["Robot"]:
             self.variant = gui.add_dropdown(
                 "Robot version", VARIANTS, initial_value=variant, hint="The thesis's robot versions; restarts the run."
             )
@@ -128,9 +131,25 @@ class Controls:
             self.defaults = gui.add_button("Restore defaults", hint="Thesis values of this robot version; restarts.")
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
         for index, (folder, names) in enumerate(FOLDERS.items()):
-            with gui.add_folder(folder, expand_by_default=index < 2):
+            with gui.add_folder(folder, expand_by_default=index < 2) as self.folders[folder]:
                 for name in names:
                     self.inputs[name] = self._input(PARAM_SPECS[name], values[name])
+        self.members: dict[str, tuple[viser.GuiInputHandle | viser.GuiButtonHandle, ...]] = {
+            "Run": (
+                self.reset,
+                self.pause,
+                self.step,
+                self.speed,
+                self.record,
+                self.push,
+                self.push_impulse,
+                self.follow,
+                self.auto_reset,
+            ),
+            "Robot": (self.variant, self.preset, self.defaults),
+            **{folder: tuple(self.inputs[name] for name in names) for folder, names in FOLDERS.items()},
+        }
+        """The inputs of every folder, which a lock disables."""
         self._wire(commands)
         self._add_hotkeys(commands)
 
@@ -157,11 +176,13 @@ class Controls:
             async def callback(event: viser.GuiEvent) -> None:
                 # A coroutine: viser runs it on its event loop in the order the browser sent its
                 # input (plain callbacks race on its thread pool: a click sent before Reset could
-                # land after it). It only queues work for the loop, so it never blocks.
-                if event.client_id is not None:  # None: the echo of a value the panel itself set.
+                # land after it). It only queues work for the loop, so it never blocks. A value the
+                # panel set itself comes back without a client; a locked input is a hostile client's.
+                if event.client_id is not None and not handle.disabled:
                     action(event)
 
-            (handle.on_update if isinstance(handle, viser.GuiInputHandle) else handle.on_click)(callback)
+            clickable = isinstance(handle, viser.GuiButtonHandle | viser.GuiButtonGroupHandle)
+            (handle.on_click if clickable else handle.on_update)(callback)
 
         def choose_preset(name: str) -> None:
             if name != CHOOSE:
@@ -191,7 +212,20 @@ class Controls:
             ("Camera follows robot on / off", "F", lambda _: self.toggle_follow(commands)),
         )
         for label, key, action in keys:
-            self._gui.add_command(label, hotkey=key).on_trigger(_in_order(action))
+            self._gui.add_command(label, hotkey=key).on_trigger(_in_order(self._unless_locked("Run", action)))
+
+    def _unless_locked(
+        self, folder: str, action: Callable[[viser.CommandEvent], object]
+    ) -> Callable[[viser.CommandEvent], object]:
+        return lambda event: None if folder in self._locked else action(event)
+
+    def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
+        """Leave the ``hidden`` folders (titles) off the panel and disable the inputs of the ``locked`` ones."""
+        self._locked = locked | hidden
+        for title, folder in self.folders.items():
+            folder.visible = title not in hidden
+            for handle in self.members[title]:
+                handle.disabled = title in self._locked or (handle is self.step and self.pause.label == "Pause")
 
     def toggle_follow(self, commands: Commands) -> None:
         self.follow.value = not self.follow.value
@@ -207,7 +241,7 @@ class Controls:
     def show_paused(self, paused: bool) -> None:
         self.pause.label = "Play" if paused else "Pause"
         self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
-        self.step.disabled = not paused
+        self.step.disabled = not paused or "Run" in self._locked
 
     def show_push(self, impulse: float, mass: float) -> None:
         """Say what velocity change the push impulse gives a robot of this mass."""

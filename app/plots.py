@@ -63,16 +63,31 @@ class _Strip:
         self._data = np.full((len(specs) + 1, size), np.nan)
         self._count = 0
         self._dirty = False
-        self._handle = gui.add_uplot(
-            data=(np.zeros(1), *np.full((len(specs), 1), np.nan)),  # One blank point at t = 0 (see above).
-            series=_series(specs),
-            title=title,
+        self._title, self._unit, self._specs = title, unit, specs
+        self._handles: list[viser.GuiUplotHandle] = []
+        self.view(gui, height)
+
+    def _shown(self) -> tuple[np.ndarray, ...]:
+        """The window's samples, rounded for compression; one blank point at t = 0 while there are none."""
+        if not self._count:
+            return (np.zeros(1), *np.full((len(self._specs), 1), np.nan))
+        return tuple(np.round(self._data[:, self._data.shape[1] - self._count :] / QUANTUM) * QUANTUM)
+
+    def view(self, gui: viser.GuiApi, height: int, order: float | None = None) -> viser.GuiUplotHandle:
+        """Another chart of the same samples where ``gui`` adds elements now (the first is made by the constructor)."""
+        handle = gui.add_uplot(
+            data=self._shown(),
+            series=_series(self._specs),
+            title=self._title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
-            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=unit)),
+            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=self._unit)),
             legend=viser.uplot.Legend(show=True, live=False),
             height=height,
             aspect=1.6,
+            order=order,
         )
+        self._handles.append(handle)
+        return handle
 
     def add(self, row: tuple[float, ...]) -> None:
         self._data[:, :-1] = self._data[:, 1:]  # In place: np.roll would allocate a new array each sample.
@@ -84,11 +99,20 @@ class _Strip:
         self._data[:] = np.nan
         self._count = 0
 
+    def touch(self) -> None:
+        self._dirty = True
+
+    def set_line_width(self, width: float) -> None:
+        for handle in self._handles:
+            handle.series = tuple({**s, "width": width} if i else s for i, s in enumerate(handle.series))
+
     def flush(self) -> None:
         if self._dirty and self._count:
             self._dirty = False
-            shown = self._data[:, self._data.shape[1] - self._count :]
-            set_chart_data(self._handle, np.round(shown / QUANTUM) * QUANTUM)
+            data = np.array(self._shown())
+            for handle in self._handles:
+                if handle.visible:  # A hidden view (a phone's chart on a laptop) costs nothing.
+                    set_chart_data(handle, data)
 
 
 class LivePlots:
@@ -112,6 +136,20 @@ class LivePlots:
     def clear(self) -> None:
         self._velocity.clear()
         self._angles.clear()
+
+    def touch(self) -> None:
+        """Send both charts' samples at the next refresh (a view was just shown)."""
+        self._velocity.touch()
+        self._angles.touch()
+
+    def velocity_view(self, gui: viser.GuiApi, height: int, order: float) -> viser.GuiUplotHandle:
+        """A second CoM velocity chart (for a phone's main panel, where the side panel does not show)."""
+        return self._velocity.view(gui, height, order)
+
+    def set_line_width(self, width: float) -> None:
+        """Line width of both charts in pixels (thick for a projector)."""
+        self._velocity.set_line_width(width)
+        self._angles.set_line_width(width)
 
     def refresh(self, now: float) -> None:
         if now >= self._next_refresh:

@@ -1,9 +1,10 @@
-"""The viser 1.1 internals a frame is sent with cheaply (pinned in pyproject; tests/test_app_internals.py).
+"""The viser 1.1 internals the app uses, in one place (pinned in pyproject; tests/test_app_internals.py).
 
 viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same
-nodes every time, so these send them directly: one message per node, already
-in the types viser would send.
+nodes every time, so `place`, `update` and `set_chart_data` send them directly:
+one message per node, already in the types viser would send. `websocket_path`
+reads what a scenario link put in the page's websocket URL.
 """
 
 from __future__ import annotations
@@ -36,3 +37,14 @@ def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
     """
     chart._impl.props.data = tuple(columns)
     chart._queue_update("data", [column.tolist() for column in columns])
+
+
+def websocket_path(server: viser.ViserServer, client: viser.ClientHandle) -> str:
+    """The path and query of the websocket request a tab connected with ("/" if unknown).
+
+    viser offers no public way to see the page's URL; its websocket request carries
+    what a scenario link put in the ``?websocket=`` URL (see :mod:`app.scenario`).
+    """
+    connection = server._websock_server._live_connections.get(client.client_id)
+    request = getattr(connection, "request", None)
+    return getattr(request, "path", None) or "/"
