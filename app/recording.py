@@ -16,6 +16,8 @@ from biped.params import Params
 from biped.report import html_report
 from biped.telemetry import StepRecord, Telemetry, Tick
 
+from .viser_internals import replay_size, unregister_replay
+
 MAX_SECONDS = 120.0
 """Simulated seconds after which a recording stops by itself (it keeps files small)."""
 MIN_SECONDS = 0.2
@@ -26,38 +28,6 @@ TICK_BYTES, MESSAGE_BYTES = 1100, 500
 """Measured memory of one kept tick and, roughly, one recorded scene message (without its arrays)."""
 _NUMBERS = itertools.count(1)
 """Numbers the recordings of this server process, so no two share a file name."""
-
-
-def replay_serializer(server: viser.ViserServer, client: viser.ClientHandle | None) -> viser.infra.StateSerializer:
-    """Start recording what one browser sees, for an offline 3D replay (``as_html()``).
-
-    ``server.get_scene_serializer()`` records only the shared scene (``server.scene``
-    with its state now: up axis, initial camera, theme), which is all there is in
-    --shared mode. A per-browser scene goes through that browser's connection,
-    which viser offers no public recorder for: we record the connection (viser
-    1.1 internals, covered by the browser test) after the same snapshot of the
-    shared state. The connection keeps no history of its own, so the caller must
-    send its scene again right after this (``RobotScene.resend``).
-    """
-    if client is None:
-        return server.get_scene_serializer()
-    serializer = client._websock_connection.get_message_serializer(
-        filter=lambda message: message.include_in_scene_serialization
-    )
-    shared = server._websock_server._broadcast_buffer
-    with shared.buffer_lock:
-        snapshot = list(shared.message_from_id.values())
-    for message in snapshot:
-        serializer._insert_message(message)
-    return serializer
-
-
-def _unregister(replay: viser.infra.StateSerializer) -> None:
-    """Stop viser feeding a replay that was never serialized (viser 1.1 internals, like replay_serializer)."""
-    handler = replay._handler
-    with handler._record_lock:
-        if replay in handler._record_handles:
-            handler._record_handles.remove(replay)
 
 
 @dataclass(frozen=True)
@@ -76,7 +46,7 @@ class Recording:
         self._replay = replay
         # A dropped recording (too short, or replaced on Reset) is never serialized; viser would feed its
         # replay every later message of the connection (of the server in --shared mode) for good.
-        weakref.finalize(self, _unregister, replay)
+        weakref.finalize(self, unregister_replay, replay)
         self._replay_time: float | None = None
         self._buffers_seen, self._buffer_bytes = 0, 0
         self.stem = f"biped-lab-{time.strftime('%Y%m%d-%H%M%S')}-{session}-{next(_NUMBERS):04d}"
@@ -90,7 +60,7 @@ class Recording:
     @property
     def megabytes(self) -> float:
         """Estimated memory held: ticks, replay messages and the arrays they carry."""
-        messages = len(self._replay._messages)  # viser 1.1 internals, like replay_serializer
+        messages, _ = replay_size(self._replay)
         return (len(self.telemetry.ticks) * TICK_BYTES + messages * MESSAGE_BYTES + self._buffer_bytes) / 1e6
 
     @property
@@ -113,7 +83,7 @@ class Recording:
         if self._replay_time is not None and sim_time > self._replay_time:
             self._replay.insert_sleep(sim_time - self._replay_time)
         self._replay_time = sim_time
-        buffers = self._replay._binary_buffers
+        _, buffers = replay_size(self._replay)
         self._buffer_bytes += sum(buffer.nbytes for buffer in buffers[self._buffers_seen :])
         self._buffers_seen = len(buffers)
 

@@ -33,11 +33,12 @@ from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from .loop import Capacity, SimClock
 from .memory import release_memory
 from .plots import SAMPLE_SECONDS, LivePlots
-from .recording import MIN_SECONDS, Recording, keep, replay_serializer
+from .recording import MIN_SECONDS, Recording, keep
 from .runs import RunLog
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
 from .sim_view import SimView
+from .viser_internals import replay_serializer
 
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0

@@ -4,7 +4,8 @@ viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same
 nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
-reads what a scenario link put in the page's websocket URL.
+reads what a scenario link put in the page's websocket URL. `replay_serializer`,
+`unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import viser
+import viser.infra
 from viser import _messages
 
 
@@ -37,6 +39,42 @@ def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
     """
     chart._impl.props.data = tuple(columns)
     chart._queue_update("data", [column.tolist() for column in columns])
+
+
+def replay_serializer(server: viser.ViserServer, client: viser.ClientHandle | None) -> viser.infra.StateSerializer:
+    """Start recording what one browser sees, for an offline 3D replay (``as_html()``).
+
+    ``server.get_scene_serializer()`` records only the shared scene (``server.scene``
+    with its state now: up axis, initial camera, theme), which is all there is in
+    --shared mode. A per-browser scene goes through that browser's connection,
+    which viser offers no public recorder for: we record the connection after
+    the same snapshot of the shared state. The connection keeps no history of its own, so the caller must
+    send its scene again right after this (``RobotScene.resend``).
+    """
+    if client is None:
+        return server.get_scene_serializer()
+    serializer = client._websock_connection.get_message_serializer(
+        filter=lambda message: message.include_in_scene_serialization
+    )
+    shared = server._websock_server._broadcast_buffer
+    with shared.buffer_lock:
+        snapshot = list(shared.message_from_id.values())
+    for message in snapshot:
+        serializer._insert_message(message)
+    return serializer
+
+
+def unregister_replay(replay: viser.infra.StateSerializer) -> None:
+    """Stop viser feeding a replay that was never serialized."""
+    handler = replay._handler
+    with handler._record_lock:
+        if replay in handler._record_handles:
+            handler._record_handles.remove(replay)
+
+
+def replay_size(replay: viser.infra.StateSerializer) -> tuple[int, list[Any]]:
+    """The messages a replay holds so far, and the binary buffers they carry (for a memory estimate)."""
+    return len(replay._messages), replay._binary_buffers
 
 
 def websocket_path(server: viser.ViserServer, client: viser.ClientHandle) -> str:

@@ -7,7 +7,9 @@ from collections.abc import Iterator
 import numpy as np
 import pytest
 import viser
+import viser.infra
 import viser.uplot
+from viser import _messages  # noqa: F401  (the module the app's internals use)
 
 from app.viser_internals import place, set_chart_data, update
 
@@ -46,3 +48,32 @@ def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserSer
     columns = np.array([[0.0, 0.5, 1.0], [1.0, 0.25, -2.0]])
     set_chart_data(chart, columns)
     assert len(chart.data) == 2 and all(np.array_equal(a, b) for a, b in zip(chart.data, columns))
+
+
+def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
+    """Fails with the missing name when a viser upgrade removes one (revisit the `<1.2` pin then)."""
+    frame = server.scene.add_frame("/probe", show_axes=False)
+    chart = server.gui.add_uplot(data=(np.zeros(1), np.zeros(1)), series=(viser.uplot.Series(label="t"),) * 2)
+    replay = server.get_scene_serializer()
+    websock = server._websock_server
+    uses = {
+        "viser._messages.SetPositionMessage": viser._messages,
+        "viser._messages.SceneNodeUpdateMessage": viser._messages,
+        "node._impl.props": frame._impl,
+        "node._impl.position": frame._impl,
+        "node._impl.api._queue_scene_message": frame._impl.api,
+        "chart._impl.props": chart._impl,
+        "chart._queue_update": chart,
+        "server._websock_server._broadcast_buffer": websock,
+        "server._websock_server._live_connections": websock,
+        "broadcast buffer .buffer_lock": websock._broadcast_buffer,
+        "broadcast buffer .message_from_id": websock._broadcast_buffer,
+        "connection .get_message_serializer": viser.infra.WebsockClientConnection,
+        "replay._messages": replay,
+        "replay._binary_buffers": replay,
+        "replay._insert_message": replay,
+        "replay._handler._record_lock": replay._handler,
+        "replay._handler._record_handles": replay._handler,
+    }
+    missing = [name for name, owner in uses.items() if not hasattr(owner, name.rsplit(".", 1)[-1])]
+    assert not missing, f"viser no longer has: {', '.join(missing)} (app/viser_internals.py uses them)"
