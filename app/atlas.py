@@ -13,7 +13,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import viser
@@ -23,7 +23,7 @@ from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
-from .controls import PARAMS, Value
+from .controls import PARAMS, Commands, Value
 
 SHIPPED = Path(__file__).with_name("atlas.csv")
 CELL_PX = 56  # side of one cell in the image
@@ -121,17 +121,15 @@ def _viridis(fraction: float) -> tuple[int, ...]:
     return tuple(round(c) for c in unlabel_rgb(sample_colorscale("Viridis", [min(max(fraction, 0.0), 1.0)])[0]))
 
 
-class Loads(Protocol):
-    """What the panel asks of its session: restart with the values now on the sliders."""
-
-    def reset(self) -> None: ...
-
-
 class AtlasPanel:
     """Builds the tab into ``gui``; the loop calls :meth:`update` with the running parameters."""
 
     def __init__(
-        self, gui: viser.GuiApi, inputs: Mapping[str, viser.GuiInputHandle], session: Loads, atlas: Atlas | None = None
+        self,
+        gui: viser.GuiApi,
+        inputs: Mapping[str, viser.GuiInputHandle],
+        session: Commands,
+        atlas: Atlas | None = None,
     ) -> None:
         self.atlas = atlas or current()
         self._inputs, self._session = inputs, session
@@ -173,12 +171,13 @@ class AtlasPanel:
         return atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark)
 
     def _load(self, x_value: Any, y_value: Any) -> None:
-        """From a click (viser's thread): move the sliders to the cell (their own callbacks pass it on), restart."""
+        """From a click (viser's thread): the cell's values to the session and its sliders, then restart."""
         if x_value is None:  # a label no button has: only a hostile client sends one
             return
         point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
         for name, value in point.items():
-            self._inputs[name].value = value
+            self._session.set_param(name, value)
+            self._inputs[name].value = value  # What the panel sets itself its callbacks ignore.
         self._session.reset()
 
     def update(self, get: Any) -> None:

@@ -22,22 +22,22 @@ from pathlib import Path
 
 import viser
 
-from biped.analysis import v_d_meaning
-from biped.lipm import orbital_energy
+from biped.analysis import hip_energy, v_d_meaning
 from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
 from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
 from .atlas import AtlasPanel
 from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
+from .delivery import Delivery
 from .loop import Capacity, SimClock
-from .memory import release_memory
 from .plots import SAMPLE_SECONDS, LivePlots
-from .recording import MIN_SECONDS, Recording, keep
+from .recording import MIN_SECONDS, Recording
 from .runs import RunLog
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
 from .sim_view import SimView
+from .status import Status, status_text
 from .viser_internals import replay_serializer
 
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
@@ -68,9 +68,8 @@ class Session:
         self._capacity = capacity
         self.key = next(_KEYS)
         self.owner = owner
-        self._record_dir = record_dir
+        self._delivery = Delivery(files, record_dir, self._report)
         self._atomic = server.atomic if owner is None else owner.atomic
-        self._files = files
         self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
         self._commands: list[Command] = [Reset(self._base)]
@@ -227,7 +226,11 @@ class Session:
             self.closed = True
             recording, self.recording = self.recording, None
         if recording is not None:
-            self._files.submit(self._send_files, recording, None, self.sim.params, "the tab was closed")
+            self._delivery.send(recording, None, self.sim.params, "the tab was closed", lambda: True)
+
+    def _report(self, notice: str) -> None:
+        """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
+        self._actions.put(lambda: setattr(self, "notice", notice))
 
     def _apply_changes(self) -> None:
         with self._changes_lock:
@@ -328,27 +331,7 @@ class Session:
         elif recording is not None:
             if limit is not None:
                 self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
-            self._files.submit(self._send_files, recording, client or recording.client, self.sim.params, limit)
-            self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.
-
-    def _send_files(
-        self, recording: Recording, client: viser.ClientHandle | None, params: Params, limit: str | None
-    ) -> None:
-        """Build the files, keep them on the server and send them to the browser (on the file worker)."""
-        why, done = f"stopped by itself: {limit}; " if limit else "", []
-        try:
-            files = recording.finish(params)
-            if client is not None and not self.closed:
-                for download in files:
-                    client.send_file_download(download.name, download.content, save_immediately=True)
-                done.append("sent to the browser")
-            if self._record_dir is not None:
-                done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
-            self.notice = f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}."
-        except Exception as error:  # Report it in the status, keep serving.
-            done.append(f"**failed**: {type(error).__name__}: {error}")
-            self.notice = f"Recording `{recording.stem}` {why}{', then '.join(done)}."
-            traceback.print_exception(error, file=sys.stderr)
+            self._delivery.send(recording, client or recording.client, self.sim.params, limit, lambda: self.closed)
 
     def _after_fall(self, now: float) -> None:
         if self.sim.fall is None:
@@ -384,53 +367,40 @@ class Session:
         if self.recording is not None:
             self.controls.show_recording(self.recording.seconds)
 
-    def status_text(self) -> str:
-        """The status panel's Markdown."""
+    def status(self) -> Status:
+        """A snapshot of the run for the status panel."""
         sim, tick = self.sim, self.sim.last_tick
-        distance = tick.x_com - sim.start_x if tick is not None else 0.0
-        mean = distance / sim.time if sim.time > 0 else 0.0
-        rtf = self.clock.real_time_factor
-        if self.paused:
-            pace = "**paused** (Step advances one control tick)"
-        else:
-            pace = f"real-time factor **{rtf:.2f}**" if rtf is not None else "real-time factor –"
-            pace += f" at speed {self.speed:g}x"
-        overload = self._capacity.message() if self._capacity is not None else None
-        lines = [f"**{overload}**: every robot walks in slow motion."] if overload else []
-        lines += [
-            f"**t = {sim.time:.2f} s** · **{sim.step_count}** steps · distance **{distance:.2f} m** · "
-            f"mean velocity **{mean:.2f} m/s**",
-            pace,
-        ]
-        lines.append(f"v_d = {sim.params.gait.v_d:.2f} m/s: {v_d_meaning(sim.params)}")
-        if not sim.terrain.flat:
-            lines.append(f"ground `{sim.terrain.spec}` · height climbed **{sim.climb():+.2f} m**")
-        if sim.steps:
-            step = sim.steps[-1]
-            lines.append(
-                f"last step: mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**"
-            )
+        energy = None
         if tick is not None and sim.view is not None:
-            x = tick.x_hip - sim.view.stance_x
-            energy = orbital_energy(x, tick.vx_hip, sim.params.gait.h_c, sim.params.robot.g)
-            lines.append(f"orbital energy of the hip over the stance ankle E = **{energy:.3f} J/kg**")
-        if sim.fall is not None:
-            lines.append(
-                f"**The robot fell at step {sim.fall.steps}** (t = {sim.fall.time:.2f} s): {sim.fall.reason}. "
-                + ("Auto-reset restarts it." if self.auto_reset else "Press **Reset** (R) to restart.")
-            )
-        if self.error is not None:
-            lines.append(f"**Simulation error:** `{self.error}`. Press **Reset** to start again.")
-        pending = [
-            _assignment(name, self._values[name])
-            for name in PARAMS
-            if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
-        ]
-        if pending:
-            lines.append(f"{', '.join(pending)} applies at the next **Reset**.")
-        if self.notice:
-            lines.append(self.notice)
-        return "\n\n".join(lines)
+            energy = hip_energy(tick.x_hip, tick.vx_hip, sim.view.stance_x, sim.params)
+        return Status(
+            time=sim.time,
+            steps=sim.step_count,
+            distance=tick.x_com - sim.start_x if tick is not None else 0.0,
+            paused=self.paused,
+            real_time_factor=self.clock.real_time_factor,
+            speed=self.speed,
+            overload=self._capacity.message() if self._capacity is not None else None,
+            v_d=sim.params.gait.v_d,
+            v_d_meaning=v_d_meaning(sim.params),
+            terrain=None if sim.terrain.flat else sim.terrain.spec,
+            climb=sim.climb(),
+            last_step=(sim.steps[-1].v_mean, sim.steps[-1].v_touchdown) if sim.steps else None,
+            energy=energy,
+            fall=sim.fall,
+            auto_reset=self.auto_reset,
+            error=self.error,
+            pending=tuple(
+                _assignment(name, self._values[name])
+                for name in PARAMS
+                if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
+            ),
+            notice=self.notice,
+        )
+
+    def status_text(self) -> str:
+        """The status panel's Markdown (`app.status.status_text` of `status()`)."""
+        return status_text(self.status())
 
 
 def _assignment(name: str, value: Value) -> str:

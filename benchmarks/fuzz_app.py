@@ -121,6 +121,11 @@ async def fuzz(app: App, tabs: int, inputs: int, rng: random.Random) -> dict:
         for key, session in app.sessions.items():
             faults += [f"client {key}: {fault}" for fault in check(session)]
         notices |= {line for tab in opened for line in tab.status.split("\n\n") if line.startswith("Ignored")}
+    # One value out of range with nothing after it: its notice must show (a later valid input clears it).
+    slider = next(e for e in opened[0].elements.values() if e.kind == "Slider" and e.hi is not None)
+    await opened[0].update(slider.label, slider.hi * 1e6)
+    await opened[0].pump(1.0)
+    notices |= {line for line in opened[0].status.split("\n\n") if line.startswith("Ignored")}
     recovered = await recover(app, opened)
     garbage_survived = await garbage(app, opened[0])
     for tab in opened:

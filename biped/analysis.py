@@ -50,6 +50,11 @@ def fixed_point(params: Params) -> tuple[float, float]:
     return -g.v_d * g.T_step / 2.0, touchdown_speed_for_mean(g.v_d, g.T_step, Tc)
 
 
+def hip_energy(x_hip: float, vx_hip: float, stance_x: float, params: Params) -> float:
+    """Orbital energy E (J/kg) of the hip over the stance ankle at stance_x (`lipm.orbital_energy`)."""
+    return orbital_energy(x_hip - stance_x, vx_hip, params.gait.h_c, params.robot.g)
+
+
 def return_map_figure(steps: list[StepRecord], params: Params) -> go.Figure:
     """Each touchdown's (x, xdot) of the hip relative to the new stance ankle, over contours of E.
 

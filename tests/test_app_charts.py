@@ -21,7 +21,9 @@ SERVERS = 3
 """Fresh servers started; each gets a first load and a second one (a reload)."""
 DRAWN_WITHIN = 5.0
 """Seconds from the page's first simulated frame until both charts show lines."""
-CHART_PIXELS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).map(({chart}) => {
+CHART_PIXELS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).filter(
+  ({chart}) => chart.ctx.canvas.offsetParent !== null  // The charts on show (not another tab's, not a phone's).
+).map(({chart}) => {
   const canvas = chart.ctx.canvas, x = chart.scales.x;
   if (!canvas.width || !canvas.height || !Number.isFinite(x.min) || !Number.isFinite(x.max)) return 0;
   const rgba = chart.ctx.getImageData(0, 0, canvas.width, canvas.height).data;
@@ -50,7 +52,7 @@ def seconds_until_both_charts_draw(page: sync_api.Page) -> float:
     shown = time.perf_counter()
     while (waited := time.perf_counter() - shown) < DRAWN_WITHIN:
         pixels = page.evaluate(CHART_PIXELS)
-        if len(pixels) == 2 and min(pixels) >= LINE_PIXELS:
+        if len(pixels) >= 2 and min(pixels) >= LINE_PIXELS:  # the two live charts (and a small screen's own)
             return waited
         page.wait_for_timeout(50)
     return float("inf")

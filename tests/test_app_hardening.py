@@ -134,6 +134,7 @@ def test_an_unwritable_record_dir_is_reported_and_the_browser_still_gets_its_fil
     session.toggle_record(browser)  # type: ignore[arg-type]
     frames.run(FRAME)
     files.submit(lambda: None).result(timeout=60)
+    frames.run(FRAME)  # The file worker posts the outcome; the loop thread shows it.
     assert "failed" in session.status_text() and session.error is None
     frames.run(0.3)
     assert session.sim.time > 0.5

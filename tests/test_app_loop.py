@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import dataclasses
 import io
 import math
 import subprocess
@@ -20,6 +21,8 @@ from app.engine import LocalEngine
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
 from app.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.session import AUTO_RESET_AFTER, Session
+from app.status import status_text
+from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE
 
@@ -414,3 +417,19 @@ def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, fi
     frames.run(1.0)
     files.submit(lambda: None).result(timeout=30)
     assert session.analysis.updates == 5
+
+
+def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(1.0)
+    session.set_param("x0", 0.25)  # waits for Reset
+    frames.run(FRAME)
+    status, tick, view = session.status(), session.sim.last_tick, session.sim.view
+    assert status.time == session.sim.time and status.steps == session.sim.step_count
+    assert tick is not None and view is not None
+    params = session.sim.params
+    assert status.energy == orbital_energy(tick.x_hip - view.stance_x, tick.vx_hip, params.gait.h_c, params.robot.g)
+    assert status.pending == ("x(0) = 0.25",)
+    assert status.fall is None and status.error is None and status.terrain is None
+    assert status_text(status) == session.status_text()
+    assert "**paused**" in status_text(dataclasses.replace(status, paused=True))

@@ -1,0 +1,63 @@
+"""A stopped recording's files: built, sent to the browser and kept on the server, on the file worker.
+
+The outcome comes back as one line for the status, through the callback the
+session gives (its action queue), so only the loop thread changes the session.
+"""
+
+from __future__ import annotations
+
+import sys
+import traceback
+from collections.abc import Callable
+from concurrent.futures import Executor
+from pathlib import Path
+
+import viser
+
+from biped.params import Params
+
+from .memory import release_memory
+from .recording import Recording, keep
+
+
+class Delivery:
+    """Hands recordings' files over off the loop thread; `report(line)` receives each outcome."""
+
+    def __init__(self, files: Executor, record_dir: Path | None, report: Callable[[str], None]) -> None:
+        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
+        self._files, self._record_dir, self._report = files, record_dir, report
+
+    def send(
+        self,
+        recording: Recording,
+        client: viser.ClientHandle | None,
+        params: Params,
+        limit: str | None,
+        closed: Callable[[], bool],
+    ) -> None:
+        """Queue the files of ``recording`` for ``client`` (None, or ``closed()``: keep them only)."""
+        self._files.submit(self._deliver, recording, client, params, limit, closed)
+        self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.
+
+    def _deliver(
+        self,
+        recording: Recording,
+        client: viser.ClientHandle | None,
+        params: Params,
+        limit: str | None,
+        closed: Callable[[], bool],
+    ) -> None:
+        why, done = f"stopped by itself: {limit}; " if limit else "", []
+        try:
+            files = recording.finish(params)
+            if client is not None and not closed():
+                for download in files:
+                    client.send_file_download(download.name, download.content, save_immediately=True)
+                done.append("sent to the browser")
+            if self._record_dir is not None:
+                done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
+            self._report(f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}.")
+        except Exception as error:  # Report it in the status, keep serving.
+            done.append(f"**failed**: {type(error).__name__}: {error}")
+            self._report(f"Recording `{recording.stem}` {why}{', then '.join(done)}.")
+            traceback.print_exception(error, file=sys.stderr)

@@ -1,0 +1,73 @@
+"""The status panel: a snapshot of one session's run, and its Markdown as a pure function of it."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from biped.sim_core import Fall
+
+
+@dataclass(frozen=True)
+class Status:
+    """What the status panel says about one run (SI units)."""
+
+    time: float  # s, simulated
+    steps: int
+    distance: float  # m, of the CoM since the start
+    paused: bool
+    real_time_factor: float | None  # None until measured
+    speed: float  # the speed slider (1 = real time)
+    overload: str | None  # the server's capacity line, when it cannot keep up
+    v_d: float  # m/s
+    v_d_meaning: str  # what v_d stands for under the running law
+    terrain: str | None  # the ground's spec; None on flat ground
+    climb: float  # m, height climbed
+    last_step: tuple[float, float] | None  # m/s, (mean, touchdown) speed of the last step
+    energy: float | None  # J/kg, orbital energy of the hip over the stance ankle (`biped.analysis.hip_energy`)
+    fall: Fall | None
+    auto_reset: bool
+    error: str | None  # a simulation error, shown until Reset
+    pending: tuple[str, ...]  # "symbol = value" of settings that apply at the next Reset
+    notice: str | None  # the last message for the user (an ignored value, a recording's files)
+
+    @property
+    def mean_velocity(self) -> float:
+        """Mean forward CoM velocity since the start (m/s)."""
+        return self.distance / self.time if self.time > 0 else 0.0
+
+
+def status_text(s: Status) -> str:
+    """The status panel's Markdown."""
+    if s.paused:
+        pace = "**paused** (Step advances one control tick)"
+    else:
+        pace = (
+            f"real-time factor **{s.real_time_factor:.2f}**" if s.real_time_factor is not None else "real-time factor –"
+        )
+        pace += f" at speed {s.speed:g}x"
+    lines = [f"**{s.overload}**: every robot walks in slow motion."] if s.overload else []
+    lines += [
+        f"**t = {s.time:.2f} s** · **{s.steps}** steps · distance **{s.distance:.2f} m** · "
+        f"mean velocity **{s.mean_velocity:.2f} m/s**",
+        pace,
+        f"v_d = {s.v_d:.2f} m/s: {s.v_d_meaning}",
+    ]
+    if s.terrain is not None:
+        lines.append(f"ground `{s.terrain}` · height climbed **{s.climb:+.2f} m**")
+    if s.last_step is not None:
+        mean, touchdown = s.last_step
+        lines.append(f"last step: mean speed **{mean:.2f} m/s**, touchdown speed **{touchdown:.2f} m/s**")
+    if s.energy is not None:
+        lines.append(f"orbital energy of the hip over the stance ankle E = **{s.energy:.3f} J/kg**")
+    if s.fall is not None:
+        lines.append(
+            f"**The robot fell at step {s.fall.steps}** (t = {s.fall.time:.2f} s): {s.fall.reason}. "
+            + ("Auto-reset restarts it." if s.auto_reset else "Press **Reset** (R) to restart.")
+        )
+    if s.error is not None:
+        lines.append(f"**Simulation error:** `{s.error}`. Press **Reset** to start again.")
+    if s.pending:
+        lines.append(f"{', '.join(s.pending)} applies at the next **Reset**.")
+    if s.notice:
+        lines.append(s.notice)
+    return "\n\n".join(lines)
