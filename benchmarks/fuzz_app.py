@@ -122,7 +122,7 @@ async def fuzz(app: App, tabs: int, inputs: int, rng: random.Random) -> dict:
             faults += [f"client {key}: {fault}" for fault in check(session)]
         notices |= {line for tab in opened for line in tab.status.split("\n\n") if line.startswith("Ignored")}
     # One value out of range with nothing after it: its notice must show (a later valid input clears it).
-    slider = next(e for e in opened[0].elements.values() if e.kind == "Slider" and e.hi is not None)
+    slider = next(e for e in opened[0].elements.values() if e.kind == "Slider" and e.label.startswith("v_d"))
     await opened[0].update(slider.label, slider.hi * 1e6)
     await opened[0].pump(1.0)
     notices |= {line for line in opened[0].status.split("\n\n") if line.startswith("Ignored")}

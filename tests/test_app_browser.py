@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import csv
 import io
-import os
 import re
 import time
 from collections.abc import Callable, Iterator
@@ -18,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import SMALL_VIEWPORT, keep_screenshot, wait_until
 from playwright import sync_api
 
 from app.server import App
@@ -26,44 +26,8 @@ from biped.params import params_for_preset
 from biped.report import VELOCITY_TITLE
 from biped.terrain import terrain_spec
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
-SCREENSHOT = Path(__file__).resolve().parent.parent / "docs" / "screenshot.png"
 VIEWPORT = {"width": 1280, "height": 800}
-SMALL_VIEWPORT = {"width": 800, "height": 600}
-"""For the tabs no screenshot is taken of: software WebGL costs CPU per pixel."""
 NEAR_LEG_RGB = (235, 125, 40)
-
-if not CHROMIUM.exists():
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"CI=true but {CHROMIUM} is missing: the browser tests must run in CI", pytrace=False)
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
-
-
-def wait_until(
-    condition: Callable[[], object], timeout: float = 10.0, what: str = "condition", page: sync_api.Page | None = None
-) -> float:
-    """Poll until ``condition()`` is true; return the seconds it took.
-
-    Pass ``page`` when the condition needs Playwright events (such as downloads):
-    they are delivered only while Playwright is waiting.
-    """
-    start = time.perf_counter()
-    while not condition():
-        if time.perf_counter() - start > timeout:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        if page is None:
-            time.sleep(0.005)
-        else:
-            page.wait_for_timeout(20)
-    return time.perf_counter() - start
 
 
 def near_leg_pixels(png: bytes) -> int:
@@ -101,14 +65,6 @@ def app() -> Iterator[App]:
     app = App(host="127.0.0.1", port=0)
     yield app
     app.stop()
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[sync_api.Browser]:
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 @pytest.fixture(scope="module")
@@ -164,8 +120,7 @@ def test_page_loads_and_shows_the_robot_walking(tab: Tab) -> None:
     tab.page.get_by_text(re.compile(r"t = \d+\.\d\d s")).wait_for()
     png = tab.page.screenshot()
     assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"  # 200-900 as the legs swing
-    SCREENSHOT.parent.mkdir(exist_ok=True)
-    SCREENSHOT.write_bytes(png)
+    keep_screenshot(png, "screenshot.png")
 
 
 def test_moving_the_v_d_slider_changes_this_sessions_simulation(tab: Tab) -> None:
@@ -266,7 +221,6 @@ def test_the_analysis_tab_renders_plotly_figures(tab: Tab) -> None:
     assert tab.page.locator(".js-plotly-plot").count() == 3
 
 
-TERRAIN_SCREENSHOT = SCREENSHOT.with_name("screenshot-terrain.png")
 TERRAIN_PRESETS = {"ramp up 5°": 1, "ramp down 5°": -1, "stairs up 4 cm": 1, "stairs down 4 cm": -1, "rough 2 cm": 0}
 """Each terrain preset and the sign of the height it climbs."""
 
@@ -299,5 +253,5 @@ def test_a_fresh_tab_on_stairs_shows_the_constraint_line(open_tab: Callable[...,
     assert tab.session.sim.fall is None and tab.session.scene.overlays is not None
     png = tab.page.screenshot()
     assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"
-    TERRAIN_SCREENSHOT.write_bytes(png)
+    keep_screenshot(png, "screenshot-terrain.png")
     tab.page.close()

@@ -9,11 +9,9 @@ from __future__ import annotations
 
 import re
 import time
-from collections.abc import Iterator
 
-import pytest
+from helpers import SMALL_VIEWPORT
 from playwright import sync_api
-from test_app_browser import CHROMIUM, CHROMIUM_ARGS, SMALL_VIEWPORT
 
 from app.server import App
 
@@ -36,14 +34,6 @@ CHART_PIXELS = """() => Object.values((window.__viserTestpoints || {}).uplots ||
 })"""
 LINE_PIXELS = 100
 """Coloured pixels a chart needs to count as drawing lines (a few points of curve)."""
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[sync_api.Browser]:
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 def seconds_until_both_charts_draw(page: sync_api.Page) -> float:

@@ -16,7 +16,8 @@ from pathlib import Path
 
 import pytest
 import viser
-from test_app_loop import FRAME, Downloads, Frames
+from headless import Tab
+from helpers import FRAME, Downloads, Frames
 
 import app.__main__ as cli
 from app import recording
@@ -26,8 +27,6 @@ from app.server import App
 from app.session import Session
 
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
-sys.path.insert(0, str(BENCHMARKS))
-from headless import Tab  # noqa: E402
 
 
 def run_script(name: str, *args: str, timeout: float = 240) -> dict:

@@ -15,6 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 import viser
+from helpers import FRAME, Downloads, Frames
 
 from app.controls import PARAMS, PUSH_MAX
 from app.engine import LocalEngine
@@ -25,8 +26,6 @@ from app.status import status_text
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE
-
-FRAME = 1 / 30
 
 
 def marks(node: viser.LineSegmentsHandle, rgb: tuple[int, int, int]) -> np.ndarray:
@@ -57,33 +56,6 @@ def make_session(files: ThreadPoolExecutor) -> Iterator[Callable[[], Session]]:
 @pytest.fixture
 def session(make_session: Callable[[], Session]) -> Session:
     return make_session()
-
-
-class Frames:
-    """Runs the frames of a loop that holds ``session``, on a simulated wall clock, all in this process."""
-
-    def __init__(self, session: Session) -> None:
-        self.session = session
-        self.now = 100.0
-        self.engine = LocalEngine()
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, clock=lambda: self.now)
-        self.loop.add(session.key, session)
-        self.loop.run_once()  # Starts the simulation at time 0.
-
-    def run(self, seconds: float, frame: float = FRAME) -> None:
-        for _ in range(round(seconds / frame)):
-            self.now += frame
-            self.loop.run_once()
-
-
-class Downloads:
-    """Stands in for a browser's ClientHandle: keeps the files sent to it."""
-
-    def __init__(self) -> None:
-        self.files: dict[str, bytes] = {}
-
-    def send_file_download(self, name: str, content: bytes, save_immediately: bool = False) -> None:
-        self.files[name] = content
 
 
 def test_clock_runs_the_ticks_the_wall_clock_owes() -> None:

@@ -7,49 +7,23 @@ Screenshots go to a temporary folder; UPDATE_DOCS=1 writes docs/screenshot-atlas
 from __future__ import annotations
 
 import io
-import os
-import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import keep_screenshot, wait_until
 from playwright import sync_api
 
 from app import atlas
 from app.server import App
 from biped.atlas import atlas_html
 
-CHROMIUM = Path("/usr/bin/chromium")
-CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking", "--no-first-run"]
-DOCS = Path(__file__).resolve().parent.parent / "docs"
-
-if not CHROMIUM.exists():
-    if os.environ.get("CI") == "true":
-        pytest.fail(f"CI=true but {CHROMIUM} is missing: the browser tests must run in CI", pytrace=False)
-    pytest.skip(f"{CHROMIUM} is missing (apt-get install chromium)", allow_module_level=True)
-
-
-def wait_until(condition, timeout: float = 10.0, what: str = "condition") -> None:
-    start = time.perf_counter()
-    while not condition():
-        if time.perf_counter() - start > timeout:
-            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
-        time.sleep(0.01)
-
 
 def pixels(png: bytes) -> np.ndarray:
     from PIL import Image
 
     return np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[sync_api.Browser]:
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 def test_the_third_parameter_slider_changes_the_heatmap(browser: sync_api.Browser, tmp_path: Path) -> None:
@@ -99,8 +73,5 @@ def test_clicking_a_cell_loads_its_gait_into_the_tab(app: App, browser: sync_api
     wait_until(lambda: session.sim.params.gait.v_d == 0.44 and session.sim.params.gait.T_step == 0.35, what="the cell")
     assert session.sim.params.gait.h_c == 1.11  # the slice shown: the one nearest the thesis's h_c
     page.get_by_text("Nearest cell: v_d = 0.44, T_step = 0.35").wait_for()
-    shot = tmp_path / "screenshot-atlas.png"
-    page.screenshot(path=str(shot))
-    if os.environ.get("UPDATE_DOCS") == "1":
-        (DOCS / "screenshot-atlas.png").write_bytes(shot.read_bytes())
+    keep_screenshot(page.screenshot(), "screenshot-atlas.png")
     page.close()

@@ -10,13 +10,12 @@ from __future__ import annotations
 import io
 import socket
 from collections.abc import Callable, Iterator
-from pathlib import Path
 
 import numpy as np
 import pytest
+from helpers import keep_screenshot
+from helpers import wait_until as wait_for
 from playwright import sync_api
-from test_app_browser import CHROMIUM, CHROMIUM_ARGS
-from test_app_browser import wait_until as wait_for
 
 from app.__main__ import lan_address
 from app.classroom import Student
@@ -26,7 +25,6 @@ from app.session import Session
 
 MARGIN = 6.0
 """Timeouts are this many times the time a step takes on an idle machine: the test machine is shared."""
-DOCS = Path(__file__).resolve().parent.parent / "docs"
 SMALL = {"width": 640, "height": 480}
 NO_NOTICE = "#webgl-software-rendering{display:none!important}"
 """Headless Chromium renders WebGL in software, and viser says so in a notice over the page."""
@@ -42,14 +40,6 @@ def app() -> Iterator[App]:
     app = App(host="127.0.0.1", port=0, teacher_port=0)
     yield app
     app.stop()
-
-
-@pytest.fixture(scope="module")
-def browser() -> Iterator[sync_api.Browser]:
-    with sync_api.sync_playwright() as playwright:
-        browser = playwright.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
-        yield browser
-        browser.close()
 
 
 @pytest.fixture
@@ -143,7 +133,7 @@ def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_p
     app.teacher.folders["Gait (LIPM)"].value = "shown"
     teacher.get_by_role("button", name="Apply to all").click()
     wait_until(lambda: not any(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d free again")
-    teacher.screenshot(path=str(DOCS / "screenshot-teacher.png"))
+    keep_screenshot(teacher.screenshot(), "screenshot-teacher.png")
     teacher.get_by_role("tab", name="Join").click()
     teacher.get_by_text("Join the class").wait_for()
     assert teacher.get_by_text(app.class_url()).count() >= 1
@@ -175,7 +165,7 @@ def test_on_a_phone_the_robot_and_the_velocity_chart_are_on_screen(app: App, ope
     assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= viewport["height"]
     png = page.screenshot()
     if viewport is PHONE:
-        (DOCS / "screenshot-phone.png").write_bytes(png)
+        keep_screenshot(png, "screenshot-phone.png")
     assert leg_pixels(png) > 300  # The robot is drawn, not hidden behind the panel.
 
 
@@ -242,7 +232,7 @@ def test_each_exercise_passes_when_done_and_fails_when_not(app: App, open_page) 
     check("point_feet", True)
     assert all(verdict.passed for _, verdict in me.results.values())
     page.get_by_text(EXERCISE_TITLES["speed"], exact=True).click()  # Fold the first: the last ones show.
-    page.screenshot(path=str(DOCS / "screenshot-lesson.png"))
+    keep_screenshot(page.screenshot(), "screenshot-lesson.png")
 
     def on_the_teachers_table() -> bool:
         rows = [row for row in app.classroom.snapshot()[0] if row.name == "Dee"]

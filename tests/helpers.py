@@ -1,0 +1,85 @@
+"""What several test files share: the browser the tests drive, polling, and a loop on a simulated clock."""
+
+from __future__ import annotations
+
+import os
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+from playwright import sync_api
+
+from app.engine import LocalEngine
+from app.loop import RealTimeLoop
+from app.session import Session
+
+CHROMIUM = Path("/usr/bin/chromium")
+CHROMIUM_ARGS = [
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--no-first-run",
+]
+SMALL_VIEWPORT = {"width": 800, "height": 600}
+"""For the tabs no screenshot is taken of: software WebGL costs CPU per pixel."""
+FRAME = 1 / 30
+
+
+def wait_until(
+    condition: Callable[[], object], timeout: float = 10.0, what: str = "condition", page: sync_api.Page | None = None
+) -> float:
+    """Poll until ``condition()`` is true; return the seconds it took.
+
+    Pass ``page`` when the condition needs Playwright events (such as downloads):
+    they are delivered only while Playwright is waiting.
+    """
+    start = time.perf_counter()
+    while not condition():
+        if time.perf_counter() - start > timeout:
+            raise AssertionError(f"timed out after {timeout} s waiting for {what}")
+        if page is None:
+            time.sleep(0.005)
+        else:
+            page.wait_for_timeout(20)
+    return time.perf_counter() - start
+
+
+class Frames:
+    """Runs the frames of a loop that holds ``session``, on a simulated wall clock, all in this process."""
+
+    def __init__(self, session: Session) -> None:
+        self.session = session
+        self.now = 100.0
+        self.engine = LocalEngine()
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, clock=lambda: self.now)
+        self.loop.add(session.key, session)
+        self.loop.run_once()  # Starts the simulation at time 0.
+
+    def run(self, seconds: float, frame: float = FRAME) -> None:
+        for _ in range(round(seconds / frame)):
+            self.now += frame
+            self.loop.run_once()
+
+
+class Downloads:
+    """Stands in for a browser's ClientHandle: keeps the files sent to it."""
+
+    def __init__(self) -> None:
+        self.files: dict[str, bytes] = {}
+
+    def send_file_download(self, name: str, content: bytes, save_immediately: bool = False) -> None:
+        self.files[name] = content
+
+
+DOCS = Path(__file__).resolve().parent.parent / "docs"
+
+
+def keep_screenshot(png: bytes, name: str) -> Path:
+    """Write a screenshot to docs/ with UPDATE_DOCS=1, else to a temporary folder (a test run leaves the tree clean)."""
+    folder = DOCS if os.environ.get("UPDATE_DOCS") == "1" else Path(tempfile.gettempdir()) / "biped-lab-screenshots"
+    folder.mkdir(parents=True, exist_ok=True)
+    (folder / name).write_bytes(png)
+    return folder / name
