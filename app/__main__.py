@@ -12,6 +12,7 @@ from typing import NoReturn
 
 import segno
 
+from biped.cli import positive_int
 from biped.params import ParamError
 
 from . import atlas
@@ -28,17 +29,6 @@ def port_number(text: str) -> int:
     if not 0 <= port <= 65535:
         raise argparse.ArgumentTypeError(f"port must be between 0 and 65535 (0: any free port), got {port}")
     return port
-
-
-def positive_count(text: str) -> int:
-    """A whole number of at least 1."""
-    try:
-        count = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"not a whole number: {text!r}; use 1 or more") from None
-    if count < 1:
-        raise argparse.ArgumentTypeError(f"must be 1 or more, got {count}")
-    return count
 
 
 def record_dir(text: str) -> Path:
@@ -112,11 +102,11 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="a `python -m biped sweep` CSV for the Atlas tab (default: the small one shipped)",
     )  # fmt: skip
     parser.add_argument(
-        "--workers", type=positive_count, default=default_workers(), metavar="N",
+        "--workers", type=positive_int, default=default_workers(), metavar="N",
         help="simulation worker processes (default %(default)s: one per core but one, at least 1)",
     )  # fmt: skip
     parser.add_argument(
-        "--max-tabs", type=positive_count, default=None, metavar="N",
+        "--max-tabs", type=positive_int, default=None, metavar="N",
         help="most tabs served at once; tab N+1 is told the class is full (default: no limit)",
     )  # fmt: skip
     return parser.parse_args(argv)

@@ -67,13 +67,14 @@ def _push(text: str) -> TimedPush:
         raise argparse.ArgumentTypeError(f"expected TIME:IMPULSE in s and N s, got {text!r}") from None
 
 
-def _positive_int(text: str) -> int:
+def positive_int(text: str) -> int:
+    """A whole number of at least 1, for argparse (the app's options use it too)."""
     try:
         value = int(text)
     except ValueError:
         value = 0
     if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a whole number, 1 or more, got {text!r}")
     return value
 
 
@@ -129,9 +130,9 @@ def _add_params(parser: argparse.ArgumentParser, terrain: bool = True) -> None:
 
 
 def _add_grid(parser: argparse.ArgumentParser, steps: int) -> None:
-    parser.add_argument("--steps", type=_positive_int, default=steps, help=f"walking steps per walk (default {steps})")
+    parser.add_argument("--steps", type=positive_int, default=steps, help=f"walking steps per walk (default {steps})")
     parser.add_argument(
-        "--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)"
+        "--jobs", type=positive_int, default=os.cpu_count(), help="worker processes (default: every core)"
     )
     _add_scheduler(parser)
 
@@ -151,7 +152,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
     w = sub.add_parser("walk", help="walk headless and report")
     _add_params(w)
-    w.add_argument("--steps", type=_positive_int, help="stop after N walking steps (default 200)")
+    w.add_argument("--steps", type=positive_int, help="stop after N walking steps (default 200)")
     w.add_argument("--seconds", type=_positive_float, help="stop after S simulated seconds")
     w.add_argument("--seed", type=int, default=0, help="random seed")
     w.add_argument(
@@ -164,7 +165,7 @@ def build_parser() -> argparse.ArgumentParser:
     b = sub.add_parser("bench", help="physics-only against full-stack speed")
     _add_params(b, terrain=False)
     b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
-    b.add_argument("--rounds", type=_positive_int, default=5, help="timing rounds; each figure is their median")
+    b.add_argument("--rounds", type=positive_int, default=5, help="timing rounds; each figure is their median")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser("track", help="tracking benchmark: every strategy at several desired speeds")
     _add_params(t)
@@ -177,11 +178,11 @@ def build_parser() -> argparse.ArgumentParser:
     u.add_argument(
         "--dv", type=_speeds, default=(0.5, -0.5), metavar="DV,DV,...", help="velocity changes in m/s (- backward)"
     )
-    u.add_argument("--phases", type=_positive_int, default=10, help="pushes per step, evenly over its phase")
+    u.add_argument("--phases", type=positive_int, default=10, help="pushes per step, evenly over its phase")
     u.add_argument(
         "--largest", action="store_true", help="also search the largest push survived at every phase, each direction"
     )
-    u.add_argument("--jobs", type=_positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
+    u.add_argument("--jobs", type=positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
     _add_scheduler(u)
     u.add_argument("--json", action="store_true", help="print one JSON object")
     g = sub.add_parser("sweep", help="stability atlas: a grid of headless walks")
