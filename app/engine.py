@@ -118,7 +118,10 @@ class WorkerEngine:
                 pass_fds=(theirs.fileno(),),
                 env={**os.environ, "PYTHONPATH": path},
             )
-        return process, Connection(ours.detach())
+        connection = Connection(ours.detach())
+        with contextlib.suppress(EOFError, OSError):  # A worker that died at once: collect() restarts it.
+            connection.recv()  # READY: its servo is compiled, so no tab's first frames wait for numba.
+        return process, connection
 
 
 def default_workers() -> int:

@@ -16,10 +16,14 @@ from app.memory import release_memory
 from app.sim_host import Close, SimHost
 from biped import servo_kernel
 
+READY = "ready"
+"""The worker's first message: it has compiled its servo and takes batches."""
+
 
 def serve(connection: Connection) -> None:
-    """Answer batches until the other end closes the connection; the servo is compiled first."""
+    """Say READY once the servo is compiled, then answer batches until the other end closes the connection."""
     servo_kernel.compile_now()
+    connection.send(READY)
     host = SimHost()
     while True:
         try:
