@@ -36,28 +36,22 @@ class Delivery:
         closed: Callable[[], bool],
     ) -> None:
         """Queue the files of ``recording`` for ``client`` (None, or ``closed()``: keep them only)."""
-        self._files.submit(self._deliver, recording, client, params, limit, closed)
-        self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.
 
-    def _deliver(
-        self,
-        recording: Recording,
-        client: viser.ClientHandle | None,
-        params: Params,
-        limit: str | None,
-        closed: Callable[[], bool],
-    ) -> None:
-        why, done = f"stopped by itself: {limit}; " if limit else "", []
-        try:
-            files = recording.finish(params)
-            if client is not None and not closed():
-                for download in files:
-                    client.send_file_download(download.name, download.content, save_immediately=True)
-                done.append("sent to the browser")
-            if self._record_dir is not None:
-                done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
-            self._report(f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}.")
-        except Exception as error:  # Report it in the status, keep serving.
-            done.append(f"**failed**: {type(error).__name__}: {error}")
-            self._report(f"Recording `{recording.stem}` {why}{', then '.join(done)}.")
-            traceback.print_exception(error, file=sys.stderr)
+        def deliver() -> None:  # On the file worker.
+            why, done = f"stopped by itself: {limit}; " if limit else "", []
+            try:
+                files = recording.finish(params)
+                if client is not None and not closed():
+                    for download in files:
+                        client.send_file_download(download.name, download.content, save_immediately=True)
+                    done.append("sent to the browser")
+                if self._record_dir is not None:
+                    done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
+                self._report(f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}.")
+            except Exception as error:  # Report it in the status, keep serving.
+                done.append(f"**failed**: {type(error).__name__}: {error}")
+                self._report(f"Recording `{recording.stem}` {why}{', then '.join(done)}.")
+                traceback.print_exception(error, file=sys.stderr)
+
+        self._files.submit(deliver)
+        self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.

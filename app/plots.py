@@ -67,16 +67,17 @@ class _Strip:
         self._handles: list[viser.GuiUplotHandle] = []
         self.view(gui, height)
 
-    def _shown(self) -> tuple[np.ndarray, ...]:
-        """The window's samples, rounded for compression; one blank point at t = 0 while there are none."""
+    def _shown(self) -> np.ndarray:
+        """The window's samples (a row per series), rounded for compression; one blank point at t = 0 while
+        there are none."""
         if not self._count:
-            return (np.zeros(1), *np.full((len(self._specs), 1), np.nan))
-        return tuple(np.round(self._data[:, self._data.shape[1] - self._count :] / QUANTUM) * QUANTUM)
+            return np.vstack((np.zeros(1), np.full((len(self._specs), 1), np.nan)))
+        return np.round(self._data[:, self._data.shape[1] - self._count :] / QUANTUM) * QUANTUM
 
     def view(self, gui: viser.GuiApi, height: int, order: float | None = None) -> viser.GuiUplotHandle:
         """Another chart of the same samples where ``gui`` adds elements now (the first is made by the constructor)."""
         handle = gui.add_uplot(
-            data=self._shown(),
+            data=tuple(self._shown()),
             series=_series(self._specs),
             title=self._title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
@@ -109,7 +110,7 @@ class _Strip:
     def flush(self) -> None:
         if self._dirty and self._count:
             self._dirty = False
-            data = np.array(self._shown())
+            data = self._shown()
             for handle in self._handles:
                 if handle.visible:  # A hidden view (a phone's chart on a laptop) costs nothing.
                     set_chart_data(handle, data)

@@ -37,7 +37,7 @@ __all__ = ["BLOW_UP", "Fall", "Overlay", "Simulation"]
 
 
 class Simulation(SimulationCore):
-    """One biped on flat ground under the walking controller, in pymunk."""
+    """One biped on the ground of its parameters under the walking controller, in pymunk."""
 
     def __init__(
         self,
