@@ -17,6 +17,7 @@ from biped.params import ParamError
 
 from . import atlas
 from .engine import default_workers
+from .memory import collect_rarely
 from .server import App
 
 
@@ -127,6 +128,7 @@ def _interrupt(signum: int, frame: object) -> NoReturn:
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
+    collect_rarely()
     signal.signal(signal.SIGTERM, _interrupt)
     if args.atlas is not None:
         atlas.install(args.atlas)

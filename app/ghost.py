@@ -2,7 +2,7 @@
 
 The ghost is a :class:`~app.loop.Steppable` of its own (its simulation runs in the
 engine beside its owner's), restarted with every run of its owner, paused and sped
-up with it. It is drawn as translucent boxes behind the owner's robot, under the
+up with it. It is drawn as translucent boxes (one batched mesh) behind the owner's robot, under the
 ``/world`` frame that following shifts, and a chart plots both robots' speeds.
 """
 
@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 import math
 
+import numpy as np
 import viser
 
 from biped.params import STRATEGIES, Params
@@ -18,9 +19,11 @@ from biped.robot import body_sizes
 
 from .loop import RealTimeLoop, SimClock
 from .plots import SAMPLE_SECONDS, _Strip
+from .scene import pitch_quaternions, unit_box
 from .session import _KEYS, Session
 from .sim_host import Command, Failure, Reset, Result, Run, SetParams
 from .sim_view import SimView
+from .viser_internals import update
 
 GHOST_Y, GHOST_OPACITY, GHOST_COLOR = 0.55, 0.35, (120, 200, 150)
 """The ghost stands behind the robot (the camera looks from -y), translucent green."""
@@ -49,8 +52,9 @@ class Ghost:
         self.clock = SimClock(owner.clock.control_dt)
         self._run = -1  # the owner's run the ghost follows
         self._params = owner.sim.params
-        self._boxes: dict[str, viser.BoxHandle] = {}
-        self._sent: dict[str, tuple[float, ...]] = {}
+        self._boxes: viser.BatchedMeshHandle | None = None
+        self._names: tuple[str, ...] = ()
+        self._sent: np.ndarray | None = None  # the rounded poses last sent
         self._world: object = None
         self._next_sample = -math.inf
         self.error: str | None = None
@@ -86,37 +90,48 @@ class Ghost:
         if self.owner.scene.overlays is not self._world:  # The owner's scene was (re)built: so are the boxes.
             self._world = self.owner.scene.overlays
             self._build()
-        for name, (x, z, angle) in view.poses.items():
-            pose = tuple(round(v / ROUND) * ROUND for v in (x, z, angle))
-            if name in self._boxes and self._sent.get(name) != pose:
-                self._sent[name] = pose
-                box = self._boxes[name]
-                box.position = (pose[0], GHOST_Y, pose[1])
-                box.wxyz = (math.cos(pose[2] / 2), 0.0, -math.sin(pose[2] / 2), 0.0)
+        if self._boxes is not None and all(name in view.poses for name in self._names):
+            poses = np.round(np.array([view.poses[name] for name in self._names]) / ROUND) * ROUND
+            if not np.array_equal(poses, self._sent):
+                self._sent = poses
+                positions = np.column_stack((poses[:, 0], np.full(len(poses), GHOST_Y), poses[:, 1]))
+                update(
+                    self._boxes,
+                    batched_positions=positions.astype(np.float32),
+                    batched_wxyzs=pitch_quaternions(poses[:, 2]),
+                )
         if mine is not None and tick is not None and mine.t >= self._next_sample:
             self._next_sample = mine.t + SAMPLE_SECONDS
             self._chart.add((mine.t, mine.v_d, mine.vx_com, tick.vx_com))
         self._chart.flush()
 
     def _build(self) -> None:
-        for box in self._boxes.values():
-            box.remove()
-        self._sent.clear()
-        self._boxes = {
-            name: self._scene.add_box(
-                f"/world/ghost/{name}", color=GHOST_COLOR, dimensions=(sx, 0.05, sz), opacity=GHOST_OPACITY
-            )
-            for name, (sx, sz) in body_sizes(self.sim.params).items()
-        }
+        """The ghost's boxes: one batched mesh, one message a frame."""
+        if self._boxes is not None:
+            self._boxes.remove()
+        sizes = body_sizes(self.sim.params)
+        self._names, self._sent = tuple(sizes), None
+        vertices, faces = unit_box()
+        self._boxes = self._scene.add_batched_meshes_simple(
+            "/world/ghost/bodies",
+            vertices,
+            faces,
+            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(sizes), 1)),
+            batched_positions=np.zeros((len(sizes), 3), dtype=np.float32),
+            batched_scales=np.array([(sx, 0.05, sz) for sx, sz in sizes.values()], dtype=np.float32),
+            batched_colors=GHOST_COLOR,
+            opacity=GHOST_OPACITY,
+            lod="off",
+        )
 
     def fail(self, error: Exception) -> None:
         self.error = f"{type(error).__name__}: {error}"
 
     def close(self) -> None:
         """Remove the boxes (the loop frees the simulation)."""
-        for box in self._boxes.values():
-            box.remove()
-        self._boxes = {}
+        if self._boxes is not None:
+            self._boxes.remove()
+        self._boxes = None
 
 
 class GhostTab:

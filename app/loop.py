@@ -15,16 +15,17 @@ from .engine import Engine, LocalEngine
 from .sim_host import Batch, Close, Command, Result
 
 FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0, 8.0
-"""Scene frames per second: every session is advanced and drawn once a frame. When a
-frame's work fills most of its period the loop slows towards TARGET_FRAME_HZ (a margin
-over the classroom target of 25 Hz); below it, only while a frame's work exceeds its whole
-period, down to MIN_FRAME_HZ. So the scene's frame rate gives way first (each frame costs
-drawing and messages for every tab) and the simulations keep real time as long as they
-can; it speeds up again when the load falls."""
-BUSY, IDLE = 0.8, 0.5
-"""Fractions of the frame period above which the frame rate falls (above the target rate;
-below it, 1), below which it rises."""
-
+"""Scene frames per second: every session is advanced and drawn once a frame. The loop
+runs at FRAME_HZ while a frame's work fills at most BUSY of its period, slows towards
+TARGET_FRAME_HZ (a margin over the classroom target of 25 Hz) as the work grows, and
+below it only as far as the work needs, down to MIN_FRAME_HZ. So the scene's frame rate
+gives way first (each frame costs drawing and messages for every tab) and the
+simulations keep real time as long as they can; it speeds up again when the load falls."""
+BUSY = 0.8
+"""Fraction of the frame period the frame's work may fill above the target rate (the rest is
+left to viser's sender)."""
+SMOOTHING = 0.1
+"""Weight of the last frame in the running mean of the frame's work the period follows."""
 MAX_LAG = 1.5 / MIN_FRAME_HZ
 """Wall seconds of backlog a session may catch up on; anything older is dropped. It covers
 a frame at the lowest frame rate with a margin, so only frames later still slow the runs."""
@@ -33,6 +34,12 @@ AT_CAPACITY = 0.95
 """Real-time factor below which every tab's status says the server is at capacity."""
 LOG_PERIOD = 60.0
 """Wall seconds between the server log's capacity lines while it stays at capacity."""
+
+
+def frame_period(work: float, fastest: float, target: float, slowest: float) -> float:
+    """The frame period (s) for ``work`` seconds of work a frame: ``work`` fills at most BUSY of it
+    down to the target rate's period, then all of it, within [fastest, slowest]."""
+    return min(max(min(work / BUSY, max(target, work)), fastest), slowest)
 
 
 class SimClock:
@@ -137,13 +144,17 @@ class RealTimeLoop(Generic[S]):
         min_frame_hz: float = MIN_FRAME_HZ,
         target_frame_hz: float = TARGET_FRAME_HZ,
         clock: Callable[[], float] = time.perf_counter,
+        cpu_clock: Callable[[], float] = time.process_time,
         sleep: Callable[[float], None] = time.sleep,
     ) -> None:
+        """``cpu_clock``: this process's CPU time (all threads: the frame's work includes what
+        viser's sender spends on it)."""
         self.engine: Engine = engine or LocalEngine()
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
         self._target = 1.0 / target_frame_hz
-        self._clock = clock
+        self._clock, self._cpu_clock = clock, cpu_clock
+        self._cpu_at = cpu_clock()
         self._sleep = sleep
         self._sessions: dict[object, S] = {}
         self._closed: list[int] = []
@@ -153,6 +164,7 @@ class RealTimeLoop(Generic[S]):
         self._last: float | None = None
         self.frame_seconds = 0.0
         """Wall time the last frame's work took (all sessions)."""
+        self._work = 0.0  # s, running mean of a frame's work: its wall time, or the process's CPU time if more
         self.capacity = Capacity()
         """Shared with the sessions, whose status shows it."""
         self._pace = SimClock(MAX_LAG, window=5.0)
@@ -176,28 +188,32 @@ class RealTimeLoop(Generic[S]):
             return dict(self._sessions)
 
     def run_once(self) -> None:
-        """One frame: send every session's commands, draw the last frame meanwhile, take the results."""
+        """One frame: take the results of the last frame's commands, send this frame's, draw meanwhile.
+
+        The engine steps the simulations from one frame's submit to the next frame's
+        collect (through the drawing and the pause between frames), and what is drawn
+        is what came back, so the scene shows each simulation one frame late.
+        """
         now = self._clock()
         wall_dt = 0.0 if self._last is None else now - self._last
         self._last = now
         with self._lock:
             sessions, closed, self._closed = dict(self._sessions), self._closed, []
+        results = self.engine.collect()
+        for session in sessions.values():
+            self._guard(session, session.receive, results.get(session.key))
         batch: Batch = dict.fromkeys(closed, (Close(),))
         for session in sessions.values():
             batch[session.key] = self._guard(session, session.prepare, now, wall_dt) or ()
         self.engine.submit(batch)
         for session in sessions.values():
             self._guard(session, session.draw, now)
-        results = self.engine.collect()
-        for session in sessions.values():
-            self._guard(session, session.receive, results.get(session.key))
         self._keep_pace(now, wall_dt, len(sessions))
         self.frame_seconds = self._clock() - now
-        load = self.frame_seconds / self.period
-        if load > (BUSY if self.period < self._target else 1.0):
-            self.period = min(self.period * 1.02, self._slowest)
-        elif load < IDLE:
-            self.period = max(self.period / 1.02, self._fastest)
+        cpu_at = self._cpu_clock()
+        cpu, self._cpu_at = cpu_at - self._cpu_at, cpu_at  # Since the last frame's end: a whole cycle.
+        self._work += SMOOTHING * (max(self.frame_seconds, cpu) - self._work)
+        self.period = frame_period(self._work, self._fastest, self._target, self._slowest)
 
     def _keep_pace(self, now: float, wall_dt: float, tabs: int) -> None:
         """Update the capacity the tabs show (a frame later than MAX_LAG drops the rest); log it once a minute."""

@@ -1,4 +1,4 @@
-"""Giving memory back after a tab closes, in the server and in its worker process."""
+"""Giving memory back after a tab closes, in the server and in its worker process, and collecting cycles rarely."""
 
 from __future__ import annotations
 
@@ -17,3 +17,18 @@ def release_memory() -> None:
     """Free what closed tabs left now (sessions sit in reference cycles), then hand freed heap back to the system."""
     gc.collect()
     trim_heap()
+
+
+COLLECTION_THRESHOLDS = (100_000, 50, 1000)
+"""Allocations before a young collection, and young (then middle) collections before an older one.
+Python's defaults are a few hundred to a few thousand allocations and 10, 10."""
+
+
+def collect_rarely() -> None:
+    """Run the cyclic garbage collector less often in the server.
+
+    The server's heap holds every tab's GUI and scene handles; a collection of the
+    older generations walks all of it, in the middle of a frame. Closed tabs, the
+    cycles that matter, are collected when they close (:func:`release_memory`).
+    """
+    gc.set_threshold(*COLLECTION_THRESHOLDS)

@@ -16,8 +16,8 @@ from .viser_internals import set_chart_data
 WINDOW_SECONDS = 10.0
 SAMPLE_SECONDS = 0.05
 """Simulated time between plotted samples (20 per second)."""
-REFRESH_SECONDS = 0.2
-"""Wall time between chart updates sent to the browser (5 Hz): each resends the whole window."""
+REFRESH_SECONDS = 0.25
+"""Wall time between chart updates sent to the browser (4 Hz): each resends the whole window."""
 QUANTUM = 2.0**-10
 """Values are sent rounded to this (about 1e-3, below a pixel of the charts): the trailing zero
 bits of the rounded numbers let the compression shrink a chart update about fivefold."""
@@ -117,7 +117,7 @@ class _Strip:
 
 
 class LivePlots:
-    """Samples ticks by simulated time and refreshes the charts at 5 Hz of wall time."""
+    """Samples ticks by simulated time and refreshes the charts at 4 Hz of wall time."""
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.caption = gui.add_markdown("")

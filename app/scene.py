@@ -1,13 +1,14 @@
 """The 3D-lifted planar view: robot boxes, metre-marked ground, LIPM overlays, a following side view.
 
-Following moves the world under a still camera: the robot's bodies (under the
-``/robot`` frame) and the ground and overlays (under ``/world``) keep their world
-coordinates, and both frames are shifted by the robot's x. That costs two small
-messages a frame instead of a camera update (about ten times dearer in viser),
-and the user's own orbit and zoom are never overridden. Every node is set only
-when its rounded value changed, so a frame sends only what moved: the robot's
-boxes in one message, the overlays that move every frame in another, those that
-change once a step in a third.
+Following moves the world under a still camera: the ground and overlays (under
+``/world``) keep their world coordinates and that frame is shifted by the robot's
+x; the robot's boxes (under ``/robot``, which stays put) are sent already shifted.
+That costs one small message a frame instead of a camera update (about ten times
+dearer in viser), and the user's own orbit and zoom are never overridden. Every
+node is set only when its rounded value changed, so a frame sends only what
+moved: the robot's boxes with the two overlays that move every frame (the LIPM
+leg and the capture point, thin rods among the boxes) in one message, the
+torso's frame in another, the overlays that change once a step in a third.
 """
 
 from __future__ import annotations
@@ -58,6 +59,8 @@ COMMANDED_HEIGHT, LANDED_HEIGHT, CAPTURE_HEIGHT = 0.12, 0.06, 0.2
 """Heights of the landing ticks (the commanded one is taller, so both show where they coincide)
 and of the capture point's mark."""
 LEG_RGB, SWING_RGB, CAPTURE_RGB = (40, 160, 70), (230, 170, 30), (200, 40, 160)
+ROD = 0.02
+"""Width and depth of the rods drawn among the robot's boxes: the LIPM leg and the capture point's mark (m)."""
 PREDICTED_RGB, COMMANDED_RGB, LANDED_RGB = (120, 200, 240), (220, 40, 40), (20, 120, 60)
 POINT_FOOT_MARK = 0.06
 """Length of the target footstep marker for a robot without feet (m)."""
@@ -71,10 +74,11 @@ CAMERA_LOOK = np.array([0.9, 0.0, 0.7])
 CAMERA_FOV = math.radians(35.0)
 
 ROOTS = ("/robot", "/world")
-"""The two frames that following shifts: the robot's bodies, and the ground with the overlays."""
+"""The robot's frame (fixed) and the world's (the ground with the overlays, which following shifts)."""
 POSITION_STEP, ANGLE_STEP = 2e-3, 4e-3
 """Rounding of what is sent (m, rad): changes below these do not cost a message. In the
 default view a pixel is 4-6 mm, and 4 mrad turns the end of a 0.5 m leg by 1 mm."""
+_POSE_STEP = np.array([POSITION_STEP, POSITION_STEP, ANGLE_STEP])
 
 
 def body_node(body: str) -> str:
@@ -82,9 +86,10 @@ def body_node(body: str) -> str:
     return f"/robot/{body}"
 
 
-def pitch_quaternion(angle: float) -> tuple[float, float, float, float]:
-    """wxyz of a counter-clockwise rotation by ``angle`` in the x-z plane, as seen from -y."""
-    return (math.cos(angle / 2), 0.0, -math.sin(angle / 2), 0.0)
+def pitch_quaternions(angles: np.ndarray) -> np.ndarray:
+    """(N, 4) wxyz of counter-clockwise rotations by ``angles`` in the x-z plane, as seen from -y."""
+    half, zero = angles / 2, np.zeros(len(angles))
+    return np.column_stack((np.cos(half), zero, -np.sin(half), zero)).astype(np.float32)
 
 
 def _round(value: float, step: float) -> float:
@@ -148,7 +153,7 @@ def _set_lines(node: viser.LineSegmentsHandle, *parts: tuple[np.ndarray, tuple[i
     update(node, points=points, colors=colors)
 
 
-def _unit_box() -> tuple[np.ndarray, np.ndarray]:
+def unit_box() -> tuple[np.ndarray, np.ndarray]:
     """Vertices and outward-facing triangles of a 1 m cube centred on the origin."""
     vertices = np.array([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32)
     quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
@@ -177,8 +182,6 @@ class _Sent:
 
 @dataclasses.dataclass
 class _OverlayNodes:
-    live: viser.LineSegmentsHandle
-    """What moves every frame: the LIPM leg and the capture point."""
     trail: viser.LineSegmentsHandle
     target: viser.BoxHandle
     steps: viser.LineSegmentsHandle
@@ -253,20 +256,23 @@ class Ground:
 class RobotScene:
     """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``).
 
-    The robot's boxes are the instances of one batched mesh (``/robot/bodies``): a frame
-    moves them all in one message. ``/robot/torso`` is a bare frame at the torso's position,
-    for tools that track the robot.
+    The robot's boxes are the instances of one batched mesh (``/robot/bodies``), followed
+    by two rods: the LIPM leg from the pivot to the hip and the capture point's mark. A
+    frame moves them all in one message. ``/robot/torso`` is a bare frame at the torso's
+    position, for tools that track the robot.
     """
 
     def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
         self._scene = scene
         self._ground = Ground(scene, terrain)
         self._sent = _Sent()
-        self._roots: tuple[viser.FrameHandle, ...] = ()
+        self._roots: tuple[viser.FrameHandle, ...] = ()  # ROOTS
         self._shift = 0.0
         self._bodies: viser.BatchedMeshHandle | None = None
         self._torso: viser.FrameHandle | None = None
         self._sizes: dict[str, tuple[float, float]] = {}
+        self._depths = np.zeros(0)
+        self._scales = np.zeros((0, 3))
         self._overlays: _OverlayNodes | None = None
         self._trail: list[Point] = []
         self._trail_next = 0.0
@@ -274,24 +280,33 @@ class RobotScene:
     def build(self, sizes: Mapping[str, tuple[float, float]]) -> None:
         """(Re)create the robot's boxes for these body sizes (x extent, z extent)."""
         if not self._roots:
-            at = (self._shift, 0.0, 0.0)
-            self._roots = tuple(self._scene.add_frame(name, show_axes=False, position=at) for name in ROOTS)
+            robot, world = ROOTS
+            self._roots = (
+                self._scene.add_frame(robot, show_axes=False),
+                self._scene.add_frame(world, show_axes=False, position=(self._shift, 0.0, 0.0)),
+            )
             self._torso = self._scene.add_frame(body_node("torso"), show_axes=False)
         if self._bodies is not None and self._sizes == dict(sizes):
             return
         if self._bodies is not None:
             self._bodies.remove()
-        names = tuple(sizes)
-        styles = [_style(name) for name in names]
-        vertices, faces = _unit_box()
+        styles = [_style(name) for name in sizes]
+        self._depths = np.array([y for y, _, _ in styles] + [OVERLAY_Y, OVERLAY_Y])
+        self._scales = np.array(
+            [(sizes[n][0], depth, sizes[n][1]) for n, (_, depth, _) in zip(sizes, styles)]
+            + [(ROD, ROD, 1.0), (ROD, ROD, CAPTURE_HEIGHT)],
+            dtype=np.float32,
+        )
+        count = len(self._scales)
+        vertices, faces = unit_box()
         self._bodies = self._scene.add_batched_meshes_simple(
             body_node("bodies"),
             vertices,
             faces,
-            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(names), 1)),
-            batched_positions=np.zeros((len(names), 3), dtype=np.float32),
-            batched_scales=np.array([(sizes[n][0], d, sizes[n][1]) for n, (_, d, _) in zip(names, styles)]),
-            batched_colors=np.array([color for _, _, color in styles], dtype=np.uint8),
+            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (count, 1)),
+            batched_positions=np.zeros((count, 3), dtype=np.float32),
+            batched_scales=self._scales,
+            batched_colors=np.array([color for _, _, color in styles] + [LEG_RGB, CAPTURE_RGB], dtype=np.uint8),
             lod="off",
         )
         self._sent.forget("bodies")
@@ -310,7 +325,7 @@ class RobotScene:
 
     @property
     def bodies(self) -> viser.BatchedMeshHandle | None:
-        """The robot's boxes, one instance per body in the order of the sizes built."""
+        """The robot's boxes, one instance per body in the order of the sizes built, then the two rods."""
         return self._bodies
 
     @property
@@ -343,36 +358,37 @@ class RobotScene:
         changed = self._sent.changed
         if follow:
             self._shift = -_round(overlay.hip[0], POSITION_STEP)
-        self._draw_robot(poses)
+        self._draw_robot(poses, overlay)
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, hip = self._overlays, overlay.hip
-        live = (
-            tuple(_round(v, POSITION_STEP) for v in (*overlay.pivot, *hip)),
-            _round(overlay.capture_point, 2 * POSITION_STEP),
-        )
-        if changed("live", "lines", live):
-            leg, capture = live
-            _set_lines(
-                nodes.live,
-                (_segments([leg[:2], leg[2:]]), LEG_RGB),
-                (_ticks([capture], CAPTURE_HEIGHT, self._ground.terrain), CAPTURE_RGB),
-            )
         if sim_time >= self._trail_next:
             self._trail_next = sim_time + TRAIL_SAMPLE
             self._trail.append(hip)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
-            nodes.trail.points = _segments(self._trail)
-        target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
-        if changed("target", "x", target):
-            place(nodes.target, (target[0], 0.0, target[1] + 0.005))
+            update(nodes.trail, points=_segments(self._trail))
+        if changed("target", "raw", overlay.target_foot):
+            target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
+            if changed("target", "x", target):
+                place(nodes.target, (target[0], 0.0, target[1] + 0.005))
+        shown = tuple(landings[-LANDINGS_SHOWN:])
+        if changed("steps", "raw", (predicted, overlay.swing_path, shown, overlay.constraint_line)):
+            self._draw_steps(predicted, overlay, shown)
+        self._ground.cover(hip[0])
+        if changed("/", "shift", self._shift):
+            place(self._roots[1], (self._shift, 0.0, 0.0))
+
+    def _draw_steps(self, predicted: Sequence[Point], overlay: Overlay, shown: tuple[tuple[float, float], ...]) -> None:
+        """The overlays that change once a step, when their rounded values changed."""
+        nodes = self._overlays
+        assert nodes is not None
         steps = (
             tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in predicted),
             tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.swing_path),
-            tuple(landings[-LANDINGS_SHOWN:]),
+            shown,
             tuple((_round(x, POSITION_STEP), _round(z, POSITION_STEP)) for x, z in overlay.constraint_line),
         )
-        if changed("steps", "lines", steps):
+        if self._sent.changed("steps", "lines", steps):
             path, swing, shown, line = steps
             terrain = self._ground.terrain
             _set_lines(
@@ -383,29 +399,33 @@ class RobotScene:
                 (_ticks([landed for _, landed in shown], LANDED_HEIGHT, terrain), LANDED_RGB),
                 (_dashes(*line), LINE_RGB),
             )
-        self._ground.cover(hip[0])
-        if changed("/", "shift", self._shift):
-            for root in self._roots:
-                place(root, (self._shift, 0.0, 0.0))
 
-    def _draw_robot(self, poses: Mapping[str, Pose]) -> None:
-        """All boxes in one message, and the torso frame, when their rounded values changed."""
+    def _draw_robot(self, poses: Mapping[str, Pose], overlay: Overlay) -> None:
+        """All boxes and rods in one message, and the torso frame, when their rounded values changed."""
         if self._bodies is None or self._torso is None:
             return
-        names = [name for name in self._sizes if name in poses]
-        if len(names) != len(self._sizes):
+        if not all(name in poses for name in self._sizes):
             return  # Poses of another robot (the frame before a Reset's first one).
-        rounded = tuple(
-            (_round(poses[n][0], POSITION_STEP), _round(poses[n][1], POSITION_STEP), _round(poses[n][2], ANGLE_STEP))
-            for n in names
+        (px, pz), (hx, hz), capture = overlay.pivot, overlay.hip, overlay.capture_point
+        rods = (
+            ((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)),  # Its long (z) axis from pivot to hip.
+            (capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0),
         )
-        if self._sent.changed("bodies", "poses", rounded):
+        rounded = np.round(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP) * _POSE_STEP
+        leg = _round(math.hypot(hx - px, hz - pz), POSITION_STEP)
+        if self._sent.changed("bodies", "poses", (rounded.tobytes(), leg, self._shift)):
+            scales = self._scales.copy()  # A new array: the queued message keeps the one it was given.
+            scales[-2, 2] = max(leg, POSITION_STEP)
             update(
                 self._bodies,
-                batched_positions=np.array([(x, _style(n)[0], z) for n, (x, z, _) in zip(names, rounded)], np.float32),
-                batched_wxyzs=np.array([pitch_quaternion(a) for _, _, a in rounded], dtype=np.float32),
+                batched_positions=np.column_stack((rounded[:, 0] + self._shift, self._depths, rounded[:, 1])).astype(
+                    np.float32
+                ),
+                batched_wxyzs=pitch_quaternions(rounded[:, 2]),
+                batched_scales=scales,
             )
-        x, z, _ = rounded[names.index("torso")] if "torso" in names else (0.0, 0.0, 0.0)
+        x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
+        x, z = _round(x, POSITION_STEP), _round(z, POSITION_STEP)
         if self._sent.changed("torso", "position", (x, z)):
             place(self._torso, (x, 0.0, z))
 
@@ -417,7 +437,6 @@ class RobotScene:
     def _add_overlays(self, overlay: Overlay) -> _OverlayNodes:
         scene, dot = self._scene, _segments([overlay.hip])
         return _OverlayNodes(
-            live=scene.add_line_segments("/world/lipm/live", dot, LEG_RGB, thickness=0.02),
             trail=scene.add_line_segments("/world/lipm/hip_trail", dot, (150, 80, 190), thickness=0.012),
             target=scene.add_box(
                 "/world/lipm/target_footstep",

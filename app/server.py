@@ -17,6 +17,7 @@ from .memory import release_memory
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
+from .viser_internals import send_at_once
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -93,8 +94,8 @@ class App:
         """Live student sessions by client id (SHARED in --shared mode); not the teacher's nor any ghost."""
         return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
 
-    @staticmethod
-    def _look_from_the_side(client: viser.ClientHandle) -> None:
+    def _look_from_the_side(self, client: viser.ClientHandle) -> None:
+        send_at_once(self.server, client)
         side_view(client.camera)
 
     def _connect(self, client: viser.ClientHandle) -> None:

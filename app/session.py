@@ -43,7 +43,7 @@ from .viser_internals import replay_serializer
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
-STATUS_PERIOD = 0.25
+STATUS_PERIOD = 0.5
 """Wall seconds between status refreshes."""
 _KEYS = itertools.count(1)
 """Numbers the sessions of this server process: the engine's key for each one's simulation."""
@@ -363,7 +363,9 @@ class Session:
             self._status = text
             self.controls.status.content = text
         v_d = self.sim.params.gait.v_d
-        self.plots.caption.content = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.sim.params)}."
+        caption = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.sim.params)}."
+        if caption != self.plots.caption.content:
+            self.plots.caption.content = caption
         if self.recording is not None:
             self.controls.show_recording(self.recording.seconds)
 

@@ -185,6 +185,8 @@ class TeacherPage:
         drawn: dict[tuple[int, int], RunPoint] = {}
         next_chart = 0.0
         while not self._stop.wait(REFRESH_SECONDS):
+            if not self.server.get_clients():
+                continue  # Nobody watches: the class pays nothing for the page.
             self._classroom.refresh()
             now = time.monotonic()
             rows, runs = self._classroom.snapshot()

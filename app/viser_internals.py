@@ -6,12 +6,14 @@ nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
 reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
+`send_at_once` sends a tab's frame without viser's batching delay.
 """
 
 from __future__ import annotations
 
 from typing import Any
 
+import msgspec
 import numpy as np
 import viser
 import viser.infra
@@ -32,13 +34,15 @@ def update(node: viser.SceneNodeHandle, **props: Any) -> None:
 
 
 def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
-    """``chart.data = tuple(columns)``, sent as a list of numbers instead of raw float64 buffers.
+    """``chart.data = tuple(columns)``, sent as lists of numbers instead of raw float64 buffers.
 
-    viser appends arrays to a message uncompressed; a list of rounded numbers goes
-    through its compression (a chart window shrinks about fivefold).
+    viser appends arrays to a message uncompressed; lists of rounded numbers go
+    through its compression (a chart window shrinks about fivefold). They go
+    already encoded (``msgspec.Raw``, the same bytes), which viser's serializer
+    passes through instead of walking every number in Python.
     """
     chart._impl.props.data = tuple(columns)
-    chart._queue_update("data", [column.tolist() for column in columns])
+    chart._queue_update("data", msgspec.Raw(msgspec.msgpack.encode(columns.tolist())))
 
 
 def replay_serializer(server: viser.ViserServer, client: viser.ClientHandle | None) -> viser.infra.StateSerializer:
@@ -86,3 +90,16 @@ def websocket_path(server: viser.ViserServer, client: viser.ClientHandle) -> str
     connection = server._websock_server._live_connections.get(client.client_id)
     request = getattr(connection, "request", None)
     return getattr(request, "path", None) or "/"
+
+
+def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
+    """Send what is queued for this browser as soon as viser's sender is woken.
+
+    viser's sender waits a window (1/60 s) after each wake-up and each send for
+    more messages to batch. A frame of the robot is queued all at once inside
+    ``client.atomic()``, so that wait only delays it, and at the loop's 30 Hz it lets
+    two frames fall into one send (the browser sees fewer frames).
+    """
+    state = server._websock_server._client_state_from_id.get(client.client_id)
+    if state is not None:
+        state.message_buffer.window_duration_sec = 0.0

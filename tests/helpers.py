@@ -59,9 +59,15 @@ class Frames:
         self.loop.run_once()  # Starts the simulation at time 0.
 
     def run(self, seconds: float, frame: float = FRAME) -> None:
+        """Run the frames of ``seconds`` of wall time, then one that takes their last results.
+
+        A frame receives what the engine ran for the frame before, so the last one
+        (of no wall time: it runs no ticks) lets ``session.sim`` show all ``seconds``.
+        """
         for _ in range(round(seconds / frame)):
             self.now += frame
             self.loop.run_once()
+        self.loop.run_once()
 
 
 class Downloads:

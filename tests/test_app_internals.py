@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator
 
+import msgspec
 import numpy as np
 import pytest
 import viser
@@ -11,7 +12,7 @@ import viser.infra
 import viser.uplot
 from viser import _messages  # noqa: F401  (the module the app's internals use)
 
-from app.viser_internals import place, set_chart_data, update
+from app.viser_internals import one_wakeup, place, set_chart_data, update
 
 
 @pytest.fixture
@@ -46,8 +47,29 @@ def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserSer
     series = (viser.uplot.Series(label="t"), viser.uplot.Series(label="y"))
     chart = server.gui.add_uplot(data=(np.zeros(0), np.zeros(0)), series=series)
     columns = np.array([[0.0, 0.5, 1.0], [1.0, 0.25, -2.0]])
-    set_chart_data(chart, columns)
+    sent: list[viser.infra.Message] = []
+    websock = chart._impl.gui_api._websock_interface
+    original, websock.queue_message = websock.queue_message, sent.append
+    try:
+        set_chart_data(chart, columns)
+    finally:
+        websock.queue_message = original
     assert len(chart.data) == 2 and all(np.array_equal(a, b) for a, b in zip(chart.data, columns))
+    (message,) = sent
+    on_the_wire = msgspec.msgpack.decode(msgspec.msgpack.encode(message.as_serializable_dict([])))
+    assert on_the_wire["updates"] == {"data": columns.tolist()}  # What the browser decodes: lists of numbers.
+
+
+def test_one_wakeup_holds_the_messages_of_the_block_and_releases_them_after(server: viser.ViserServer) -> None:
+    buffer = server._websock_server._broadcast_buffer
+    frame = server.scene.add_frame("/robot/torso", show_axes=False)
+    with pytest.raises(RuntimeError), one_wakeup(server):
+        with server.atomic():  # What each tab's frame does inside.
+            place(frame, (1.0, 0.0, 0.0))
+        assert buffer.atomic_counter == 1  # Still held: viser's sender waits.
+        raise RuntimeError("a frame failed")
+    assert buffer.atomic_counter == 0  # Released, also when the block raised.
+    assert tuple(frame.position) == (1.0, 0.0, 0.0)
 
 
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
@@ -66,6 +88,11 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "chart._queue_update": chart,
         "server._websock_server._broadcast_buffer": websock,
         "server._websock_server._live_connections": websock,
+        "server._websock_server._client_state_from_id": websock,
+        "server._websock_server._background_event_loop": websock,
+        "message buffer .atomic_start": websock._broadcast_buffer,
+        "message buffer .atomic_counter": websock._broadcast_buffer,
+        "message buffer .message_event": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,

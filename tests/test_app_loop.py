@@ -103,7 +103,7 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
 
     work = Work()
     loop: RealTimeLoop[Work] = RealTimeLoop(
-        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now
+        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now, cpu_clock=lambda: 0.0
     )
     loop.add("work", work)
     work.seconds = 1 / 30  # A whole 30 Hz frame period of work: 25 Hz has room for it.
@@ -343,7 +343,22 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     assert marks(nodes.steps, PREDICTED_RGB)[0, 0, 0] > predicted[0, 0, 0] + 0.1  # It moved on with the robot.
     assert commanded[-1, 0, 0] == pytest.approx(step.x_target, abs=1e-3)
     assert landed[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
-    assert len(marks(nodes.live, CAPTURE_RGB)) == 1 and len(marks(nodes.live, LEG_RGB)) == 1
+    session.toggle_pause()
+    frames.run(2 * FRAME)  # Paused: the frame drawn is the one received.
+    bodies = session.scene.bodies
+    assert bodies is not None
+    leg, capture = (np.flatnonzero((bodies.batched_colors == rgb).all(axis=1)) for rgb in (LEG_RGB, CAPTURE_RGB))
+    assert len(leg) == len(capture) == 1  # The LIPM leg and the capture point: two rods among the boxes.
+    view = session.sim.view
+    assert view is not None
+    (px, pz), (hx, hz) = view.overlay.pivot, view.overlay.hip
+    wxyz = bodies.batched_wxyzs[leg[0]]
+    axis = (2 * wxyz[0] * wxyz[2], 1 - 2 * wxyz[2] ** 2)  # Where the rod's long axis points, in (x, z).
+    along = np.array((hx - px, hz - pz)) / math.hypot(hx - px, hz - pz)
+    assert np.dot(axis, along) == pytest.approx(1.0, abs=1e-4)  # From the pivot to the hip...
+    assert bodies.batched_scales[leg[0], 2] == pytest.approx(math.hypot(hx - px, hz - pz), abs=2e-3)  # ...as long.
+    sent_from_leg = bodies.batched_positions[capture[0], 0] - bodies.batched_positions[leg[0], 0]  # Both shifted.
+    assert sent_from_leg == pytest.approx(view.overlay.capture_point - (px + hx) / 2, abs=4e-3)
     status = session.status_text()
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
@@ -355,13 +370,14 @@ def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(s
     frames.run(0.5)
     replay = session._server.get_scene_serializer()  # What the browsers are sent from now on.
     snapshot = len(replay._messages)
-    assert session.sim.view is not None
-    x, z, _ = session.sim.view.poses["torso"]  # What this frame draws: the engine steps the next meanwhile.
     frames.run(FRAME)
+    assert session.sim.view is not None
+    x, z, _ = session.sim.view.poses["torso"]  # What the last frame received and drew.
     robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
     assert [m["type"] for m in robot] == ["SceneNodeUpdateMessage", "SetPositionMessage"]
     batch, torso = robot
-    assert set(batch["updates"]) == {"batched_positions", "batched_wxyzs"} and torso["name"] == "/robot/torso"
+    assert set(batch["updates"]) == {"batched_positions", "batched_wxyzs", "batched_scales"}
+    assert torso["name"] == "/robot/torso"
     assert torso["position"] == pytest.approx((x, 0.0, z), abs=2e-3)
 
 
