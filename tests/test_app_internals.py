@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.metadata
 from collections.abc import Iterator
 
 import msgspec
@@ -10,9 +11,12 @@ import pytest
 import viser
 import viser.infra
 import viser.uplot
+import websockets
+import websockets.sync.client
+from helpers import wait_until
 from viser import _messages  # noqa: F401  (the module the app's internals use)
 
-from app.viser_internals import one_wakeup, place, set_chart_data, update
+from app.viser_internals import place, send_at_once, set_chart_data, update
 
 
 @pytest.fixture
@@ -60,16 +64,21 @@ def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserSer
     assert on_the_wire["updates"] == {"data": columns.tolist()}  # What the browser decodes: lists of numbers.
 
 
-def test_one_wakeup_holds_the_messages_of_the_block_and_releases_them_after(server: viser.ViserServer) -> None:
-    buffer = server._websock_server._broadcast_buffer
-    frame = server.scene.add_frame("/robot/torso", show_axes=False)
-    with pytest.raises(RuntimeError), one_wakeup(server):
-        with server.atomic():  # What each tab's frame does inside.
-            place(frame, (1.0, 0.0, 0.0))
-        assert buffer.atomic_counter == 1  # Still held: viser's sender waits.
-        raise RuntimeError("a frame failed")
-    assert buffer.atomic_counter == 0  # Released, also when the block raised.
-    assert tuple(frame.position) == (1.0, 0.0, 0.0)
+def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.ViserServer) -> None:
+    version = importlib.metadata.version("viser")
+    url = f"ws://127.0.0.1:{server.get_port()}"
+    camera = {"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [0.0, -5.0, 1.0], "fov": 0.6}
+    camera |= {"near": 0.01, "far": 100.0, "image_height": 720, "image_width": 1280, "look_at": [0.0, 0.0, 0.0]}
+    camera |= {"up_direction": [0.0, 0.0, 1.0]}  # What a browser sends first: viser counts a client from then on.
+    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
+        ws.send(msgspec.msgpack.encode(camera))
+        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
+        client = next(iter(server.get_clients().values()))
+        buffer = server._websock_server._client_state_from_id[client.client_id].message_buffer
+        assert buffer.window_duration_sec > 0  # viser's default: wait for more messages.
+        send_at_once(server, client)
+        assert buffer.window_duration_sec == 0.0
+        assert server._websock_server._broadcast_buffer.window_duration_sec > 0  # Other buffers keep theirs.
 
 
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
@@ -89,10 +98,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "server._websock_server._broadcast_buffer": websock,
         "server._websock_server._live_connections": websock,
         "server._websock_server._client_state_from_id": websock,
-        "server._websock_server._background_event_loop": websock,
-        "message buffer .atomic_start": websock._broadcast_buffer,
-        "message buffer .atomic_counter": websock._broadcast_buffer,
-        "message buffer .message_event": websock._broadcast_buffer,
+        "message buffer .window_duration_sec": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,

@@ -86,10 +86,11 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
         key = 1
 
         def __init__(self) -> None:
-            self.now, self.seconds = 0.0, 0.0
+            self.now, self.seconds, self.cpu, self.elsewhere = 0.0, 0.0, 0.0, 0.0
 
         def prepare(self, now: float, wall_dt: float) -> tuple[()]:
             self.now += self.seconds
+            self.cpu += self.seconds + self.elsewhere  # The process's CPU: this frame's, and another thread's.
             return ()
 
         def draw(self, now: float) -> None:
@@ -103,7 +104,7 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
 
     work = Work()
     loop: RealTimeLoop[Work] = RealTimeLoop(
-        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now, cpu_clock=lambda: 0.0
+        frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now, cpu_clock=lambda: work.cpu
     )
     loop.add("work", work)
     work.seconds = 1 / 30  # A whole 30 Hz frame period of work: 25 Hz has room for it.
@@ -118,6 +119,10 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
     for _ in range(100):
         loop.run_once()
     assert loop.period == pytest.approx(1 / 30)
+    work.elsewhere = 1 / 12  # Little work in the loop, but viser's sender uses the process's CPU meanwhile.
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 12 + 0.1 / 30, rel=0.021)
 
 
 def test_late_frames_make_every_status_say_the_server_is_at_capacity(
