@@ -14,13 +14,19 @@ from typing import Generic, Protocol, TypeVar
 from .engine import Engine, LocalEngine
 from .sim_host import Batch, Close, Command, Result
 
-FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 26.0, 8.0
+FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 28.0, 8.0
 """Scene frames per second: every session is advanced and drawn once a frame. The loop
 runs at FRAME_HZ while a frame's work fills at most BUSY of its period, slows towards
 TARGET_FRAME_HZ (a margin over the classroom target of 25 Hz) as the work grows, and
 below it only as far as the work needs, down to MIN_FRAME_HZ. So the scene's frame rate
 gives way first (each frame costs drawing and messages for every tab) and the
 simulations keep real time as long as they can; it speeds up again when the load falls."""
+BEHIND = 0.25
+"""Fraction of the tabs whose last frame viser's sender has not yet sent, at the start of the next
+frame, beyond which the loop slows down: frames faster than the sender only pile up (the browsers
+fall ever further behind). Past MIN_FRAME_HZ this slows the simulations too, and the tabs say so."""
+HOLD_STEP, MAX_HOLD = 1.05, 4.0
+"""Per frame behind, the period grows by HOLD_STEP, up to MAX_HOLD times what the work asks."""
 BUSY = 0.8
 """Fraction of the frame period the frame's work may fill above the target rate (the rest is
 left to viser's sender)."""
@@ -146,10 +152,14 @@ class RealTimeLoop(Generic[S]):
         clock: Callable[[], float] = time.perf_counter,
         cpu_clock: Callable[[], float] = time.process_time,
         sleep: Callable[[float], None] = time.sleep,
+        behind: Callable[[], int] = lambda: 0,
     ) -> None:
         """``cpu_clock``: this process's CPU time (all threads: the frame's work includes what
-        viser's sender spends on it)."""
+        viser's sender spends on it); ``behind``: how many tabs have not yet been sent what was
+        drawn for them."""
         self.engine: Engine = engine or LocalEngine()
+        self._behind = behind
+        self._hold = 1.0  # how much longer than its work asks the period is, while the sender lags
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
         self._target = 1.0 / target_frame_hz
@@ -199,6 +209,7 @@ class RealTimeLoop(Generic[S]):
         self._last = now
         with self._lock:
             sessions, closed, self._closed = dict(self._sessions), self._closed, []
+        lagging = self._behind() > BEHIND * len(sessions)
         results = self.engine.collect()
         for session in sessions.values():
             self._guard(session, session.receive, results.get(session.key))
@@ -213,7 +224,8 @@ class RealTimeLoop(Generic[S]):
         cpu_at = self._cpu_clock()
         cpu, self._cpu_at = cpu_at - self._cpu_at, cpu_at  # Since the last frame's end: a whole cycle.
         self._work += SMOOTHING * (max(self.frame_seconds, cpu) - self._work)
-        self.period = frame_period(self._work, self._fastest, self._target, self._slowest)
+        self._hold = min(self._hold * HOLD_STEP, MAX_HOLD) if lagging else max(self._hold / HOLD_STEP, 1.0)
+        self.period = frame_period(self._work, self._fastest, self._target, self._slowest) * self._hold
 
     def _keep_pace(self, now: float, wall_dt: float, tabs: int) -> None:
         """Update the capacity the tabs show (a frame later than MAX_LAG drops the rest); log it once a minute."""

@@ -17,7 +17,7 @@ from .memory import release_memory
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
-from .viser_internals import send_at_once
+from .viser_internals import behind, send_at_once
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -49,7 +49,7 @@ class App:
         side_view(self.server.initial_camera)
         self.engine = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine)
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, behind=lambda: behind(self.server))
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()

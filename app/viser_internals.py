@@ -6,7 +6,8 @@ nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
 reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
-`send_at_once` sends a tab's frame without viser's batching delay.
+`send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
+whose sender has not yet taken what was queued for them.
 """
 
 from __future__ import annotations
@@ -103,3 +104,13 @@ def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
     state = server._websock_server._client_state_from_id.get(client.client_id)
     if state is not None:
         state.message_buffer.window_duration_sec = 0.0
+
+
+def behind(server: viser.ViserServer) -> int:
+    """How many browsers have messages queued that viser's sender has not yet taken."""
+    count = 0
+    for client_id, state in list(server._websock_server._client_state_from_id.items()):
+        buffer = state.message_buffer
+        cursor = buffer.generator_cursors.get(client_id)  # The last message id its sender took.
+        count += cursor is not None and cursor < buffer.message_counter - 1
+    return count

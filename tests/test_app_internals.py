@@ -16,7 +16,7 @@ import websockets.sync.client
 from helpers import wait_until
 from viser import _messages  # noqa: F401  (the module the app's internals use)
 
-from app.viser_internals import place, send_at_once, set_chart_data, update
+from app.viser_internals import behind, place, send_at_once, set_chart_data, update
 
 
 @pytest.fixture
@@ -79,6 +79,7 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         send_at_once(server, client)
         assert buffer.window_duration_sec == 0.0
         assert server._websock_server._broadcast_buffer.window_duration_sec > 0  # Other buffers keep theirs.
+        wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
 
 
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
@@ -99,6 +100,8 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "server._websock_server._live_connections": websock,
         "server._websock_server._client_state_from_id": websock,
         "message buffer .window_duration_sec": websock._broadcast_buffer,
+        "message buffer .generator_cursors": websock._broadcast_buffer,
+        "message buffer .message_counter": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,

@@ -79,29 +79,30 @@ def test_real_time_factor_falls_below_one_when_frames_are_late() -> None:
     assert clock.real_time_factor == pytest.approx(MAX_LAG / 0.3, rel=0.05)
 
 
+class Work:
+    """A session whose update takes ``seconds`` of a fake wall clock (and ``elsewhere`` more of CPU)."""
+
+    key = 1
+
+    def __init__(self) -> None:
+        self.now, self.seconds, self.cpu, self.elsewhere = 0.0, 0.0, 0.0, 0.0
+
+    def prepare(self, now: float, wall_dt: float) -> tuple[()]:
+        self.now += self.seconds
+        self.cpu += self.seconds + self.elsewhere  # The process's CPU: this frame's, and another thread's.
+        return ()
+
+    def draw(self, now: float) -> None:
+        pass
+
+    def receive(self, result: object) -> None:
+        pass
+
+    def fail(self, error: Exception) -> None:
+        raise AssertionError(error)
+
+
 def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
-    class Work:
-        """A session whose update takes ``seconds`` of the fake wall clock."""
-
-        key = 1
-
-        def __init__(self) -> None:
-            self.now, self.seconds, self.cpu, self.elsewhere = 0.0, 0.0, 0.0, 0.0
-
-        def prepare(self, now: float, wall_dt: float) -> tuple[()]:
-            self.now += self.seconds
-            self.cpu += self.seconds + self.elsewhere  # The process's CPU: this frame's, and another thread's.
-            return ()
-
-        def draw(self, now: float) -> None:
-            pass
-
-        def receive(self, result: object) -> None:
-            pass
-
-        def fail(self, error: Exception) -> None:
-            raise AssertionError(error)
-
     work = Work()
     loop: RealTimeLoop[Work] = RealTimeLoop(
         frame_hz=30.0, min_frame_hz=8.0, target_frame_hz=25.0, clock=lambda: work.now, cpu_clock=lambda: work.cpu
@@ -123,6 +124,22 @@ def test_loop_lowers_its_frame_rate_under_load_and_recovers() -> None:
     for _ in range(100):
         loop.run_once()
     assert loop.period == pytest.approx(1 / 12 + 0.1 / 30, rel=0.021)
+
+
+def test_loop_slows_while_viser_has_not_sent_the_last_frame_and_recovers() -> None:
+    unsent = [1]  # Tabs whose last frame viser's sender has not taken yet (one tab here).
+    idle = Work()
+    loop: RealTimeLoop[Work] = RealTimeLoop(
+        clock=lambda: idle.now, cpu_clock=lambda: idle.cpu, behind=lambda: unsent[0]
+    )
+    loop.add("idle", idle)
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period > 3 / 30  # No work, but the browsers fall behind: frames come slower.
+    unsent[0] = 0
+    for _ in range(100):
+        loop.run_once()
+    assert loop.period == pytest.approx(1 / 30)  # Sent: back to the full frame rate.
 
 
 def test_late_frames_make_every_status_say_the_server_is_at_capacity(
