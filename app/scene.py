@@ -41,8 +41,9 @@ OVERLAY_Y = -0.35
 BEHIND_TRAIL_Y = OVERLAY_Y + 0.02
 """The LIPM's predicted hip path, a broad band just behind the actual trail, which shows on it."""
 
-GROUND_CHUNK = 10
-"""Metres of ground (with a mark and label every metre) added at a time."""
+GROUND_CHUNK, GROUND_SLOTS = 10, 8
+"""Metres of ground (with a mark and label every metre) added at a time, and how many chunks are kept
+(more than cover GROUND_BEHIND to GROUND_AHEAD with one to spare at each end)."""
 GROUND_AHEAD, GROUND_BEHIND, GROUND_WIDTH = 25.0, 15.0, 1.2
 GROUND_COLORS = ((214, 222, 206), (202, 212, 194))
 """Alternate chunks' colours."""
@@ -79,6 +80,8 @@ POSITION_STEP, ANGLE_STEP = 2e-3, 4e-3
 """Rounding of what is sent (m, rad): changes below these do not cost a message. In the
 default view a pixel is 4-6 mm, and 4 mrad turns the end of a 0.5 m leg by 1 mm."""
 _POSE_STEP = np.array([POSITION_STEP, POSITION_STEP, ANGLE_STEP])
+ROD_LENGTH_STEP = 0.01
+"""Rounding of the LIPM leg rod's length (m): its far end is at most half of it off, about a pixel."""
 
 
 def body_node(body: str) -> str:
@@ -114,21 +117,24 @@ def _segments(points: Sequence[Point], y: float = OVERLAY_Y) -> np.ndarray:
 
 def _ticks(xs: Sequence[float], height: float, terrain: Terrain) -> np.ndarray:
     """(N, 2, 3) upright marks from the ground at each x."""
-    ground = [(x, terrain.height(x)) for x in xs]
-    marks = [[(x, OVERLAY_Y, z), (x, OVERLAY_Y, z + height)] for x, z in ground]
-    return np.array(marks, dtype=np.float32).reshape(-1, 2, 3)
+    marks = np.empty((len(xs), 2, 3), dtype=np.float32)
+    marks[:, :, 0] = np.asarray(xs, dtype=np.float32)[:, None]
+    marks[:, :, 1] = OVERLAY_Y
+    marks[:, 0, 2] = [terrain.height(x) for x in xs]
+    marks[:, 1, 2] = marks[:, 0, 2] + height
+    return marks
 
 
 def _dashes(a: Point, b: Point) -> np.ndarray:
     """(N, 2, 3) dashes along the sagittal line from a to b (a dotted line in the thesis's figure)."""
-    length = math.dist(a, b)
-    starts = np.arange(0.0, max(length, 1e-9), DASH + DASH_GAP)
-    ends = np.minimum(starts + DASH, length)
-    ax, az, dx, dz = a[0], a[1], (b[0] - a[0]) / max(length, 1e-9), (b[1] - a[1]) / max(length, 1e-9)
-    points = [
-        [(ax + s * dx, OVERLAY_Y, az + s * dz), (ax + e * dx, OVERLAY_Y, az + e * dz)] for s, e in zip(starts, ends)
-    ]
-    return np.array(points, dtype=np.float32)
+    length = max(math.dist(a, b), 1e-9)
+    starts = np.arange(0.0, length, DASH + DASH_GAP)
+    along = np.stack((starts, np.minimum(starts + DASH, length)), axis=1)  # (N, 2) distances from a
+    dashes = np.empty((len(starts), 2, 3), dtype=np.float32)
+    dashes[:, :, 0] = a[0] + along * (b[0] - a[0]) / length
+    dashes[:, :, 1] = OVERLAY_Y
+    dashes[:, :, 2] = a[1] + along * (b[1] - a[1]) / length
+    return dashes
 
 
 def ground_mesh(terrain: Terrain, start: float, end: float) -> tuple[np.ndarray, np.ndarray]:
@@ -192,65 +198,90 @@ class _OverlayNodes:
 class Ground:
     """A long ground strip built in chunks around the robot, with a mark and label every metre.
 
-    Flat ground is a strip of boxes; any other terrain a mesh of its profile.
+    Flat ground is a strip of boxes; any other terrain a mesh of its profile. The chunks
+    live in GROUND_SLOTS slots (chunk i in slot i mod GROUND_SLOTS): on flat ground a chunk
+    the robot has left is moved ahead and relabelled rather than built again (building a
+    chunk's dozen nodes costs a tab far more than moving one and renaming its labels).
     """
 
     def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
         self._scene = scene
-        self._chunks: dict[int, viser.FrameHandle] = {}
+        self._chunks: dict[int, tuple[int, viser.FrameHandle, list[viser.LabelHandle]]] = {}
+        """slot -> (chunk index, its frame, its labels)"""
         self.terrain = terrain
 
     def set_terrain(self, terrain: Terrain) -> None:
         """Draw this ground from now on (rebuilt only if it differs)."""
         if terrain != self.terrain:
-            for chunk in self._chunks.values():
+            for _, chunk, _ in self._chunks.values():
                 chunk.remove()
             self._chunks.clear()
             self.terrain = terrain
 
     def cover(self, x: float) -> None:
-        """Make sure the ground around ``x`` exists; drop chunks far away."""
+        """Make sure the ground around ``x`` exists."""
         first = math.floor((x - GROUND_BEHIND) / GROUND_CHUNK)
         last = math.floor((x + GROUND_AHEAD) / GROUND_CHUNK)
-        for index in [i for i in self._chunks if not first - 1 <= i <= last + 1]:
-            self._chunks.pop(index).remove()
         for index in range(first, last + 1):
-            if index not in self._chunks:
-                self._chunks[index] = self._build(index)
+            slot = index % GROUND_SLOTS
+            held = self._chunks.get(slot)
+            if held is not None and held[0] == index:
+                continue
+            if held is not None and self.terrain.flat:
+                self._move(slot, index)
+            else:
+                if held is not None:
+                    held[1].remove()
+                self._chunks[slot] = (index, *self._build(slot, index))
 
     def forget(self) -> None:
         """The nodes are gone (their parent was removed)."""
         self._chunks.clear()
 
-    def _build(self, index: int) -> viser.FrameHandle:
-        start, scene = index * GROUND_CHUNK, self._scene
-        name = f"/world/ground/{index}"
-        chunk = scene.add_frame(name, show_axes=False)
-        color, terrain = GROUND_COLORS[index % 2], self.terrain
+    def _move(self, slot: int, index: int) -> None:
+        """Reuse the flat chunk in ``slot`` for chunk ``index`` (same colour: GROUND_SLOTS is even)."""
+        _, chunk, labels = self._chunks[slot]
+        start = index * GROUND_CHUNK
+        place(chunk, (float(start), 0.0, 0.0))
+        for metre, label in enumerate(labels, start):
+            label.text = f"{metre} m"
+        self._chunks[slot] = (index, chunk, labels)
+
+    def _build(self, slot: int, index: int) -> tuple[viser.FrameHandle, list[viser.LabelHandle]]:
+        """Chunk ``index``'s nodes, under a frame at its start: a strip, metre marks and labels."""
+        start, scene, terrain = index * GROUND_CHUNK, self._scene, self.terrain
+        name = f"/world/ground/{slot}"
+        chunk = scene.add_frame(name, show_axes=False, position=(float(start), 0.0, 0.0))
+        color = GROUND_COLORS[index % 2]
         if terrain.flat:
             scene.add_box(
                 f"{name}/strip",
                 color=color,
                 dimensions=(GROUND_CHUNK, GROUND_WIDTH, 0.1),
-                position=(start + GROUND_CHUNK / 2, 0.0, -0.05),
+                position=(GROUND_CHUNK / 2, 0.0, -0.05),
                 cast_shadow=False,
             )
         else:
             vertices, faces = ground_mesh(terrain, start, start + GROUND_CHUNK)
+            vertices[:, 0] -= start
             scene.add_mesh_simple(
                 f"{name}/strip", vertices, faces, color=color, side="double", flat_shading=True, cast_shadow=False
             )
-        metres = range(start, start + GROUND_CHUNK)
         edge = GROUND_WIDTH / 2
-        heights = {m: terrain.height(m) for m in metres}
-        marks = np.array(
-            [[(m, -edge, heights[m] + 0.002), (m, edge, heights[m] + 0.002)] for m in metres], dtype=np.float32
-        )
+        heights = [terrain.height(start + k) for k in range(GROUND_CHUNK)]
+        marks = np.array([[(k, -edge, z + 0.002), (k, edge, z + 0.002)] for k, z in enumerate(heights)], np.float32)
         scene.add_line_segments(f"{name}/marks", marks, (70, 70, 70), thickness=0.015)
-        for m in metres:
-            at = (m, -edge - 0.05, heights[m])
-            scene.add_label(f"{name}/label_{m}", f"{m} m", position=at, anchor="top-center", font_screen_scale=0.9)
-        return chunk
+        labels = [
+            scene.add_label(
+                f"{name}/label_{k}",
+                f"{start + k} m",
+                position=(k, -edge - 0.05, z),
+                anchor="top-center",
+                font_screen_scale=0.9,
+            )
+            for k, z in enumerate(heights)
+        ]
+        return chunk, labels
 
 
 class RobotScene:
@@ -411,19 +442,17 @@ class RobotScene:
             ((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)),  # Its long (z) axis from pivot to hip.
             (capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0),
         )
-        rounded = np.round(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP) * _POSE_STEP
-        leg = _round(math.hypot(hx - px, hz - pz), POSITION_STEP)
-        if self._sent.changed("bodies", "poses", (rounded.tobytes(), leg, self._shift)):
-            scales = self._scales.copy()  # A new array: the queued message keeps the one it was given.
-            scales[-2, 2] = max(leg, POSITION_STEP)
-            update(
-                self._bodies,
-                batched_positions=np.column_stack((rounded[:, 0] + self._shift, self._depths, rounded[:, 1])).astype(
-                    np.float32
-                ),
-                batched_wxyzs=pitch_quaternions(rounded[:, 2]),
-                batched_scales=scales,
-            )
+        steps = np.rint(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP)
+        if self._sent.changed("bodies", "poses", (steps.tobytes(), self._shift)):
+            rounded = steps * _POSE_STEP
+            positions = np.empty((len(rounded), 3), dtype=np.float32)
+            positions[:, 0], positions[:, 1], positions[:, 2] = rounded[:, 0] + self._shift, self._depths, rounded[:, 1]
+            props = {"batched_positions": positions, "batched_wxyzs": pitch_quaternions(rounded[:, 2])}
+            leg = _round(math.hypot(hx - px, hz - pz), ROD_LENGTH_STEP)
+            if self._sent.changed("bodies", "leg", leg):  # The rod's length: sent when it changed by a step.
+                props["batched_scales"] = scales = self._scales.copy()  # New: a queued message keeps its array.
+                scales[-2, 2] = max(leg, ROD_LENGTH_STEP)
+            update(self._bodies, **props)
         x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
         x, z = _round(x, POSITION_STEP), _round(z, POSITION_STEP)
         if self._sent.changed("torso", "position", (x, z)):

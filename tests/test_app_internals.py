@@ -16,7 +16,10 @@ import websockets.sync.client
 from helpers import wait_until
 from viser import _messages  # noqa: F401  (the module the app's internals use)
 
+from app.scene import Ground
 from app.viser_internals import behind, place, send_at_once, set_chart_data, update
+from biped.params import TerrainParams
+from biped.terrain import terrain_profile
 
 
 @pytest.fixture
@@ -113,3 +116,18 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
     }
     missing = [name for name, owner in uses.items() if not hasattr(owner, name.rsplit(".", 1)[-1])]
     assert not missing, f"viser no longer has: {', '.join(missing)} (app/viser_internals.py uses them)"
+
+
+def test_the_ground_moves_its_chunks_ahead_instead_of_building_new_ones(server: viser.ViserServer) -> None:
+    ground = Ground(server.scene, terrain_profile(TerrainParams()))
+    ground.cover(0.0)
+    replay = server.get_scene_serializer()
+    snapshot = len(replay._messages)
+    for x in np.arange(0.0, 60.0, 0.5):  # A walk of 60 m.
+        ground.cover(float(x))
+    built = [m["name"] for _, m in replay._messages[snapshot:] if m["type"] == "BoxMessage"]
+    assert built == [f"/world/ground/{slot}/strip" for slot in (3, 4, 5)]  # Only into empty slots: 6 chunks walked.
+    sent = [m for _, m in replay._messages[snapshot:]]
+    moved = [m["position"] for m in sent if m["type"] == "SetPositionMessage" and m["name"] == "/world/ground/0"]
+    texts = [m["updates"]["text"] for m in sent if m.get("name") == "/world/ground/0/label_3" and "updates" in m]
+    assert tuple(moved[-1]) == (80.0, 0.0, 0.0) and texts[-1] == "83 m"  # Chunk 8: 25 m ahead of the robot at 59.5 m.
