@@ -185,9 +185,9 @@ class TeacherPage:
         drawn: dict[tuple[int, int], RunPoint] = {}
         next_chart = 0.0
         while not self._stop.wait(REFRESH_SECONDS):
-            if not self.server.get_clients():
-                continue  # Nobody watches: the class pays nothing for the page.
             self._classroom.refresh()
+            if not self.server.get_clients():
+                continue  # Nobody watches: the table and chart are not drawn.
             now = time.monotonic()
             rows, runs = self._classroom.snapshot()
             self.table.content = table_html(rows, now)
