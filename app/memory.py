@@ -5,6 +5,8 @@ from __future__ import annotations
 import contextlib
 import ctypes
 import gc
+import threading
+from concurrent.futures import Executor
 
 
 def trim_heap() -> None:
@@ -17,6 +19,34 @@ def release_memory() -> None:
     """Free what closed tabs left now (sessions sit in reference cycles), then hand freed heap back to the system."""
     gc.collect()
     trim_heap()
+
+
+class Releaser:
+    """Runs :func:`release_memory` on an executor, one run for all the tabs that closed meanwhile.
+
+    A collection walks the whole heap and holds every thread up while it does: a class
+    leaving (or reloading) at once would otherwise stall every other tab once per tab.
+    """
+
+    def __init__(self, executor: Executor) -> None:
+        self._executor = executor
+        self._queued = False
+        self._lock = threading.Lock()
+        self.runs = 0
+
+    def request(self) -> None:
+        """Release memory soon (no new run if one is already waiting)."""
+        with self._lock:
+            if self._queued:
+                return
+            self._queued = True
+        self._executor.submit(self._run)
+
+    def _run(self) -> None:
+        with self._lock:
+            self._queued = False
+        self.runs += 1
+        release_memory()
 
 
 COLLECTION_THRESHOLDS = (100_000, 50, 1000)

@@ -13,7 +13,7 @@ import viser
 from .classroom import Classroom
 from .engine import WorkerPool, default_workers
 from .loop import RealTimeLoop
-from .memory import release_memory
+from .memory import Releaser
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
@@ -54,6 +54,7 @@ class App:
         self._admitted: set[int] = set()
         self._lock = threading.Lock()
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
+        self._releaser = Releaser(self._files)
         self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
         self.classroom = Classroom(self.server, self.loop, self.class_url)
@@ -132,7 +133,7 @@ class App:
         if session is not None:
             session.close()
             with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
-                self._files.submit(release_memory)
+                self._releaser.request()
 
     def stop(self) -> None:
         """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""

@@ -10,6 +10,7 @@ import asyncio
 import json
 import subprocess
 import sys
+import threading
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
@@ -22,6 +23,7 @@ from helpers import FRAME, Downloads, Frames
 import app.__main__ as cli
 from app import recording
 from app.analysis_panel import STEPS_SHOWN
+from app.memory import Releaser
 from app.scene import TRAIL_SAMPLE, TRAIL_SECONDS
 from app.server import App
 from app.session import Session
@@ -287,3 +289,15 @@ def test_a_reset_after_a_storm_of_input_holds_on_the_first_click() -> None:
     last_reset = len(kinds) - 1 - kinds[::-1].index("Reset")
     assert kinds.count("Push") == 150 and "Push" not in kinds[last_reset:]
     assert "SetParams" not in kinds[last_reset:]
+
+
+def test_tabs_that_close_together_share_one_collection() -> None:
+    started, release = threading.Event(), threading.Event()
+    with ThreadPoolExecutor(max_workers=1) as files:
+        files.submit(lambda: (started.set(), release.wait(10)))  # The file worker is busy for now.
+        started.wait(10)
+        releaser = Releaser(files)
+        for _ in range(40):  # A class leaves at once.
+            releaser.request()
+        release.set()
+    assert releaser.runs == 1
