@@ -63,6 +63,8 @@ class SimClock:
         self._owed = 0.0
         self._history: collections.deque[tuple[float, float]] = collections.deque()
         self._sim_total = 0.0
+        self.dropped = 0.0
+        """Wall seconds of simulation dropped as backlog since this was last set to 0 (at a run's start)."""
 
     def due(self, wall_dt: float, speed: float) -> int:
         """Ticks to run now for ``wall_dt`` seconds of wall time at ``speed``."""
@@ -71,6 +73,7 @@ class SimClock:
         ticks = int(self._owed / self.control_dt + 1e-9)
         if ticks > limit:
             ticks = limit
+            self.dropped += (self._owed - ticks * self.control_dt) / max(speed, 1e-9)
             self._owed = ticks * self.control_dt
         self._owed -= ticks * self.control_dt
         return ticks

@@ -258,6 +258,7 @@ class Session:
         self.runs.restart(params)
         self.error, self._fell_at, self._dirty = None, None, True
         self.clock.clear()
+        self.clock.dropped = 0.0
         self.plots.clear()
         self.scene.clear_trail()
         self.scene.set_terrain(self.sim.terrain)
@@ -383,6 +384,7 @@ class Session:
             real_time_factor=self.clock.real_time_factor,
             speed=self.speed,
             overload=self._capacity.message() if self._capacity is not None else None,
+            lost=self.clock.dropped,
             v_d=sim.params.gait.v_d,
             v_d_meaning=v_d_meaning(sim.params),
             terrain=None if sim.terrain.flat else sim.terrain.spec,

@@ -18,6 +18,7 @@ class Status:
     real_time_factor: float | None  # None until measured
     speed: float  # the speed slider (1 = real time)
     overload: str | None  # the server's capacity line, when it cannot keep up
+    lost: float  # s of wall time this run did not simulate because the server was too busy
     v_d: float  # m/s
     v_d_meaning: str  # what v_d stands for under the running law
     terrain: str | None  # the ground's spec; None on flat ground
@@ -36,6 +37,10 @@ class Status:
         return self.distance / self.time if self.time > 0 else 0.0
 
 
+LOST_SHOWN = 0.5
+"""Seconds a run must have lost to a busy server before its status says so (for good, until Reset)."""
+
+
 def status_text(s: Status) -> str:
     """The status panel's Markdown."""
     if s.paused:
@@ -46,6 +51,8 @@ def status_text(s: Status) -> str:
         )
         pace += f" at speed {s.speed:g}x"
     lines = [f"**{s.overload}**: every robot walks in slow motion."] if s.overload else []
+    if not s.overload and s.lost >= LOST_SHOWN:
+        lines.append(f"**server at capacity: this run lost {s.lost:.1f} s** of real time while the server was busy.")
     lines += [
         f"**t = {s.time:.2f} s** · **{s.steps}** steps · distance **{s.distance:.2f} m** · "
         f"mean velocity **{s.mean_velocity:.2f} m/s**",

@@ -37,7 +37,7 @@ import zstandard
 
 SIM_TIME = re.compile(r"t = (-?[0-9.]+) s")
 APP_RTF = re.compile(r"real-time factor \*\*([0-9.]+)\*\*")
-CAPACITY = re.compile(r"server at capacity: [0-9]+ tabs?, running at [0-9.]+x real time")
+CAPACITY = re.compile(r"server at capacity: ([0-9]+ tabs?, running at [0-9.]+x real time|this run lost [0-9.]+ s)")
 FULL = "This class is full"
 HOLDS_RTF, HOLDS_SCENE_HZ, HOLDS_KBYTES = 0.98, 25.0, 50.0
 """The classroom target every client must meet."""

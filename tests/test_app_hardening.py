@@ -24,7 +24,7 @@ import app.__main__ as cli
 from app import recording
 from app.analysis_panel import STEPS_SHOWN
 from app.memory import Releaser
-from app.scene import TRAIL_SAMPLE, TRAIL_SECONDS
+from app.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
 from app.server import App
 from app.session import Session
 
@@ -228,7 +228,7 @@ def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: T
     assert len(session.sim.steps) <= STEPS_SHOWN
     assert session.plots._velocity._count == session.plots._velocity._data.shape[1] == 200
     assert len(session.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
-    assert len(session.scene._ground._chunks) <= 6 and len(session.clock._history) <= 2 / FRAME + 2
+    assert len(session.scene._ground._chunks) <= GROUND_SLOTS and len(session.clock._history) <= 2 / FRAME + 2
 
 
 def test_a_click_storm_on_record_builds_no_files(

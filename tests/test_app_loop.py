@@ -69,6 +69,9 @@ def test_clock_drops_a_backlog_instead_of_catching_up() -> None:
     clock = SimClock(0.01)
     assert clock.due(5.0, 1.0) == round(MAX_LAG / 0.01)
     assert clock.due(0.0, 1.0) == 0
+    assert clock.dropped == pytest.approx(5.0 - round(MAX_LAG / 0.01) * 0.01)  # What the run lost, kept.
+    clock.clear()
+    assert clock.dropped > 4.0
 
 
 def test_real_time_factor_falls_below_one_when_frames_are_late() -> None:
@@ -443,3 +446,6 @@ def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(sessio
     assert status.fall is None and status.error is None and status.terrain is None
     assert status_text(status) == session.status_text()
     assert "**paused**" in status_text(dataclasses.replace(status, paused=True))
+    assert "lost" not in status_text(status)
+    lost = status_text(dataclasses.replace(status, lost=2.04))
+    assert "server at capacity: this run lost 2.0 s" in lost  # A stall long past says so until Reset.
