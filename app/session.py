@@ -44,6 +44,8 @@ HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.5
+LOST_RECENT = 30.0
+"""Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
 """Wall seconds between status refreshes."""
 _KEYS = itertools.count(1)
 """Numbers the sessions of this server process: the engine's key for each one's simulation."""
@@ -79,6 +81,7 @@ class Session:
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         self.sim = SimView(self._base, STEPS_SHOWN)
         self.clock = SimClock(self._base.sim.control_dt)
+        self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
         self.paused = False
         self.speed = 1.0
         self.follow = True
@@ -178,7 +181,11 @@ class Session:
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
             running = not (self.paused or self.sim.fall or self.error)
+            dropped = self.clock.dropped
             ticks = self.clock.due(wall_dt, self.speed) if running else 0
+            if self.clock.dropped > dropped:
+                self._lost_at = now
+            self._losing = now - self._lost_at < LOST_RECENT
             if ticks:
                 # Only the ticks the charts plot come back, unless a recording needs them all.
                 self._commands.append(Run(ticks, 0.0 if self.recording else SAMPLE_SECONDS))
@@ -384,7 +391,7 @@ class Session:
             real_time_factor=self.clock.real_time_factor,
             speed=self.speed,
             overload=self._capacity.message() if self._capacity is not None else None,
-            lost=self.clock.dropped,
+            lost=self.clock.dropped if self._losing else 0.0,
             v_d=sim.params.gait.v_d,
             v_d_meaning=v_d_meaning(sim.params),
             terrain=None if sim.terrain.flat else sim.terrain.spec,

@@ -18,7 +18,7 @@ class Status:
     real_time_factor: float | None  # None until measured
     speed: float  # the speed slider (1 = real time)
     overload: str | None  # the server's capacity line, when it cannot keep up
-    lost: float  # s of wall time this run did not simulate because the server was too busy
+    lost: float  # s of wall time this run did not simulate because the server was too busy (0: none lately)
     v_d: float  # m/s
     v_d_meaning: str  # what v_d stands for under the running law
     terrain: str | None  # the ground's spec; None on flat ground
@@ -38,7 +38,7 @@ class Status:
 
 
 LOST_SHOWN = 0.5
-"""Seconds a run must have lost to a busy server before its status says so (for good, until Reset)."""
+"""Seconds a run must have lost to a busy server before its status says so."""
 
 
 def status_text(s: Status) -> str:

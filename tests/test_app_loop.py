@@ -21,7 +21,7 @@ from app.controls import PARAMS, PUSH_MAX
 from app.engine import LocalEngine
 from app.loop import MAX_LAG, RealTimeLoop, SimClock
 from app.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
-from app.session import AUTO_RESET_AFTER, Session
+from app.session import AUTO_RESET_AFTER, LOST_RECENT, Session
 from app.status import status_text
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
@@ -448,4 +448,14 @@ def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(sessio
     assert "**paused**" in status_text(dataclasses.replace(status, paused=True))
     assert "lost" not in status_text(status)
     lost = status_text(dataclasses.replace(status, lost=2.04))
-    assert "server at capacity: this run lost 2.0 s" in lost  # A stall long past says so until Reset.
+    assert "server at capacity: this run lost 2.0 s" in lost  # Also once the last 5 s caught up again.
+
+
+def test_a_stall_is_told_for_half_a_minute_then_forgotten(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(1.0)
+    frames.run(3.0, frame=3.0)  # One frame 3 s late: the run drops what it cannot catch up.
+    frames.run(1.0)
+    assert "server at capacity: this run lost 2.8 s" in session.status_text()
+    frames.run(LOST_RECENT)
+    assert "server at capacity" not in session.status_text()  # Caught up long since.
