@@ -124,8 +124,12 @@ async def fuzz(app: App, tabs: int, inputs: int, rng: random.Random) -> dict:
     # One value out of range with nothing after it: its notice must show (a later valid input clears it).
     slider = next(e for e in opened[0].elements.values() if e.kind == "Slider" and e.label.startswith("v_d"))
     await opened[0].update(slider.label, slider.hi * 1e6)
-    await opened[0].pump(1.0)
-    notices |= {line for line in opened[0].status.split("\n\n") if line.startswith("Ignored")}
+    for _ in range(20):  # The status refreshes twice a second; a loaded machine may take a few.
+        await opened[0].pump(0.25)
+        ignored = {line for line in opened[0].status.split("\n\n") if line.startswith("Ignored")}
+        if ignored:
+            notices |= ignored
+            break
     recovered = await recover(app, opened)
     garbage_survived = await garbage(app, opened[0])
     for tab in opened:
