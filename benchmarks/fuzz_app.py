@@ -121,7 +121,9 @@ async def fuzz(app: App, tabs: int, inputs: int, rng: random.Random) -> dict:
         for key, session in app.sessions.items():
             faults += [f"client {key}: {fault}" for fault in check(session)]
         notices |= {line for tab in opened for line in tab.status.split("\n\n") if line.startswith("Ignored")}
-    # One value out of range with nothing after it: its notice must show (a later valid input clears it).
+    # One value out of range with nothing after it: its notice must show (a later valid input clears it),
+    # once the storm's inputs have all been handled (on a loaded machine the last land seconds later).
+    await asyncio.gather(*(tab.pump(3.0) for tab in opened))
     slider = next(e for e in opened[0].elements.values() if e.kind == "Slider" and e.label.startswith("v_d"))
     await opened[0].update(slider.label, slider.hi * 1e6)
     for _ in range(20):  # The status refreshes twice a second; a loaded machine may take a few.

@@ -209,7 +209,7 @@ def test_two_browsers_do_not_affect_each_other(tab: Tab, open_tab: Callable[...,
     assert not tab.session.paused
     other.page.close()
     wait_until(lambda: other.session not in app.sessions.values(), what="the closed tab's session to go")
-    assert other.session.closed
+    wait_until(lambda: other.session.closed, what="the closed tab's session to close")  # Right after it goes.
 
 
 def test_the_analysis_tab_renders_plotly_figures(tab: Tab) -> None:
