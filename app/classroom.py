@@ -88,9 +88,9 @@ class Classroom:
         self.rows: dict[int, Row] = {}
         """The table, refreshed by :meth:`refresh` (in the loop thread)."""
         self.runs: dict[tuple[int, int], RunPoint] = {}
+        """Every run of the class by (session key, run number); a run's last state is kept."""
         self.arrangement: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset())
         """Folders (titles) the teacher hid and locked for everyone, tabs that join later included."""
-        """Every run of the class by (session key, run number); a run's last state is kept."""
 
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
     def join(self, client: viser.ClientHandle, session: Session) -> Scenario:

@@ -19,7 +19,7 @@ from biped.robot import body_sizes
 
 from .loop import RealTimeLoop, SimClock
 from .plots import SAMPLE_SECONDS, _Strip
-from .scene import pitch_quaternions, unit_box
+from .scene import add_boxes, box_poses
 from .session import _KEYS, Session
 from .sim_host import Command, Failure, Reset, Result, Run, SetParams
 from .sim_view import SimView
@@ -94,12 +94,7 @@ class Ghost:
             poses = np.round(np.array([view.poses[name] for name in self._names]) / ROUND) * ROUND
             if not np.array_equal(poses, self._sent):
                 self._sent = poses
-                positions = np.column_stack((poses[:, 0], np.full(len(poses), GHOST_Y), poses[:, 1]))
-                update(
-                    self._boxes,
-                    batched_positions=positions.astype(np.float32),
-                    batched_wxyzs=pitch_quaternions(poses[:, 2]),
-                )
+                update(self._boxes, **box_poses(poses, GHOST_Y))
         if mine is not None and tick is not None and mine.t >= self._next_sample:
             self._next_sample = mine.t + SAMPLE_SECONDS
             self._chart.add((mine.t, mine.v_d, mine.vx_com, tick.vx_com))
@@ -111,18 +106,8 @@ class Ghost:
             self._boxes.remove()
         sizes = body_sizes(self.sim.params)
         self._names, self._sent = tuple(sizes), None
-        vertices, faces = unit_box()
-        self._boxes = self._scene.add_batched_meshes_simple(
-            "/world/ghost/bodies",
-            vertices,
-            faces,
-            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(sizes), 1)),
-            batched_positions=np.zeros((len(sizes), 3), dtype=np.float32),
-            batched_scales=np.array([(sx, 0.05, sz) for sx, sz in sizes.values()], dtype=np.float32),
-            batched_colors=GHOST_COLOR,
-            opacity=GHOST_OPACITY,
-            lod="off",
-        )
+        scales = np.array([(sx, 0.05, sz) for sx, sz in sizes.values()], dtype=np.float32)
+        self._boxes = add_boxes(self._scene, "/world/ghost/bodies", scales, GHOST_COLOR, opacity=GHOST_OPACITY)
 
     def fail(self, error: Exception) -> None:
         self.error = f"{type(error).__name__}: {error}"

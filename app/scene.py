@@ -16,6 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import viser
@@ -95,6 +96,32 @@ def pitch_quaternions(angles: np.ndarray) -> np.ndarray:
     return np.column_stack((np.cos(half), zero, -np.sin(half), zero)).astype(np.float32)
 
 
+def box_poses(poses: np.ndarray, depths: np.ndarray | float, shift: float = 0.0) -> dict[str, np.ndarray]:
+    """The batched-mesh properties that put boxes at sagittal ``poses`` (rows of x, z, angle), at
+    ``depths`` (y) and shifted by ``shift`` in x."""
+    positions = np.empty((len(poses), 3), dtype=np.float32)
+    positions[:, 0], positions[:, 1], positions[:, 2] = poses[:, 0] + shift, depths, poses[:, 1]
+    return {"batched_positions": positions, "batched_wxyzs": pitch_quaternions(poses[:, 2])}
+
+
+def add_boxes(
+    scene: viser.SceneApi, name: str, scales: np.ndarray, colors: np.ndarray | tuple[int, int, int], **style: Any
+) -> viser.BatchedMeshHandle:
+    """One batched mesh of unit boxes scaled by the rows of ``scales``, at the origin until posed."""
+    vertices, faces = _unit_box()
+    return scene.add_batched_meshes_simple(
+        name,
+        vertices,
+        faces,
+        batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (len(scales), 1)),
+        batched_positions=np.zeros((len(scales), 3), dtype=np.float32),
+        batched_scales=scales,
+        batched_colors=colors,
+        lod="off",
+        **style,
+    )
+
+
 def _round(value: float, step: float) -> float:
     return round(value / step) * step
 
@@ -159,7 +186,7 @@ def _set_lines(node: viser.LineSegmentsHandle, *parts: tuple[np.ndarray, tuple[i
     update(node, points=points, colors=colors)
 
 
-def unit_box() -> tuple[np.ndarray, np.ndarray]:
+def _unit_box() -> tuple[np.ndarray, np.ndarray]:
     """Vertices and outward-facing triangles of a 1 m cube centred on the origin."""
     vertices = np.array([(x, y, z) for x in (-0.5, 0.5) for y in (-0.5, 0.5) for z in (-0.5, 0.5)], dtype=np.float32)
     quads = ((0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3))
@@ -328,17 +355,11 @@ class RobotScene:
             + [(ROD, ROD, 1.0), (ROD, ROD, CAPTURE_HEIGHT)],
             dtype=np.float32,
         )
-        count = len(self._scales)
-        vertices, faces = unit_box()
-        self._bodies = self._scene.add_batched_meshes_simple(
+        self._bodies = add_boxes(
+            self._scene,
             body_node("bodies"),
-            vertices,
-            faces,
-            batched_wxyzs=np.tile(np.array([1.0, 0.0, 0.0, 0.0], dtype=np.float32), (count, 1)),
-            batched_positions=np.zeros((count, 3), dtype=np.float32),
-            batched_scales=self._scales,
-            batched_colors=np.array([color for _, _, color in styles] + [LEG_RGB, CAPTURE_RGB], dtype=np.uint8),
-            lod="off",
+            self._scales,
+            np.array([color for _, _, color in styles] + [LEG_RGB, CAPTURE_RGB], dtype=np.uint8),
         )
         self._sent.forget("bodies")
         self._sizes = dict(sizes)
@@ -444,10 +465,7 @@ class RobotScene:
         )
         steps = np.rint(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP)
         if self._sent.changed("bodies", "poses", (steps.tobytes(), self._shift)):
-            rounded = steps * _POSE_STEP
-            positions = np.empty((len(rounded), 3), dtype=np.float32)
-            positions[:, 0], positions[:, 1], positions[:, 2] = rounded[:, 0] + self._shift, self._depths, rounded[:, 1]
-            props = {"batched_positions": positions, "batched_wxyzs": pitch_quaternions(rounded[:, 2])}
+            props = box_poses(steps * _POSE_STEP, self._depths, self._shift)
             leg = _round(math.hypot(hx - px, hz - pz), ROD_LENGTH_STEP)
             if self._sent.changed("bodies", "leg", leg):  # The rod's length: sent when it changed by a step.
                 props["batched_scales"] = scales = self._scales.copy()  # New: a queued message keeps its array.
