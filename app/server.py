@@ -53,6 +53,10 @@ class App:
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()
+        self._building = threading.Lock()
+        """Held while a tab's panel is built: viser runs each new tab's callback on its own thread, and
+        a class connecting at once would otherwise share the interpreter among them all and stall the
+        loop (every running robot) until the last panel is built."""
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         self._releaser = Releaser(self._files)
         self._record_dir = record_dir
@@ -111,10 +115,15 @@ class App:
             )
             return
         try:
-            session = Session(
-                self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
-            )
-            self.classroom.join(client, session)
+            with self._building:
+                if client.client_id not in self.server.get_clients():
+                    with self._lock:
+                        self._admitted.discard(client.client_id)
+                    return  # The tab closed while it waited for its turn.
+                session = Session(
+                    self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
+                )
+                self.classroom.join(client, session)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
             raise

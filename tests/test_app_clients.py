@@ -5,12 +5,14 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+import threading
 import time
 from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
 
+import app.server as server_module
 from app.server import App
 
 BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "load_clients.py"
@@ -52,6 +54,33 @@ def test_a_tab_beyond_max_tabs_is_told_the_class_is_full_and_the_others_run() ->
     served = [c for c in report["per_client"] if not c["told_full"]]
     assert len(served) == 2 and all(c["rtf"] == pytest.approx(1.0, abs=0.05) for c in served)
     assert report["told_at_capacity"] == 0
+
+
+def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: pytest.MonkeyPatch) -> None:
+    building, most = [0], [0]
+    lock = threading.Lock()
+
+    class CountedSession(server_module.Session):
+        def __init__(self, *args: object, **kwargs: object) -> None:
+            with lock:
+                building[0] += 1
+                most[0] = max(most[0], building[0])
+            time.sleep(0.05)  # A slow build: others connecting meanwhile must wait their turn.
+            try:
+                super().__init__(*args, **kwargs)
+            finally:
+                with lock:
+                    building[0] -= 1
+
+    monkeypatch.setattr(server_module, "Session", CountedSession)
+    server = App(host="127.0.0.1", port=0, workers=1)
+    try:
+        report = run_benchmark(server, clients=4)
+    finally:
+        server.stop()
+    assert [c["error"] for c in report["per_client"]] == [None] * 4
+    assert all(c["rtf"] == pytest.approx(1.0, abs=0.05) for c in report["per_client"])
+    assert most[0] == 1
 
 
 def test_the_benchmark_rejects_bad_arguments() -> None:
