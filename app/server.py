@@ -17,10 +17,17 @@ from .memory import Releaser
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
-from .viser_internals import behind, send_at_once
+from .viser_internals import behind, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
+ICONS = (
+    *(viser.Icon.REFRESH, viser.Icon.PLAYER_PAUSE, viser.Icon.PLAYER_PLAY, viser.Icon.PLAYER_TRACK_NEXT),
+    *(viser.Icon.PLAYER_RECORD, viser.Icon.CHART_LINE, viser.Icon.CHART_DOTS, viser.Icon.LAYOUT_GRID),
+    *(viser.Icon.BOOK, viser.Icon.SCHOOL, viser.Icon.USERS, viser.Icon.LINK),
+    *(viser.Icon.SEND, viser.Icon.LOCK, viser.Icon.QRCODE),
+)
+"""Every icon the pages show: read at start-up (`warm_up`), not while the first tab waits for its panel."""
 
 
 class App:
@@ -43,6 +50,7 @@ class App:
         on the class network, when listening on all interfaces."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
+        warm_up(ICONS)
         self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))

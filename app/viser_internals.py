@@ -7,18 +7,20 @@ one message per node, already in the types viser would send. `websocket_path`
 reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
 `send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
-whose sender has not yet taken what was queued for them.
+whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
+otherwise does while the first tab's panel is built.
 """
 
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Any
 
 import msgspec
 import numpy as np
 import viser
 import viser.infra
-from viser import _messages
+from viser import _icons, _image_encoding, _messages
 
 
 def place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:
@@ -114,3 +116,15 @@ def behind(server: viser.ViserServer) -> int:
         cursor = buffer.generator_cursors.get(client_id)  # The last message id its sender took.
         count += cursor is not None and cursor < buffer.message_counter - 1
     return count
+
+
+def warm_up(icons: Iterable[str]) -> None:
+    """Read ``icons`` (`viser.Icon` names) into viser's icon cache and load its PNG encoder, before any tab connects.
+
+    viser reads an icon from its zip archive the first time a button or tab shows it (each
+    first read parses the archive's whole index) and imports its image encoder with the first
+    image: on a fresh server the first tab's panel waited for both.
+    """
+    for icon in icons:
+        _icons.svg_from_icon(icon)
+    _image_encoding.cv2_imencode_with_fallback("png", np.zeros((1, 1, 3), np.uint8), None, "rgb")

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import importlib.metadata
+import re
 from collections.abc import Iterator
+from pathlib import Path
 
 import msgspec
 import numpy as np
@@ -14,10 +16,11 @@ import viser.uplot
 import websockets
 import websockets.sync.client
 from helpers import wait_until
-from viser import _messages  # noqa: F401  (the module the app's internals use)
+from viser import _icons, _image_encoding, _messages  # the modules the app's internals use
 
 from app.scene import Ground
-from app.viser_internals import behind, place, send_at_once, set_chart_data, update
+from app.server import ICONS
+from app.viser_internals import behind, place, send_at_once, set_chart_data, update, warm_up
 from biped.params import TerrainParams
 from biped.terrain import terrain_profile
 
@@ -92,8 +95,10 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
     replay = server.get_scene_serializer()
     websock = server._websock_server
     uses = {
-        "viser._messages.SetPositionMessage": viser._messages,
-        "viser._messages.SceneNodeUpdateMessage": viser._messages,
+        "viser._messages.SetPositionMessage": _messages,
+        "viser._messages.SceneNodeUpdateMessage": _messages,
+        "viser._icons.svg_from_icon": _icons,
+        "viser._image_encoding.cv2_imencode_with_fallback": _image_encoding,
         "node._impl.props": frame._impl,
         "node._impl.position": frame._impl,
         "node._impl.api._queue_scene_message": frame._impl.api,
@@ -116,6 +121,17 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
     }
     missing = [name for name, owner in uses.items() if not hasattr(owner, name.rsplit(".", 1)[-1])]
     assert not missing, f"viser no longer has: {', '.join(missing)} (app/viser_internals.py uses them)"
+
+
+def test_every_icon_the_pages_show_is_read_at_start_up() -> None:
+    app_dir = Path(__file__).resolve().parent.parent / "app"
+    used = {
+        name for path in app_dir.glob("*.py") for name in re.findall(r"viser\.Icon\.([A-Z_0-9]+)", path.read_text())
+    }
+    assert {getattr(viser.Icon, name) for name in used} == set(ICONS)
+    _icons.svg_from_icon.cache_clear()
+    warm_up(ICONS)
+    assert _icons.svg_from_icon.cache_info().currsize == len(ICONS)
 
 
 def test_the_ground_moves_its_chunks_ahead_instead_of_building_new_ones(server: viser.ViserServer) -> None:
