@@ -44,9 +44,9 @@ HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.5
+"""Wall seconds between status refreshes."""
 LOST_RECENT = 30.0
 """Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
-"""Wall seconds between status refreshes."""
 _KEYS = itertools.count(1)
 """Numbers the sessions of this server process: the engine's key for each one's simulation."""
 
