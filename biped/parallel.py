@@ -90,7 +90,8 @@ def _local(fn: Callable[[Any], Any], items: Sequence[Any], jobs: int | None) -> 
     if jobs == 1:
         yield from map(guarded, enumerate(items))
         return
-    with multiprocessing.Pool(jobs) as pool:
+    # Spawned, not forked: a caller with threads (a Dask client's, the server's) would fork their locks held.
+    with multiprocessing.get_context("spawn").Pool(jobs) as pool:
         yield from pool.imap_unordered(guarded, enumerate(items))
 
 
