@@ -7,6 +7,7 @@ import subprocess
 import sys
 import threading
 import time
+import types
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -81,6 +82,18 @@ def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: 
     assert [c["error"] for c in report["per_client"]] == [None] * 4
     assert all(c["rtf"] == pytest.approx(1.0, abs=0.05) for c in report["per_client"])
     assert most[0] == 1
+
+
+def test_a_tab_that_closed_before_its_turn_gets_no_panel(monkeypatch: pytest.MonkeyPatch) -> None:
+    built: list[object] = []
+    monkeypatch.setattr(server_module, "Session", lambda *args, **kwargs: built.append(args))
+    server = App(host="127.0.0.1", port=0, workers=1, max_tabs=1)
+    try:
+        gone = types.SimpleNamespace(client_id=10**6)  # Not among the server's clients: it has left.
+        server._connect(gone)  # type: ignore[arg-type]
+        assert built == [] and server._admitted == set() and server.sessions == {}
+    finally:
+        server.stop()
 
 
 def test_the_benchmark_rejects_bad_arguments() -> None:
