@@ -112,7 +112,8 @@ def _add_robot(parser: argparse.ArgumentParser) -> None:
         "--engine",
         choices=ENGINES,
         default="pymunk",
-        help="physics engine; box2d (the thesis's) also takes its defaults: 50 Hz, one step a tick, Box2D's motor",
+        help="physics engine; box2d (the thesis's) also takes its defaults: 50 Hz, one step a tick, Box2D's speed"
+        " motor and the gains tuned for it (the thesis's gains need --param for each)",
     )
 
 

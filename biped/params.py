@@ -17,7 +17,7 @@ from typing import Any, Literal
 Applies = Literal["tick", "step", "reset"]
 
 VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-control")
-MOTORS: tuple[str, ...] = ("torque", "box2d")
+MOTORS: tuple[str, ...] = ("torque", "box2d", "box2d-speed")
 ENGINES: tuple[str, ...] = ("pymunk", "box2d")
 STRATEGIES: tuple[str, ...] = ("regression", "thesis", "deadbeat", "raibert", "capture_point")
 SWING_IK: tuple[str, ...] = ("auto", "upright", "measured")
@@ -361,12 +361,37 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named runs: the thesis's final robot from its two starts, and the default robot on each terrain."""
 
 
+# The gains of the thesis's controller for Box2D's speed motor at 50 Hz, the same for every
+# robot version (the versions keep their theta_d): tuned in Box2D by
+# `python scripts/tune_box2d_gains.py` (40 generations, seed 1), as the thesis tuned its own
+# gains in its environment (l. 996).
+# With this motor K_p is in (rad/s)/rad and K_d is a pure number (u is a target speed).
+BOX2D_SPEED_GAINS: dict[str, float] = {
+    "kp_hip": 7.1,
+    "kd_hip": 9.5e-05,
+    "kp_knee": 16.0,
+    "kd_knee": 0.099,
+    "kp_ankle": 6.9,
+    "kd_ankle": 0.0014,
+    "a": 0.34,
+    "kp_posture": 1.6,
+    "kd_posture": 0.13,
+}
+
 # Each engine's own defaults (`params_for_engine`): on Box2D, Gymnasium's BipedalWalker's
-# one physics step per 50 Hz control tick and Box2D's motor model, as the thesis ran it.
+# one physics step per 50 Hz control tick, its speed motor and the gains tuned for it.
 _ENGINE_OVERRIDES: dict[str, dict[str, Any]] = {
     "pymunk": {},
-    "box2d": {"motor": "box2d", "dt": 0.02, "substeps": 1},
+    "box2d": {"motor": "box2d-speed", "dt": 0.02, "substeps": 1, **BOX2D_SPEED_GAINS},
 }
+
+_GAIN_NAMES = tuple(f.name for f in fields(GainParams) if f.name not in ("theta_d", "posture_reset"))
+
+
+def thesis_gains(variant: str) -> dict[str, float]:
+    """The thesis's joint and posture gains and filter weight for one robot version, by flat name."""
+    gains = params_for_variant(variant).gains
+    return {name: getattr(gains, name) for name in _GAIN_NAMES}
 
 
 def params_for_engine(engine: str, base: Params | None = None) -> Params:

@@ -6,6 +6,7 @@ Thesis, sections "PD Controllers", "Upright Posture PD Control" and "Low-Pass Fi
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 
 
 def low_pass(previous: float, measured: float, a: float) -> float:
@@ -35,6 +36,22 @@ def box2d_motor(u: float, omega_max: float, tau_max: float) -> tuple[float, floa
     clipped to 1 scales the torque cap tau_max. The thesis ran its PD output through it.
     """
     return math.copysign(omega_max, u), min(abs(u), 1.0) * tau_max
+
+
+def box2d_speed_motor(u: float, omega_max: float, tau_max: float) -> tuple[float, float]:
+    """Gymnasium BipedalWalker's `control_speed` motor: (target speed, torque cap) from u.
+
+    u, clipped to +-omega_max, is the motor's target speed (rad/s); the torque cap is
+    tau_max. The engine's motor then works out the torque that reaches it.
+    """
+    return max(-omega_max, min(omega_max, u)), tau_max
+
+
+SPEED_MOTORS: dict[str, Callable[[float, float, float], tuple[float, float]]] = {
+    "box2d": box2d_motor,
+    "box2d-speed": box2d_speed_motor,
+}
+"""The motor models that drive an engine's joint motor (target speed, torque cap), by `sim.motor` name."""
 
 
 def posture_rate(kp: float, kd: float, theta_d: float, theta: float, theta_dot: float) -> float:

@@ -20,7 +20,7 @@ from pymunk import batch
 
 from . import servo_kernel
 from .params import Params
-from .pd import box2d_motor, torque_motor
+from .pd import SPEED_MOTORS, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
 from .sim_core import BLOW_UP, BodyState, Fall, Overlay, SimulationCore
 from .sim_core import KNEE_MIN as _KNEE_MIN
@@ -156,7 +156,7 @@ class Simulation(SimulationCore):
             else:
                 pairs.append((shin, foot))
         for a, b in pairs:
-            motor = pymunk.SimpleMotor(a, b, 0.0) if p.sim.motor == "box2d" else None
+            motor = pymunk.SimpleMotor(a, b, 0.0) if p.sim.motor in SPEED_MOTORS else None
             if motor is not None:
                 motor.max_force = 0.0
                 joints.append(motor)
@@ -191,10 +191,11 @@ class Simulation(SimulationCore):
         u = self._servo_commands(state[0::2], state[1::2])
         chain = self._chain
         r = p.robot
-        if p.sim.motor == "box2d":
+        if p.sim.motor in SPEED_MOTORS:
+            command = SPEED_MOTORS[p.sim.motor]
             for motor, speed, ui in zip(self._motors, self._speeds, u):
                 if motor is not None:
-                    rate, cap = box2d_motor(ui, speed, r.tau_max)
+                    rate, cap = command(ui, speed, r.tau_max)
                     motor.rate, motor.max_force = -rate, cap
         else:
             tau = self._tau = [torque_motor(ui, r.tau_max) for ui in u]
@@ -239,7 +240,7 @@ class Simulation(SimulationCore):
 
     def _motor_torques(self) -> list[float]:
         """The torque model's clipped PD output, or the torque each Box2D-model motor applied (N m)."""
-        if self.params.sim.motor != "box2d":
+        if self.params.sim.motor not in SPEED_MOTORS:
             return self._tau
         dt = self.params.sim.dt
         return [m.impulse / dt if m is not None else 0.0 for m in self._motors]

@@ -30,7 +30,7 @@ import numpy as np
 from Box2D import b2
 
 from .params import Params
-from .pd import box2d_motor, torque_motor
+from .pd import SPEED_MOTORS, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
 from .sim_core import KNEE_MIN, BodyState, SimulationCore
 
@@ -114,7 +114,7 @@ class Simulation(SimulationCore):
     def _add_leg_joints(self, world: b2.world, leg: str) -> None:
         p, r = self.params, self.params.robot
         torso, thigh, shin = self._torso, self._bodies[f"{leg}/thigh"], self._bodies[f"{leg}/shin"]
-        motor = p.sim.motor == "box2d"
+        motor = p.sim.motor in SPEED_MOTORS
         hip = self._joint(world, torso, thigh, torso.position, motor)
         knee = self._joint(world, thigh, shin, thigh.GetWorldPoint((0.0, -r.thigh_l / 2)), motor, (KNEE_MIN, 0.0))
         ankle = None
@@ -156,10 +156,11 @@ class Simulation(SimulationCore):
         bodies = self._body_list
         u = self._servo_commands([b.angle for b in bodies] + [0.0], [b.angularVelocity for b in bodies] + [0.0])
         r = p.robot
-        if p.sim.motor == "box2d":
+        if p.sim.motor in SPEED_MOTORS:
+            command = SPEED_MOTORS[p.sim.motor]
             for joint, speed, ui in zip(self._joints, self._speeds, u):
                 if joint is not None:
-                    joint.motorSpeed, joint.maxMotorTorque = box2d_motor(ui, speed, r.tau_max)
+                    joint.motorSpeed, joint.maxMotorTorque = command(ui, speed, r.tau_max)
         else:
             tau = self._tau = [torque_motor(ui, r.tau_max) for ui in u]
             for (parent, child), t in zip(self._chain, tau):
@@ -173,7 +174,7 @@ class Simulation(SimulationCore):
 
     def _motor_torques(self) -> list[float]:
         """The torque model's clipped PD output, or the torque each Box2D motor applied (N m)."""
-        if self.params.sim.motor != "box2d":
+        if self.params.sim.motor not in SPEED_MOTORS:
             return self._tau
         inv_dt = 1.0 / self.params.sim.dt
         return [j.GetMotorTorque(inv_dt) if j is not None else 0.0 for j in self._joints]

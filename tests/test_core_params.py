@@ -10,6 +10,7 @@ from biped.params import (
     Params,
     params_for_preset,
     params_for_variant,
+    thesis_gains,
     with_overrides,
 )
 
@@ -47,7 +48,7 @@ def test_override_by_flat_name() -> None:
         ("h_c", "9", "between 0.5 and 1.3 m"),
         ("h_c", "nan", "out of range"),
         ("substeps", "2.5", "whole number"),
-        ("motor", "jet", "torque, box2d"),
+        ("motor", "jet", "torque, box2d, box2d-speed"),
     ],
 )
 def test_bad_override_names_the_valid_choices(name: str, value: str, needle: str) -> None:
@@ -62,3 +63,11 @@ def test_variants_and_presets() -> None:
     assert set(VARIANTS) >= {v["variant"] for v in PRESETS.values()}
     with pytest.raises(ParamError, match="point-feet"):
         params_for_variant("wheels")
+
+
+def test_thesis_gains_are_each_versions_own() -> None:
+    assert thesis_gains("feet-ankle-control") == {
+        "kp_hip": 48.5, "kd_hip": 0.85, "kp_knee": 200.0, "kd_knee": 4.0, "kp_ankle": 20.0, "kd_ankle": 1.2,
+        "kp_posture": 1.5, "kd_posture": 0.1, "a": 0.075,
+    }  # fmt: skip
+    assert thesis_gains("point-feet")["kp_hip"] == 100.5 and thesis_gains("feet-no-ankle-control")["kp_ankle"] == 0.0

@@ -1,10 +1,10 @@
-"""Low-pass filter step response, PD law and the two motor models."""
+"""Low-pass filter step response, PD law and the motor models."""
 
 import math
 
 import pytest
 
-from biped.pd import box2d_motor, low_pass, pd_output, posture_rate, torque_motor
+from biped.pd import SPEED_MOTORS, box2d_motor, box2d_speed_motor, low_pass, pd_output, posture_rate, torque_motor
 
 
 def test_filter_step_response_is_first_order() -> None:
@@ -32,6 +32,13 @@ def test_torque_motor_clips_at_the_limit() -> None:
 def test_box2d_motor_sign_picks_speed_magnitude_scales_cap() -> None:
     assert box2d_motor(0.25, 4.0, 100.0) == (4.0, 25.0)
     assert box2d_motor(-3.0, 6.0, 100.0) == (-6.0, 100.0)
+
+
+def test_box2d_speed_motor_clips_u_to_the_joint_speed_and_keeps_the_full_cap() -> None:
+    assert box2d_speed_motor(2.5, 4.0, 100.0) == (2.5, 100.0)
+    assert box2d_speed_motor(-9.0, 6.0, 100.0) == (-6.0, 100.0)
+    assert box2d_speed_motor(0.0, 4.0, 100.0) == (0.0, 100.0)
+    assert SPEED_MOTORS == {"box2d": box2d_motor, "box2d-speed": box2d_speed_motor}
 
 
 def test_posture_rate_pushes_toward_theta_d() -> None:

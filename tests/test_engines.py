@@ -9,17 +9,18 @@ from pathlib import Path
 import pytest
 
 from biped.engines import BOX2D_MISSING, make_simulation
-from biped.params import Params, params_for_engine, with_overrides
+from biped.params import BOX2D_SPEED_GAINS, Params, params_for_engine, params_for_variant, thesis_gains, with_overrides
 from biped.robot import total_mass
 from biped.walk import WALL_CLOCK_FIELDS, walk
 
-# Biped Lab's servo (PD torque every 1 ms physics step) on each engine; Box2D's own
-# defaults (Gym's one step a 50 Hz tick, Box2D's motor) are the thesis's set-up.
+# Biped Lab's servo (PD torque every 1 ms physics step) with the thesis's gains on each engine;
+# Box2D's own defaults are Gym's one step a 50 Hz tick, its speed motor and the gains tuned for it.
 SERVO_1MS = {"motor": "torque", "dt": 0.001, "substeps": 10}
+FINAL = "feet-ankle-control"
 
 
 def on(engine: str, **overrides: object) -> Params:
-    return with_overrides(params_for_engine(engine), {**SERVO_1MS, **overrides})
+    return with_overrides(params_for_engine(engine), {**thesis_gains(FINAL), **SERVO_1MS, **overrides})
 
 
 @pytest.mark.parametrize("engine", ["pymunk", "box2d"])
@@ -31,6 +32,22 @@ def test_each_engine_walks_20_steps_under_the_same_controller(engine: str) -> No
     steps = list(result.telemetry.steps)
     assert [s.index for s in steps] == list(range(1, 21))
     assert all(s.stance in ("left", "right") for s in steps)
+
+
+def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_motor() -> None:
+    p = with_overrides(params_for_engine("box2d", params_for_variant(FINAL)), {"strategy": "thesis"})
+    assert (p.sim.motor, p.sim.dt, p.sim.substeps) == ("box2d-speed", 0.02, 1)
+    assert all(p.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
+    result = walk(p, steps=20)
+    assert result.summary["steps"] == 20 and not result.summary["fell"]
+    assert result.summary["distance_m"] > 3.0
+
+
+def test_box2d_with_the_thesis_gains_at_50_hz_falls_on_either_motor() -> None:
+    for motor in ("box2d-speed", "box2d"):
+        p = with_overrides(params_for_engine("box2d"), {**thesis_gains(FINAL), "motor": motor, "strategy": "thesis"})
+        result = walk(p, steps=20)
+        assert result.summary["fell"] and result.summary["steps"] < 5
 
 
 def test_box2d_run_is_deterministic() -> None:
@@ -73,13 +90,13 @@ def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
     assert sim.step().vx_com - v_before == pytest.approx(0.5, abs=0.15)
 
 
-def test_box2d_motor_model_keeps_to_its_torque_cap_and_joint_speeds() -> None:
-    p = params_for_engine("box2d")
+@pytest.mark.parametrize("motor", ["box2d-speed", "box2d"])
+def test_box2d_motor_models_keep_to_their_torque_cap_and_joint_speeds(motor: str) -> None:
+    p = with_overrides(params_for_engine("box2d"), {"motor": motor})
     sim = make_simulation(p)
-    for _ in range(10):
-        tick = sim.step()
-        assert all(abs(t) <= p.robot.tau_max * (1 + 1e-6) for t in tick.tau)
-    assert any(abs(t) > 1.0 for t in tick.tau)
+    ticks = [sim.step() for _ in range(10)]
+    assert all(abs(t) <= p.robot.tau_max * (1 + 1e-6) for tick in ticks for t in tick.tau)
+    assert any(abs(t) > 1.0 for tick in ticks for t in tick.tau)
     speeds = (p.robot.omega_hip, p.robot.omega_knee, p.robot.omega_ankle) * 2
     for joint, speed in zip(sim._joints, speeds):
         assert joint is None or abs(joint.speed) <= 1.05 * speed  # the limits and contacts add a little
@@ -103,7 +120,7 @@ def test_cli_reports_the_engine_in_the_json() -> None:
     assert out.returncode == 0, out.stderr
     summary = json.loads(out.stdout)
     assert summary["engine"] == "box2d" and summary["params"]["engine"] == "box2d"
-    assert summary["params"]["motor"] == "box2d" and summary["params"]["dt"] == 0.02
+    assert summary["params"]["motor"] == "box2d-speed" and summary["params"]["dt"] == 0.02
     out = run_cli("track", "--engine", "box2d", "--strategy", "thesis", "--speeds", "0.6", "--steps", "2", "--json")
     assert out.returncode == 0, out.stderr
     assert json.loads(out.stdout)["engine"] == "box2d"
