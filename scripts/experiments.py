@@ -17,7 +17,7 @@ from typing import Any
 from experiments_terrain import HEADING as TERRAIN_HEADING
 
 from biped.files import write_atomic
-from biped.params import params_for_engine, params_for_variant, with_overrides
+from biped.params import BOX2D_SPEED_GAINS, params_for_engine, params_for_variant, thesis_gains, with_overrides
 from biped.telemetry import SUMMARY_FROM_STEP
 from biped.walk import walk
 
@@ -28,14 +28,22 @@ AS_WRITTEN: tuple[tuple[str, str], ...] = (("handover", "ideal"), ("posture_rese
 # Biped Lab's joint servo: the PD output as a torque every 1 ms physics step, the planner every 10 ms.
 SERVO_1MS: tuple[tuple[str, float | str], ...] = (("motor", "torque"), ("dt", 0.001), ("substeps", 10))
 PYMUNK = "pymunk"
+BOX2D = "box2d"
 SETUPS: dict[str, tuple[str, str, tuple[tuple[str, float | str], ...]]] = {
     PYMUNK: ("pymunk", "pymunk", ()),
-    "gym": ("Box2D as the thesis ran it", "box2d", ()),
+    BOX2D: ("Box2D at 50 Hz, its speed motor, gains tuned in Box2D", "box2d", ()),
+    "speed": ("Box2D at 50 Hz, its speed motor, the thesis's gains", "box2d", ()),
+    "gym": ("Box2D at 50 Hz, its torque-cap motor, the thesis's gains", "box2d", (("motor", "box2d"),)),
     "servo": ("Box2D, 1 ms torque servo", "box2d", SERVO_1MS),
     "servo-mu": ("Box2D, 1 ms torque servo, mu_part = 2.5", "box2d", (*SERVO_1MS, ("mu_part", 2.5))),
-    "motor-1ms": ("Box2D, its motor at 1 ms", "box2d", (("dt", 0.001), ("substeps", 10))),
+    "motor-1ms": (
+        "Box2D, its torque-cap motor at 1 ms",
+        "box2d",
+        (("motor", "box2d"), ("dt", 0.001), ("substeps", 10)),
+    ),
 }
-"""Engine set-ups by key: label, engine (with its defaults, `params_for_engine`) and overrides."""
+"""Engine set-ups by key: label, engine (with its defaults, `params_for_engine`) and overrides. Every
+Box2D set-up but `box2d`, Box2D's own defaults, runs the thesis's gains of the robot version."""
 
 
 @dataclass(frozen=True)
@@ -106,9 +114,32 @@ _FINAL_SAME = (
     "the same robot, servo and contact friction as pymunk give pymunk's walk: the engine is not the gap;"
     " the touchdown speed is the thesis's 1.0, the mean is not"
 )
+_BOX2D_FINAL = (
+    "its gains are tuned for the law's aim, the touchdown speed at v_d; tuned for a mean of 1.0 m/s instead, the"
+    " best that holds walks at 0.64-0.68 m/s: the thesis's 1.0 does not come back in its engine"
+)
+_BOX2D_SPEED = (
+    "the speed loop needs K_p dt < 2 and the thesis's knee K_p = 200 gives 4, and its K_d = 4 asks for a"
+    " target speed four times the joint's own, against it: the knees oscillate and the robot tips over"
+)
+_BOX2D_NO_ANKLE = (
+    "with no ankle torque nothing takes back the speed the lean gives (1.7 m/s by 0.7 s for v_d = 0.6), and the"
+    " torso pitches past 1 rad"
+)
+_BOX2D_FLAT_FEET = "with no ankle torque the robot rocks back and walks backwards (-0.9 m/s) until the torso tips over"
+_BOX2D_ON_PYMUNK = (
+    "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step where Box2D's"
+    " 180 reach it; with 100 iterations the same set-up walks 250 steps at 0.54 m/s"
+)
+_REGRESSION_BOX2D = "meets v_d as on pymunk, on the gains tuned for the thesis's law"
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
 WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
+    **{(variant, overrides, "speed"): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
+    **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in ((), (("x0", 0.25),))},
+    ("feet-no-ankle-control", (), BOX2D): _BOX2D_NO_ANKLE,
+    ("feet-no-ankle-control", (("xi_fixed", 0.4),), BOX2D): _BOX2D_FLAT_FEET,
+    ("point-feet", (), BOX2D): _POINT,
     **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
     **{("point-feet", (), setup): _POINT for setup in (PYMUNK, "servo", "servo-mu")},
     **{("feet-no-ankle-control", (), setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu")},
@@ -132,7 +163,16 @@ EXPERIMENTS = (
         "-",
     ),
     Experiment(
-        "Final robot, Box2D motor model", "feet-ankle-control", (("motor", "box2d"),), "(the thesis's own model)", "-"
+        "Final robot, Box2D's torque-cap motor", "feet-ankle-control", (("motor", "box2d"),), "(a thesis reading)", "-"
+    ),
+    Experiment(
+        "Final robot, Box2D's defaults (50 Hz, speed motor, its gains)",
+        "feet-ankle-control",
+        (("motor", "box2d-speed"), ("dt", 0.02), ("substeps", 1), *BOX2D_SPEED_GAINS.items()),
+        "203 (end of terrain)",
+        "about 1.0, peaks 1.5",
+        PYMUNK,
+        _BOX2D_ON_PYMUNK,
     ),
     Experiment(
         "Final robot, Biped Lab's default law (online regression)",
@@ -150,6 +190,15 @@ EXPERIMENTS = (
         "servo-mu",
         "meets v_d on Box2D as on pymunk: the law learns each engine's step map",
     ),
+    Experiment(
+        "Final robot, Biped Lab's default law (online regression)",
+        "feet-ankle-control",
+        (("strategy", "regression"),),
+        "(future work in the thesis)",
+        "-",
+        BOX2D,
+        _REGRESSION_BOX2D,
+    ),
 )
 
 CANDIDATES = (
@@ -160,11 +209,11 @@ CANDIDATES = (
     Candidate("Both, swing-leg IK on the measured torso angle", "536-556 (upright IK)", (("swing_ik", "measured"),)),
     Candidate("Both, leg exchange at the swing foot's touchdown", "406", (("exchange", "contact"),)),
     Candidate("Both, Box2D's friction sqrt(0.1 x 2.5) = 0.5", "602-611, 742", (("mu", 0.5),)),
-    Candidate("Both, Box2D motor model", "629, 742-748", (("motor", "box2d"),)),
+    Candidate("Both, Box2D's torque-cap motor", "629, 742-748", (("motor", "box2d"),)),
     Candidate("Both, planner at Gym's 50 Hz (servo at 1 kHz)", "562 (Gym's Box2D)", (("substeps", 20),)),
     Candidate("As written, leg exchange at touchdown", "406", (*AS_WRITTEN, ("exchange", "contact"))),
     Candidate("As written, Box2D's friction 0.5", "602-611, 742", (*AS_WRITTEN, ("mu", 0.5))),
-    Candidate("As written, Box2D motor model", "629, 742-748", (*AS_WRITTEN, ("motor", "box2d"))),
+    Candidate("As written, Box2D's torque-cap motor", "629, 742-748", (*AS_WRITTEN, ("motor", "box2d"))),
 )
 
 
@@ -175,7 +224,8 @@ def run(
     the peak speed and the landing shortfall."""
     _, engine, setup_overrides = SETUPS[setup]
     base = params_for_engine(engine, params_for_variant(variant))
-    params = with_overrides(base, {"strategy": "thesis", **dict(setup_overrides), **dict(overrides)})
+    gains = thesis_gains(variant) if engine == "box2d" and setup != BOX2D else {}
+    params = with_overrides(base, {"strategy": "thesis", **gains, **dict(setup_overrides), **dict(overrides)})
     result = walk(params, steps=steps)
     ticks = [t for t in result.telemetry.ticks if t.step >= SUMMARY_FROM_STEP]
     late = [s for s in result.telemetry.steps if s.index > SUMMARY_FROM_STEP]
@@ -201,16 +251,18 @@ def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate
         "",
         f"Generated by `python scripts/experiments.py --steps {steps}`; every run is headless and deterministic,"
         " with the thesis's foot-placement law (`strategy=thesis`, its defaults: the measured hand-over and one"
-        " running posture integral) unless the row says otherwise, the thesis's gains for each version and"
-        " v_d = 0.6 m/s. *Mean velocity* is the forward CoM velocity averaged from step 10 to the end;"
+        " running posture integral) unless the row says otherwise, the thesis's gains for each version (on"
+        " Box2D's defaults, the gains tuned for its speed motor) and v_d = 0.6 m/s. *Mean velocity* is the"
+        " forward CoM velocity averaged from step 10 to the end;"
         " *touchdown velocity* is the hip's speed at each leg exchange, averaged over the same steps, which is"
         " the number the thesis's law regulates to v_d. *As written* is the thesis's controller read most"
         " literally: the ideal hand-over and the posture integral restarted at every leg exchange. *Peak* is"
         " the highest forward CoM velocity from step 10 on. Each version runs on every engine set-up: pymunk"
-        " (Biped Lab's default: PD torque every 1 ms, contact friction 2.5), and Box2D (`--engine box2d`)"
-        " first as the thesis ran it, with Gymnasium's BipedalWalker's one step a 50 Hz tick and its motor model"
-        " and the friction of the thesis's table mixed as Box2D mixes it, then under Biped Lab's servo (at that"
-        " friction and at pymunk's), and with Box2D's motor at Biped Lab's 1 ms step.",
+        " (Biped Lab's default: PD torque every 1 ms, contact friction 2.5), and Box2D (`--engine box2d`) at"
+        " Gymnasium's BipedalWalker's one step a 50 Hz tick with the friction of the thesis's table mixed as"
+        " Box2D mixes it: first its defaults (BipedalWalker's speed motor and gains tuned for it), then its two"
+        " motors with the thesis's gains, then under Biped Lab's servo (at that friction and at pymunk's), and"
+        " with the torque-cap motor at Biped Lab's 1 ms step.",
         "",
         "| robot version | engine | steps walked (ours) | fell | mean velocity (m/s) | touchdown velocity (m/s)"
         " | peak (m/s) | thesis: steps | thesis: velocity (m/s) | why it differs |",
