@@ -169,7 +169,9 @@ class SimParams:
     dt: float = _p(0.001, "s", "dt", 1e-4, 0.02, "physics (and joint servo) time step", "reset")  # s
     substeps: int = _p(10, "-", "-", 1, 50, "physics steps per control tick", "reset")  # 1
     iterations: int = _p(10, "-", "-", 1, 100, "pymunk solver iterations (box2d: Gym's 180 and 60)", "reset")  # 1
-    motor: str = _choice("torque", MOTORS, "-", "joint motor model", "reset")
+    motor: str = _choice(
+        "torque", MOTORS, "-", "joint motor: PD torque, or BipedalWalker's torque-cap (box2d) or speed motor", "reset"
+    )
     engine: str = _choice("pymunk", ENGINES, "-", "physics engine: pymunk, or box2d (the thesis's)", "reset")
     init_noise: float = _p(0.0, "m/s", "-", 0.0, 0.5, "std. dev. of seeded noise on xdot(0)", "reset")  # m/s
 

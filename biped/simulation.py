@@ -51,7 +51,7 @@ class Simulation(SimulationCore):
 
         `compiled` picks the joint servo of the torque motor model: the compiled kernel
         (`biped.servo_kernel`) or the Python reference; None takes the kernel when numba is there.
-        Both give the same run bit for bit; the Box2D motor model always runs in Python.
+        Both give the same run bit for bit; the Box2D motor models always run in Python.
         """
         if compiled and not servo_kernel.AVAILABLE:
             raise RuntimeError("the compiled servo needs numba: pip install numba")

@@ -7,7 +7,8 @@ Gymnasium's BipedalWalker). Needs the `box2d` extra.
 Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
 - 180 velocity and 60 position iterations a step (BipedalWalker's); the step
   rate is `dt`, Box2D's default parameters give BipedalWalker's 50 Hz with one
-  step a control tick (`params.params_for_engine`).
+  step a control tick, its speed motor and the gains tuned for it
+  (`params.params_for_engine`).
 - Friction as the thesis's table gives it: ground mu, robot parts mu_part;
   Box2D mixes them as sqrt(mu mu_part).
 - Box2D wraps every polygon and edge in a skin b2_polygonRadius thick. Each
@@ -18,9 +19,10 @@ Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
 - The robot's parts never collide with each other (a negative group index),
   bodies never sleep, and every revolute joint has reference angle 0, so its
   angle is phi_child - phi_parent as in `robot.JOINTS`.
-- Box2D's motor model drives each joint's motor, whose speed target and torque
-  cap come from `pd.box2d_motor`; the torque model applies the clipped PD
-  output as equal and opposite torques on the joint's two bodies.
+- BipedalWalker's motor models (`pd.SPEED_MOTORS`: its speed motor and its
+  torque-cap motor) give each joint's motor its speed target and torque cap; the
+  torque model applies the clipped PD output as equal and opposite torques on the
+  joint's two bodies.
 """
 
 from __future__ import annotations
