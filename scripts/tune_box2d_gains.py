@@ -22,7 +22,7 @@ import sys
 from typing import Any
 
 from biped.parallel import parallel_map
-from biped.params import VARIANTS, params_for_engine, params_for_variant, with_overrides
+from biped.params import PARAM_SPECS, VARIANTS, params_for_engine, params_for_variant, with_overrides
 from biped.walk import walk
 
 STEPS = 250
@@ -80,10 +80,8 @@ def cost(results: list[tuple[int, float, float]], v_d: float, target_mean: float
 
 
 def from_log(keys: tuple[str, ...], x: list[float]) -> dict[str, float]:
-    """Gains from the search's log-space point, to two significant figures; the filter weight a stays at most 1."""
-    gains = {k: two_figures(math.exp(v)) for k, v in zip(keys, x)}
-    gains["a"] = min(gains["a"], 1.0)
-    return gains
+    """Gains from the search's log-space point, to two significant figures, each within its parameter's range."""
+    return {k: min(max(two_figures(math.exp(v)), PARAM_SPECS[k].lo), PARAM_SPECS[k].hi) for k, v in zip(keys, x)}
 
 
 def two_figures(value: float) -> float:

@@ -20,13 +20,17 @@ def test_cost_is_the_worst_start_short_of_250_steps_or_off_v_d() -> None:
     assert tune.cost([(250, 0.9, 0.6), (250, 1.05, 0.6)], 0.6, target_mean=1.0) == pytest.approx(0.1)
 
 
-def test_candidates_are_rounded_to_two_figures_with_a_at_most_1() -> None:
+def test_candidates_are_rounded_to_two_figures_within_their_ranges() -> None:
     keys = tune.gain_names("feet-ankle-control")
     gains = tune.from_log(keys, [math.log(v) for v in (4.349, 0.0401, 14.2, 0.0137, 5.16, 0.089, 1.7, 0.0994, 0.077)])
     assert gains == {
         "kp_hip": 4.3, "kd_hip": 0.04, "kp_knee": 14.0, "kd_knee": 0.014, "kp_ankle": 5.2, "kd_ankle": 0.089,
         "a": 1.0, "kp_posture": 0.099, "kd_posture": 0.077,
     }  # fmt: skip
+    assert tune.from_log(("kd_posture", "kp_hip"), [math.log(15.0), math.log(2e3)]) == {
+        "kd_posture": 10.0,
+        "kp_hip": 1e3,
+    }
 
 
 def test_the_ankle_gains_are_searched_only_where_the_ankles_are_controlled() -> None:
