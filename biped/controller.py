@@ -23,7 +23,7 @@ from .laws import ANKLE, Aim, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
-from .robot import LEGS, ankles_held, has_feet, sole_height
+from .robot import LEGS, ankles_controlled, has_feet, sole_height
 from .swing import pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
@@ -88,7 +88,7 @@ class Controller:
         """`terrain` defaults to the ground of `params` (`biped.terrain`)."""
         self.params = params
         self.terrain = terrain or terrain_profile(params.ground)
-        self.ankles = has_feet(params) and not ankles_held(params)
+        self.ankles = ankles_controlled(params)
         self.kp = self.kd = (0.0,) * 6  # joint PD gains of this tick (JOINTS order)
         self.q_des = [0.0] * 6
         self.rates = [0.0] * 7  # filtered joint rates (JOINTS order) and torso rate

@@ -37,6 +37,11 @@ def ankles_held(params: Params) -> bool:
     return params.variant == "feet-no-ankle-control"
 
 
+def ankles_controlled(params: Params) -> bool:
+    """True for the version whose ankles the joint servo drives (feet, not held)."""
+    return has_feet(params) and not ankles_held(params)
+
+
 def sole_height(params: Params) -> float:
     """h_f (m): height of the ankle (or of the shin's end) above a level sole."""
     return params.robot.foot_h if has_feet(params) else point_foot_radius(params)

@@ -131,6 +131,7 @@ _BOX2D_ON_PYMUNK = (
     "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step where Box2D's"
     " 180 reach it; with 100 iterations the same set-up walks 250 steps at 0.54 m/s"
 )
+_REGRESSION_SERVO = "meets v_d on Box2D as on pymunk: the law learns each engine's step map"
 _REGRESSION_BOX2D = "meets v_d as on pymunk, on the gains tuned for the thesis's law"
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
 WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
@@ -174,30 +175,17 @@ EXPERIMENTS = (
         PYMUNK,
         _BOX2D_ON_PYMUNK,
     ),
-    Experiment(
-        "Final robot, Biped Lab's default law (online regression)",
-        "feet-ankle-control",
-        (("strategy", "regression"),),
-        "(future work in the thesis)",
-        "-",
-    ),
-    Experiment(
-        "Final robot, Biped Lab's default law (online regression)",
-        "feet-ankle-control",
-        (("strategy", "regression"),),
-        "(future work in the thesis)",
-        "-",
-        "servo-mu",
-        "meets v_d on Box2D as on pymunk: the law learns each engine's step map",
-    ),
-    Experiment(
-        "Final robot, Biped Lab's default law (online regression)",
-        "feet-ankle-control",
-        (("strategy", "regression"),),
-        "(future work in the thesis)",
-        "-",
-        BOX2D,
-        _REGRESSION_BOX2D,
+    *(
+        Experiment(
+            "Final robot, Biped Lab's default law (online regression)",
+            "feet-ankle-control",
+            (("strategy", "regression"),),
+            "(future work in the thesis)",
+            "-",
+            setup,
+            why,
+        )
+        for setup, why in ((PYMUNK, ""), ("servo-mu", _REGRESSION_SERVO), (BOX2D, _REGRESSION_BOX2D))
     ),
 )
 

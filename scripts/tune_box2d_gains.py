@@ -23,6 +23,7 @@ from typing import Any
 
 from biped.parallel import parallel_map
 from biped.params import PARAM_SPECS, VARIANTS, params_for_engine, params_for_variant, with_overrides
+from biped.robot import ankles_controlled
 from biped.walk import walk
 
 STEPS = 250
@@ -54,7 +55,7 @@ START = {
 
 def gain_names(variant: str) -> tuple[str, ...]:
     """The gains the search varies: the ankle's only where the version controls its ankles."""
-    controlled = variant == "feet-ankle-control"
+    controlled = ankles_controlled(params_for_variant(variant))
     return tuple(k for k in START if controlled or "ankle" not in k)
 
 
