@@ -24,9 +24,7 @@ from .params import (
     VARIANTS,
     ParamError,
     Params,
-    params_for_engine,
-    params_for_variant,
-    with_overrides,
+    resolve,
 )
 from .report import html_report
 from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, sweep
@@ -113,7 +111,7 @@ def _add_robot(parser: argparse.ArgumentParser) -> None:
         choices=ENGINES,
         default="pymunk",
         help="physics engine; box2d (the thesis's) also takes its defaults: 50 Hz, one step a tick, Box2D's speed"
-        " motor and the gains tuned for it (the thesis's gains need --param for each)",
+        " motor and the gains tuned for it (--param motor=box2d or motor=torque brings the thesis's gains back)",
     )
 
 
@@ -217,13 +215,13 @@ def _on_installed_engine(params: Params) -> Params:
 def base_params(args: argparse.Namespace) -> Params:
     """The parameters named by --robot and --engine on the --terrain ground (flat without the option)."""
     terrain = parse_terrain(getattr(args, "terrain", "flat"))
-    return _on_installed_engine(with_overrides(params_for_engine(args.engine, params_for_variant(args.robot)), terrain))
+    return _on_installed_engine(resolve({"variant": args.robot, "engine": args.engine, **terrain}))
 
 
 def params_from_args(args: argparse.Namespace) -> Params:
     """The parameters named by --robot, --engine, --terrain and --param; exits 2 on a bad one or a missing engine."""
     try:
-        params = with_overrides(base_params(args), dict(args.param))
+        params = resolve(dict(args.param), base_params(args))
     except ParamError as error:
         _fail(str(error))
     return _on_installed_engine(params)

@@ -380,14 +380,20 @@ BOX2D_SPEED_GAINS: dict[str, float] = {
     "kd_posture": 0.13,
 }
 
-# Each engine's own defaults (`params_for_engine`): on Box2D, Gymnasium's BipedalWalker's
-# one physics step per 50 Hz control tick, its speed motor and the gains tuned for it.
-_ENGINE_OVERRIDES: dict[str, dict[str, Any]] = {
-    "pymunk": {},
-    "box2d": {"motor": "box2d-speed", "dt": 0.02, "substeps": 1, **BOX2D_SPEED_GAINS},
+# The gains that go with a joint motor where they are not the thesis's (`profile_defaults`).
+MOTOR_GAINS: dict[str, dict[str, float]] = {"box2d-speed": BOX2D_SPEED_GAINS}
+
+ENGINE_DEFAULTS: dict[str, dict[str, Any]] = {
+    "pymunk": {name: PARAM_SPECS[name].default for name in ("dt", "substeps", "motor")},
+    "box2d": {"dt": 0.02, "substeps": 1, "motor": "box2d-speed"},
 }
+"""Each engine's own time step, sub-steps and motor: pymunk's are the defaults; Box2D's are
+Gymnasium's BipedalWalker's, one physics step per 50 Hz control tick, and its speed motor."""
+PROFILES: tuple[str, ...] = ("variant", "engine", "motor")
+"""The parameters that bring defaults of their own for others (`profile_defaults`)."""
 
 _GAIN_NAMES = tuple(f.name for f in fields(GainParams) if f.name not in ("theta_d", "posture_reset"))
+_VARIED = tuple(dict.fromkeys(name for values in _VARIANT_OVERRIDES.values() for name in values))
 
 
 def thesis_gains(variant: str) -> dict[str, float]:
@@ -396,11 +402,43 @@ def thesis_gains(variant: str) -> dict[str, float]:
     return {name: getattr(gains, name) for name in _GAIN_NAMES}
 
 
-def params_for_engine(engine: str, base: Params | None = None) -> Params:
-    """`base` (default: all defaults) on `engine`, with that engine's defaults for the time step and motor."""
-    if engine not in _ENGINE_OVERRIDES:
+def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dict[str, Any]:
+    """Every value a run's robot version, engine and motor choose, by flat name.
+
+    The version's thesis numbers and gains; the engine's time step, sub-steps and motor
+    (`motor` instead when given); then the gains tuned for that motor, if it has its own
+    (`MOTOR_GAINS`: gains go with the motor, docs/design.md).
+    """
+    if engine not in ENGINE_DEFAULTS:
         raise ParamError(f"unknown engine {engine!r}; choose one of: {', '.join(ENGINES)}")
-    return with_overrides(base or Params(), {"engine": engine, **_ENGINE_OVERRIDES[engine]})
+    version = params_for_variant(variant)
+    sim = {"engine": engine, **ENGINE_DEFAULTS[engine]}
+    if motor is not None:
+        sim["motor"] = parse_value("motor", motor)
+    return {
+        "variant": variant,
+        **{name: version.get(name) for name in _VARIED},
+        **thesis_gains(variant),
+        **sim,
+        **MOTOR_GAINS.get(sim["motor"], {}),
+    }
+
+
+def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
+    """`base` (default: all defaults) with `overrides` by flat name, each checked.
+
+    When `overrides` name a robot version, engine or motor (`PROFILES`), their defaults
+    (`profile_defaults`, with `base`'s version and engine, and its motor unless the engine
+    is named) come first, so that `engine=box2d` brings Box2D's step rate and `motor=box2d`
+    the thesis's gains back.
+    """
+    base = base or Params()
+    if not overrides.keys() & set(PROFILES):
+        return with_overrides(base, overrides)
+    variant = parse_value("variant", overrides.get("variant", base.variant))
+    engine = parse_value("engine", overrides.get("engine", base.sim.engine))
+    motor = overrides.get("motor", None if "engine" in overrides else base.sim.motor)
+    return with_overrides(base, {**profile_defaults(variant, engine, motor), **overrides})
 
 
 def params_for_variant(variant: str, base: Params | None = None) -> Params:

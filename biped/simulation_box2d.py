@@ -8,7 +8,7 @@ Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
 - 180 velocity and 60 position iterations a step (BipedalWalker's); the step
   rate is `dt`, Box2D's default parameters give BipedalWalker's 50 Hz with one
   step a control tick, its speed motor and the gains tuned for it
-  (`params.params_for_engine`).
+  (`params.profile_defaults`).
 - Friction as the thesis's table gives it: ground mu, robot parts mu_part;
   Box2D mixes them as sqrt(mu mu_part).
 - Box2D wraps every polygon and edge in a skin b2_polygonRadius thick. Each

@@ -1,7 +1,8 @@
 """Stability atlas: a grid of headless walks, locally or on a Dask cluster, as a long CSV table.
 
-Each grid point is one `walk` of the default parameters with the point's values
-overridden; the same grid gives the same results bit for bit, in grid order,
+Each grid point is one `walk` of the base parameters with the point's values
+overridden (`params.resolve`: a swept robot version, engine or motor brings its
+own defaults, as on the command line); the same grid gives the same results bit for bit, in grid order,
 whatever the number of worker processes or machines. The CSV has one row per
 walk: every swept value, then RESULT_FIELDS. A walk that raised keeps its row,
 with the message in `error`; a resumed sweep redoes such rows.
@@ -18,7 +19,7 @@ from typing import Any, TextIO
 
 from .engines import simulation_class
 from .parallel import parallel_map
-from .params import PARAM_SPECS, ParamError, Params, parse_value, with_overrides
+from .params import PARAM_SPECS, ParamError, Params, parse_value, resolve
 from .telemetry import tracking
 from .walk import walk
 
@@ -75,7 +76,7 @@ def grid_points(axes: Sequence[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
 
 @dataclass(frozen=True)
 class WalkTask:
-    """One headless walk: overrides on a base, a step budget and a seed."""
+    """One headless walk: overrides on a base (`params.resolve`), a step budget and a seed."""
 
     base: Params
     overrides: tuple[tuple[str, Any], ...]
@@ -88,7 +89,7 @@ def run_walk(task: WalkTask) -> Row:
 
     A time limit of 1.5 times the planned duration guards against a gait that stalls.
     """
-    params = with_overrides(task.base, dict(task.overrides))
+    params = resolve(dict(task.overrides), task.base)
     seconds = 1.5 * task.steps * params.gait.T_step + 5.0
     result = walk(params, seed=task.seed, steps=task.steps, seconds=seconds)
     steps, ticks = list(result.telemetry.steps), list(result.telemetry.ticks)
@@ -140,10 +141,9 @@ def sweep(
     names = [name for name, _ in axes]
     kept = {_key(row, names): row for row in done if row["error"] is None}
     tasks = [WalkTask(base, tuple(point.items()), steps) for point in grid_points(axes)]
-    for task in tasks:
-        with_overrides(base, dict(task.overrides))  # bad combinations fail here, before any worker starts
-    for engine in {with_overrides(base, dict(task.overrides)).sim.engine for task in tasks}:
-        simulation_class(engine)  # and missing engines
+    engines = {resolve(dict(task.overrides), base).sim.engine for task in tasks}  # bad values fail here
+    for engine in engines:
+        simulation_class(engine)  # and missing engines, before any worker starts
     todo = [task for task in tasks if _key(dict(task.overrides), names) not in kept]
     walked = iter(run_walks(todo, jobs, progress, scheduler, on_row))
     return [kept.get(_key(dict(task.overrides), names)) or next(walked) for task in tasks]

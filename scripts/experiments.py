@@ -17,7 +17,7 @@ from typing import Any
 from experiments_terrain import HEADING as TERRAIN_HEADING
 
 from biped.files import write_atomic
-from biped.params import BOX2D_SPEED_GAINS, params_for_engine, params_for_variant, thesis_gains, with_overrides
+from biped.params import ENGINE_DEFAULTS, resolve, thesis_gains
 from biped.telemetry import SUMMARY_FROM_STEP
 from biped.walk import walk
 
@@ -29,10 +29,11 @@ AS_WRITTEN: tuple[tuple[str, str], ...] = (("handover", "ideal"), ("posture_rese
 SERVO_1MS: tuple[tuple[str, float | str], ...] = (("motor", "torque"), ("dt", 0.001), ("substeps", 10))
 PYMUNK = "pymunk"
 BOX2D = "box2d"
+SPEED = "speed"
 SETUPS: dict[str, tuple[str, str, tuple[tuple[str, float | str], ...]]] = {
     PYMUNK: ("pymunk", "pymunk", ()),
     BOX2D: ("Box2D at 50 Hz, its speed motor, gains tuned in Box2D", "box2d", ()),
-    "speed": ("Box2D at 50 Hz, its speed motor, the thesis's gains", "box2d", ()),
+    SPEED: ("Box2D at 50 Hz, its speed motor, the thesis's gains", "box2d", ()),
     "gym": ("Box2D at 50 Hz, its torque-cap motor, the thesis's gains", "box2d", (("motor", "box2d"),)),
     "servo": ("Box2D, 1 ms torque servo", "box2d", SERVO_1MS),
     "servo-mu": ("Box2D, 1 ms torque servo, mu_part = 2.5", "box2d", (*SERVO_1MS, ("mu_part", 2.5))),
@@ -42,8 +43,9 @@ SETUPS: dict[str, tuple[str, str, tuple[tuple[str, float | str], ...]]] = {
         (("motor", "box2d"), ("dt", 0.001), ("substeps", 10)),
     ),
 }
-"""Engine set-ups by key: label, engine (with its defaults, `params_for_engine`) and overrides. Every
-Box2D set-up but `box2d`, Box2D's own defaults, runs the thesis's gains of the robot version."""
+"""Engine set-ups by key: label, engine and overrides (`params.resolve`: an engine or motor brings its
+defaults). Every Box2D set-up but `box2d`, Box2D's own defaults, runs the thesis's gains of the robot
+version: a motor other than the speed motor brings them, and `speed` asks for them."""
 
 
 @dataclass(frozen=True)
@@ -136,7 +138,7 @@ _REGRESSION_BOX2D = "meets v_d as on pymunk, on the gains tuned for the thesis's
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
 WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
-    **{(variant, overrides, "speed"): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
+    **{(variant, overrides, SPEED): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
     **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in ((), (("x0", 0.25),))},
     ("feet-no-ankle-control", (), BOX2D): _BOX2D_NO_ANKLE,
     ("feet-no-ankle-control", (("xi_fixed", 0.4),), BOX2D): _BOX2D_FLAT_FEET,
@@ -169,7 +171,7 @@ EXPERIMENTS = (
     Experiment(
         "Final robot, Box2D's defaults (50 Hz, speed motor, its gains)",
         "feet-ankle-control",
-        (("motor", "box2d-speed"), ("dt", 0.02), ("substeps", 1), *BOX2D_SPEED_GAINS.items()),
+        tuple(ENGINE_DEFAULTS["box2d"].items()),
         "203 (end of terrain)",
         "about 1.0, peaks 1.5",
         PYMUNK,
@@ -211,9 +213,9 @@ def run(
     """Walk headless with the thesis's foot-placement law on an engine set-up; the summary with the mean lean,
     the peak speed and the landing shortfall."""
     _, engine, setup_overrides = SETUPS[setup]
-    base = params_for_engine(engine, params_for_variant(variant))
-    gains = thesis_gains(variant) if engine == "box2d" and setup != BOX2D else {}
-    params = with_overrides(base, {"strategy": "thesis", **gains, **dict(setup_overrides), **dict(overrides)})
+    gains = thesis_gains(variant) if setup == SPEED else {}  # the speed motor's own gains otherwise
+    named = {"variant": variant, "engine": engine, "strategy": "thesis", **dict(setup_overrides), **gains}
+    params = resolve({**named, **dict(overrides)})
     result = walk(params, steps=steps)
     ticks = [t for t in result.telemetry.ticks if t.step >= SUMMARY_FROM_STEP]
     late = [s for s in result.telemetry.steps if s.index > SUMMARY_FROM_STEP]

@@ -22,7 +22,7 @@ import sys
 from typing import Any
 
 from biped.parallel import parallel_map
-from biped.params import PARAM_SPECS, VARIANTS, params_for_engine, params_for_variant, with_overrides
+from biped.params import PARAM_SPECS, VARIANTS, params_for_variant, resolve
 from biped.robot import ankles_controlled
 from biped.walk import walk
 
@@ -63,8 +63,8 @@ def run(task: tuple[str, dict[str, float], tuple[float, float, int, float]]) -> 
     """(steps, mean speed, touchdown speed) of a robot version on Box2D's speed motor with these gains."""
     variant, gains, (x0, noise, seed, kp_scale) = task
     gains = {k: v * kp_scale if k.startswith("kp_") else v for k, v in gains.items()}
-    base = params_for_engine("box2d", with_overrides(params_for_variant(variant), {"strategy": "thesis"}))
-    params = with_overrides(base, {**gains, "x0": x0, "init_noise": noise, "motor": "box2d-speed"})
+    named = {"variant": variant, "engine": "box2d", "motor": "box2d-speed", "strategy": "thesis"}
+    params = resolve({**named, **gains, "x0": x0, "init_noise": noise})
     s = walk(params, seed=seed, steps=STEPS).summary
     return s["steps"], s["mean_velocity_mps"] or 0.0, s["mean_touchdown_velocity_mps"] or 0.0
 

@@ -9,8 +9,9 @@ from pathlib import Path
 import pytest
 
 from biped.engines import BOX2D_MISSING, make_simulation
-from biped.params import BOX2D_SPEED_GAINS, Params, params_for_engine, params_for_variant, thesis_gains, with_overrides
+from biped.params import BOX2D_SPEED_GAINS, Params, resolve, thesis_gains
 from biped.robot import total_mass
+from biped.sweep import WalkTask, run_walk
 from biped.walk import WALL_CLOCK_FIELDS, walk
 
 # Biped Lab's servo (PD torque every 1 ms physics step) with the thesis's gains on each engine;
@@ -20,7 +21,7 @@ FINAL = "feet-ankle-control"
 
 
 def on(engine: str, **overrides: object) -> Params:
-    return with_overrides(params_for_engine(engine), {**thesis_gains(FINAL), **SERVO_1MS, **overrides})
+    return resolve({"engine": engine, **SERVO_1MS, **overrides})
 
 
 @pytest.mark.parametrize("engine", ["pymunk", "box2d"])
@@ -35,7 +36,7 @@ def test_each_engine_walks_20_steps_under_the_same_controller(engine: str) -> No
 
 
 def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_motor() -> None:
-    p = with_overrides(params_for_engine("box2d", params_for_variant(FINAL)), {"strategy": "thesis"})
+    p = resolve({"variant": FINAL, "engine": "box2d", "strategy": "thesis"})
     assert (p.sim.motor, p.sim.dt, p.sim.substeps) == ("box2d-speed", 0.02, 1)
     assert all(p.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
     result = walk(p, steps=20)
@@ -45,13 +46,41 @@ def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_moto
 
 def test_box2d_with_the_thesis_gains_at_50_hz_falls_on_either_motor() -> None:
     for motor in ("box2d-speed", "box2d"):
-        p = with_overrides(params_for_engine("box2d"), {**thesis_gains(FINAL), "motor": motor, "strategy": "thesis"})
+        p = resolve({"engine": "box2d", **thesis_gains(FINAL), "motor": motor, "strategy": "thesis"})
         result = walk(p, steps=20)
         assert result.summary["fell"] and result.summary["steps"] < 5
 
 
+def gains(p: Params) -> dict[str, float]:
+    return {name: p.get(name) for name in thesis_gains(FINAL)}
+
+
+def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version() -> None:
+    assert on("pymunk") == resolve({}) and gains(on("box2d")) == thesis_gains(FINAL)
+    box2d = resolve({"engine": "box2d"})
+    assert gains(box2d) == BOX2D_SPEED_GAINS
+    for motor in ("box2d", "torque"):
+        other = resolve({"motor": motor}, box2d)
+        assert gains(other) == thesis_gains(FINAL) and (other.sim.dt, other.sim.motor) == (0.02, motor)
+    point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor and gains
+    assert gains(point) == BOX2D_SPEED_GAINS and point.gains.theta_d == 0.3
+    assert resolve({"variant": FINAL}, point).gains.theta_d == Params().gains.theta_d
+    assert resolve({"kp_hip": 3.0}, box2d).gains.kd_knee == BOX2D_SPEED_GAINS["kd_knee"]
+    back = resolve({"engine": "pymunk"}, resolve({"motor": "box2d"}, box2d))
+    assert back == resolve({"engine": "pymunk"})
+
+
+def test_a_swept_engine_brings_its_defaults_as_the_command_line_does() -> None:
+    row = run_walk(WalkTask(Params(), (("engine", "box2d"),), 3))
+    summary = walk(resolve({"engine": "box2d"}), steps=3).summary
+    assert (row["steps"], row["fell"]) == (summary["steps"], summary["fell"]) == (3, False)
+    out = run_cli("walk", "--engine", "box2d", "--param", "motor=box2d", "--seconds", "0.1", "--json")
+    assert out.returncode == 0, out.stderr
+    assert json.loads(out.stdout)["params"]["kp_knee"] == thesis_gains(FINAL)["kp_knee"]
+
+
 def test_box2d_run_is_deterministic() -> None:
-    p = with_overrides(params_for_engine("box2d"), {"init_noise": 0.05})
+    p = resolve({"engine": "box2d", "init_noise": 0.05})
     runs = [walk(p, seed=3, seconds=2.0) for _ in range(2)]
     first, second = ({k: v for k, v in r.summary.items() if k not in WALL_CLOCK_FIELDS} for r in runs)
     assert first == second
@@ -92,7 +121,7 @@ def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
 
 @pytest.mark.parametrize("motor", ["box2d-speed", "box2d"])
 def test_box2d_motor_models_keep_to_their_torque_cap_and_joint_speeds(motor: str) -> None:
-    p = with_overrides(params_for_engine("box2d"), {"motor": motor})
+    p = resolve({"engine": "box2d", "motor": motor})
     sim = make_simulation(p)
     ticks = [sim.step() for _ in range(10)]
     assert all(abs(t) <= p.robot.tau_max * (1 + 1e-6) for tick in ticks for t in tick.tau)
