@@ -106,7 +106,10 @@ _MOTOR_1MS = (
     "below its speed limit the motor is a PD a hundred times stiffer (torque 100 u): the robot judders,"
     " barely moves forward and falls, as the same model does in pymunk"
 )
-_HEELS = "0.71 rad tips the toes up 0.1-0.3 rad in our angle convention, so the robot rocks on its heels"
+_HEELS = (
+    "0.71 rad levels the foot only with the hip well ahead of it, as at the start; from touchdown to mid-stance it"
+    " tips the toes up 0.1-0.3 rad, so the robot rocks on its heels"
+)
 _FINAL_PYMUNK = (
     "the upright-torso IK lands the foot 5.5 cm short, so it overshoots v_d as the thesis did; the mean"
     " is short of it (+12 % against +67 %): the stance hip lags its LIPM reference"
@@ -125,8 +128,8 @@ _BOX2D_SPEED = (
     " target speed four times the joint's own, against it: the knees oscillate and the robot tips over"
 )
 _BOX2D_NO_ANKLE = (
-    "with no ankle torque nothing takes back the speed the lean gives (1.7 m/s by 0.7 s for v_d = 0.6), and the"
-    " torso pitches past 1 rad"
+    "a flat held foot pins the stance shin, so the knee alone moves the hip, on a circle below h_c: the hip travels"
+    " as the foot rocks, nothing takes back the speed the lean gives (1.7 m/s by 0.7 s), and the torso pitches over"
 )
 _BOX2D_FLAT_FEET = "with no ankle torque the robot rocks back and walks backwards (-0.9 m/s) until the torso tips over"
 _BOX2D_ON_PYMUNK = (
