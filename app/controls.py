@@ -8,7 +8,7 @@ from typing import Literal, Protocol
 
 import viser
 
-from biped.params import PARAM_SPECS, PRESETS, VARIANTS, ParamSpec
+from biped.params import ENGINES, PARAM_SPECS, PRESETS, VARIANTS, ParamSpec
 
 FOLDERS = {
     "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
@@ -56,7 +56,7 @@ class Commands(Protocol):
     def toggle_record(self, client: viser.ClientHandle | None) -> None: ...
     def push(self, direction: float) -> None: ...
     def set_push_impulse(self, impulse: float) -> None: ...
-    def choose(self, variant: str | None = None, preset: str | None = None) -> None: ...
+    def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None: ...
     def set_follow(self, follow: bool) -> None: ...
     def set_auto_reset(self, auto_reset: bool) -> None: ...
 
@@ -128,7 +128,17 @@ class Controls:
                 initial_value=CHOOSE,
                 hint="Runs from the thesis, and the robot on each terrain; restarts the run.",
             )
-            self.defaults = gui.add_button("Restore defaults", hint="Thesis values of this robot version; restarts.")
+            self.engine = gui.add_dropdown(
+                "Physics engine",
+                ENGINES,
+                initial_value=ENGINES[0],
+                hint="pymunk (Biped Lab's), or box2d: the thesis's own engine, one step a 50 Hz tick, its speed"
+                " motor and the gains tuned for it (needs the box2d extra). Restarts with the version's values there;"
+                " versions and presets then run on it.",
+            )
+            self.defaults = gui.add_button(
+                "Restore defaults", hint="Thesis values of this robot version on this engine; restarts."
+            )
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
         for index, (folder, names) in enumerate(FOLDERS.items()):
             with gui.add_folder(folder, expand_by_default=index < 2) as self.folders[folder]:
@@ -146,7 +156,7 @@ class Controls:
                 self.follow,
                 self.auto_reset,
             ),
-            "Robot": (self.variant, self.preset, self.defaults),
+            "Robot": (self.variant, self.preset, self.engine, self.defaults),
             **{folder: tuple(self.inputs[name] for name in names) for folder, names in FOLDERS.items()},
         }
         """The inputs of every folder, which a lock disables."""
@@ -199,6 +209,7 @@ class Controls:
         on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
         on(self.variant, lambda event: commands.choose(variant=event.target.value))
         on(self.preset, lambda event: choose_preset(event.target.value))
+        on(self.engine, lambda event: commands.choose(engine=event.target.value))
         on(self.defaults, lambda _: commands.choose())
         for name, handle in self.inputs.items():
             on(handle, _setter(commands, name))
@@ -231,10 +242,11 @@ class Controls:
         self.follow.value = not self.follow.value
         commands.set_follow(self.follow.value)
 
-    def show_values(self, values: Mapping[str, Value], variant: str, preset: str | None) -> None:
-        """Move the inputs (and the version and preset dropdowns) to these values (their echo is ignored)."""
+    def show_values(self, values: Mapping[str, Value], variant: str, preset: str | None, engine: str) -> None:
+        """Move the inputs (and the version, preset and engine dropdowns) to these values (their echo is ignored)."""
         self.variant.value = variant
         self.preset.value = preset or CHOOSE
+        self.engine.value = engine
         for name, handle in self.inputs.items():
             handle.value = values[name]
 

@@ -67,6 +67,7 @@ class Ghost:
             self._run, self._params = owner.runs.number, owner.sim.params
             self.sim = SimView(ghost_params(owner.runs.params, self.strategy), 0)
             self.clock.clear()
+            self.clock.control_dt = self.sim.params.sim.control_dt
             self.error, self._next_sample = None, -math.inf
             self._chart.clear()
             commands.append(Reset(self.sim.params))

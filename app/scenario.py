@@ -24,7 +24,7 @@ from biped.params import (
     Params,
     params_for_variant,
     parse_value,
-    with_overrides,
+    resolve,
 )
 
 from .controls import FOLDERS, Value
@@ -61,8 +61,8 @@ class Scenario:
     ghost: str | None = None  # foot-placement law of a ghost robot beside this one
 
     def params(self) -> Params:
-        """The parameters this scenario runs."""
-        return with_overrides(params_for_variant(self.variant), self.values)
+        """The parameters this scenario runs (an ``engine`` among the values brings its defaults)."""
+        return resolve({"variant": self.variant, **self.values})
 
 
 def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:

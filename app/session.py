@@ -23,7 +23,8 @@ from pathlib import Path
 import viser
 
 from biped.analysis import hip_energy, v_d_meaning
-from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, with_overrides
+from biped.engines import EngineMissingError, simulation_class
+from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, resolve, with_overrides
 from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
@@ -37,7 +38,7 @@ from .runs import RunLog
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
 from .sim_view import SimView
-from .status import Status, status_text
+from .status import Status, engine_line, status_text
 from .viser_internals import replay_serializer
 
 HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
@@ -145,12 +146,18 @@ class Session:
     def set_push_impulse(self, impulse: float) -> None:
         self._actions.put(lambda: self._set_push_impulse(impulse))
 
-    def choose(self, variant: str | None = None, preset: str | None = None) -> None:
-        """Switch robot version or preset, or (neither) restore the defaults; restarts the run."""
-        self._actions.put(lambda: self._choose(variant, preset))
+    def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
+        """Switch robot version, preset or physics engine, or (none) restore the defaults; restarts the run.
+
+        A version or preset runs on the engine in use, and an engine runs the version in use.
+        """
+        self._actions.put(lambda: self._choose(variant, preset, engine))
 
     def load(self, variant: str, values: dict[str, Value]) -> None:
-        """Switch to this robot version with these values over its defaults (checked already); restarts."""
+        """Switch to this robot version with these values over its defaults (checked already); restarts.
+
+        An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`).
+        """
         self._actions.put(lambda: self._load(variant, values))
 
     def set_paused(self, paused: bool) -> None:
@@ -161,8 +168,8 @@ class Session:
         self._actions.put(action)
 
     def setup(self) -> tuple[str, dict[str, Value]]:
-        """The robot version and the panel's values (read in the loop thread)."""
-        return self._base.variant, dict(self._values)
+        """The robot version, and the panel's values with the physics engine (read in the loop thread)."""
+        return self._base.variant, {**self._values, "engine": self._base.sim.engine}
 
     def set_follow(self, follow: bool) -> None:
         self._actions.put(lambda: setattr(self, "follow", follow))
@@ -247,7 +254,7 @@ class Session:
             params = with_overrides(self._base, values)
         except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
             self.notice = f"Ignored: {error}"
-            self.controls.show_values(self._values, self._base.variant, None)
+            self._show_values(None)
             return
         self._values, self.notice = values, None
         self._commands.append(SetParams(params))
@@ -260,6 +267,7 @@ class Session:
             self._stop_recording(None)
         params = with_overrides(self._base, self._values)
         self._commands.append(Reset(params))
+        self.clock.control_dt = params.sim.control_dt  # Box2D's tick is 20 ms, pymunk's 10 ms.
         self.sim = SimView(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
         self._run_params = params
         self.runs.restart(params)
@@ -287,7 +295,7 @@ class Session:
         self.runs.push(impulse, total_mass(self.sim.params))
 
     def _load(self, variant: str, values: dict[str, Value]) -> None:
-        self._use(with_overrides(params_for_variant(variant), values), None)
+        self._use(resolve({"variant": variant, **values}), None)
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -298,23 +306,37 @@ class Session:
         if self.paused and not (self.sim.fall or self.error):
             self._commands.append(Run(1))
 
-    def _choose(self, variant: str | None, preset: str | None) -> None:
+    def _choose(self, variant: str | None, preset: str | None, engine: str | None) -> None:
+        engine = engine or self._base.sim.engine
         try:
-            base = params_for_preset(preset) if preset else params_for_variant(variant or self._base.variant)
+            if preset:
+                base = params_for_preset(preset, engine)
+            else:
+                base = resolve({"variant": variant or self._base.variant, "engine": engine})
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
             self.notice = f"Ignored: {error}"
-            self.controls.show_values(self._values, self._base.variant, None)
+            self._show_values(None)
             return
         self._use(base, preset)
 
     def _use(self, base: Params, preset: str | None) -> None:
-        """Run from ``base`` (its values on the panel); restarts."""
+        """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
+        try:
+            simulation_class(base.sim.engine)
+        except EngineMissingError as error:  # Keep running on the engine in use; say how to install the other.
+            self.notice = f"Ignored: {error}"
+            self._show_values(None)
+            return
         self._base = base
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         with self._changes_lock:
             self._changes.clear()
-        self.controls.show_values(self._values, self._base.variant, preset)
+        self._show_values(preset)
         self._reset()
+
+    def _show_values(self, preset: str | None) -> None:
+        """Move the panel to the values, robot version and engine in use."""
+        self.controls.show_values(self._values, self._base.variant, preset, self._base.sim.engine)
 
     def _toggle_record(self, client: viser.ClientHandle | None) -> None:
         if self.recording is None:
@@ -407,6 +429,7 @@ class Session:
                 if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
             ),
             notice=self.notice,
+            engine=engine_line(sim.params),
         )
 
     def status_text(self) -> str:

@@ -11,8 +11,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from biped.engines import make_simulation, simulation_class
 from biped.params import Params
-from biped.simulation import Fall, Overlay, Simulation
+from biped.sim_core import Fall, Overlay, SimulationCore
 from biped.telemetry import StepRecord, Tick
 
 
@@ -98,14 +99,14 @@ NO_SIMULATION = Failure("this session has no simulation: press Reset")
 
 
 class SimHost:
-    """Owns one :class:`Simulation` per session key and applies command batches to them.
+    """Owns one simulation per session key, on the engine its parameters name, and applies command batches to them.
 
     A session that failed has no simulation (it is dropped with the failure), so
     a missing simulation alone says the session must be Reset.
     """
 
     def __init__(self) -> None:
-        self._sims: dict[int, Simulation] = {}
+        self._sims: dict[int, SimulationCore] = {}
         self._failures: dict[int, Failure] = {}
 
     def __len__(self) -> int:
@@ -124,7 +125,7 @@ class SimHost:
                 results[key] = result
         return results
 
-    def simulation(self, key: int) -> Simulation | None:
+    def simulation(self, key: int) -> SimulationCore | None:
         """The session's simulation (for tests in the same process)."""
         return self._sims.get(key)
 
@@ -144,10 +145,11 @@ class SimHost:
                 return None
             if isinstance(command, Reset):
                 self._failures.pop(key, None)
-                if key not in self._sims:
-                    self._sims[key] = Simulation(command.params, max_ticks=0, max_steps=1)
+                sim = self._sims.get(key)
+                if sim is None or type(sim) is not simulation_class(command.params.sim.engine):
+                    self._sims[key] = make_simulation(command.params, max_ticks=0, max_steps=1)
                 else:
-                    self._sims[key].reset(command.params)
+                    sim.reset(command.params)
                 ticks.clear()
                 steps.clear()
                 last = None
@@ -184,7 +186,7 @@ def on_grid(t: float, dt: float, period: float) -> bool:
     return math.floor(t / period + 1e-6) != math.floor((t - dt) / period + 1e-6)
 
 
-def _run(sim: Simulation, run: Run, ticks: list[Tick], steps: list[StepRecord]) -> Tick | None:
+def _run(sim: SimulationCore, run: Run, ticks: list[Tick], steps: list[StepRecord]) -> Tick | None:
     """Run the ticks, keep those asked for; the last one run (None if none)."""
     last, dt = None, sim.params.sim.control_dt
     for _ in range(run.ticks):
@@ -199,5 +201,5 @@ def _run(sim: Simulation, run: Run, ticks: list[Tick], steps: list[StepRecord]) 
     return last
 
 
-def _view(sim: Simulation) -> View:
+def _view(sim: SimulationCore) -> View:
     return View(sim.poses(), sim.overlay(), sim.controller.lipm_path(), sim.controller.plan_.stance_x)

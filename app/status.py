@@ -4,7 +4,15 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from biped.params import Params
 from biped.sim_core import Fall
+
+MOTOR_TEXT = {
+    "torque": "the PD output as a torque",
+    "box2d": "BipedalWalker's torque-cap motor",
+    "box2d-speed": "BipedalWalker's speed motor (each K_p in (rad/s)/rad, each K_d a pure number)",
+}
+"""What each joint motor model (`biped.params.MOTORS`) is, for the status."""
 
 
 @dataclass(frozen=True)
@@ -30,11 +38,20 @@ class Status:
     error: str | None  # a simulation error, shown until Reset
     pending: tuple[str, ...]  # "symbol = value" of settings that apply at the next Reset
     notice: str | None  # the last message for the user (an ignored value, a recording's files)
+    engine: str | None = None  # what runs the robot when it is not pymunk (`engine_line`)
 
     @property
     def mean_velocity(self) -> float:
         """Mean forward CoM velocity since the start (m/s)."""
         return self.distance / self.time if self.time > 0 else 0.0
+
+
+def engine_line(params: Params) -> str | None:
+    """The status line of a run on Box2D, the thesis's engine: its control rate and motor (None on pymunk)."""
+    sim = params.sim
+    if sim.engine == "pymunk":
+        return None
+    return f"engine **Box2D**, the thesis's: {1.0 / sim.control_dt:.0f} Hz control ticks, {MOTOR_TEXT[sim.motor]}"
 
 
 LOST_SHOWN = 0.5
@@ -59,6 +76,8 @@ def status_text(s: Status) -> str:
         pace,
         f"v_d = {s.v_d:.2f} m/s: {s.v_d_meaning}",
     ]
+    if s.engine is not None:
+        lines.append(s.engine)
     if s.terrain is not None:
         lines.append(f"ground `{s.terrain}` · height climbed **{s.climb:+.2f} m**")
     if s.last_step is not None:

@@ -448,9 +448,8 @@ def params_for_variant(variant: str, base: Params | None = None) -> Params:
     return with_overrides(base or Params(), {"variant": variant, **_VARIANT_OVERRIDES[variant]})
 
 
-def params_for_preset(name: str) -> Params:
-    """The parameters of a named preset."""
+def params_for_preset(name: str, engine: str = "pymunk") -> Params:
+    """The parameters of a named preset on `engine`, with that engine's defaults (`resolve`)."""
     if name not in PRESETS:
         raise ParamError(f"unknown preset {name!r}; choose one of: {', '.join(PRESETS)}")
-    overrides = dict(PRESETS[name])
-    return with_overrides(params_for_variant(overrides.pop("variant")), overrides)
+    return resolve({**PRESETS[name], "engine": engine})

@@ -1,0 +1,111 @@
+"""The classroom app on Box2D, the thesis's engine: chosen on the panel, in a link or a teacher's setup."""
+
+from __future__ import annotations
+
+from collections.abc import Iterator
+from concurrent.futures import ThreadPoolExecutor
+
+import pytest
+import viser
+from helpers import FRAME, Frames
+
+from app.ghost import Ghost
+from app.scenario import Scenario, parse_scenario, scenario_query
+from app.session import Session
+from app.sim_host import Frame, Reset, Run, SimHost
+from biped.engines import BOX2D_MISSING, EngineMissingError
+from biped.params import BOX2D_SPEED_GAINS, Params, resolve
+from biped.simulation import Simulation
+from biped.simulation_box2d import Simulation as Box2DSimulation
+
+
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
+
+
+@pytest.fixture
+def session(server: viser.ViserServer) -> Iterator[Session]:
+    with ThreadPoolExecutor(max_workers=1) as files:
+        yield Session(server, server.gui, server.scene, owner=None, files=files)
+
+
+def test_the_host_builds_each_reset_on_the_engine_its_parameters_name() -> None:
+    host, box2d = SimHost(), resolve({"engine": "box2d"})
+    for params, kind in ((Params(), Simulation), (box2d, Box2DSimulation), (box2d, Box2DSimulation)):
+        result = host.handle({1: (Reset(params), Run(5))})[1]
+        assert isinstance(result, Frame) and result.last is not None
+        assert type(host.simulation(1)) is kind
+        assert result.last.t == pytest.approx(5 * params.sim.control_dt)
+
+
+def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(session: Session) -> None:
+    frames = Frames(session)
+    session.choose(engine="box2d")
+    frames.run(2.0)
+    params = session.sim.params
+    assert (params.sim.engine, params.sim.control_dt) == ("box2d", 0.02)
+    assert all(params.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
+    assert session.sim.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
+    assert session.sim.step_count >= 4 and session.sim.fall is None
+    assert session.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
+    session.choose(preset="thesis-final")
+    frames.run(FRAME)
+    assert (session.sim.params.sim.engine, session.sim.params.gait.strategy) == ("box2d", "thesis")
+    session.choose(variant="point-feet")
+    frames.run(FRAME)
+    assert (session.sim.params.sim.engine, session.sim.params.variant) == ("box2d", "point-feet")
+    assert session.setup()[1]["engine"] == "box2d"
+    session.choose(engine="pymunk")
+    frames.run(1.0)
+    assert session.sim.params == resolve({"variant": "point-feet"})
+    assert session.clock.control_dt == 0.01 and "Box2D" not in session.status_text()
+
+
+def test_a_ghost_runs_on_its_owners_engine_at_its_tick(server: viser.ViserServer, session: Session) -> None:
+    frames = Frames(session)
+    session.choose(engine="box2d")
+    frames.run(FRAME)
+    ghost = Ghost(session, server.scene, "regression", _Chart())  # type: ignore[arg-type]
+    ghost.prepare(frames.now, 0.0)
+    assert ghost.sim.params.sim.engine == "box2d" and ghost.clock.control_dt == 0.02
+
+
+class _Chart:
+    """Stands in for the ghost's speed chart."""
+
+    def clear(self) -> None: ...
+
+
+def test_without_the_extra_box2d_is_refused_with_the_install_line(
+    session: Session, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def missing(engine: str) -> type:
+        if engine == "box2d":
+            raise EngineMissingError(BOX2D_MISSING)
+        return Simulation
+
+    monkeypatch.setattr("app.session.simulation_class", missing)
+    frames = Frames(session)
+    session.choose(engine="box2d")
+    frames.run(0.5)
+    assert session.sim.params.sim.engine == "pymunk" and session.sim.time == pytest.approx(0.5, abs=2 * FRAME)
+    assert BOX2D_MISSING in session.status_text() and session.controls.engine.value == "pymunk"
+
+
+def test_a_link_and_a_teachers_setup_carry_the_engine_with_its_defaults(session: Session) -> None:
+    frames = Frames(session)
+    session.choose(engine="box2d")
+    frames.run(FRAME)
+    variant, values = session.setup()
+    scenario, notices = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
+    assert not notices and scenario.params() == session.sim.params
+    linked, _ = parse_scenario("engine=box2d&v_d=0.5")
+    assert linked.params() == resolve({"engine": "box2d", "v_d": 0.5})
+    session.choose(engine="pymunk")
+    frames.run(FRAME)
+    session.load(variant, values)  # what a teacher's "send setup" does
+    frames.run(FRAME)
+    assert session.sim.params == scenario.params()
