@@ -3,11 +3,13 @@
 from __future__ import annotations
 
 import os
+import sys
 import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
 
+import pytest
 from playwright import sync_api
 
 from app.engine import LocalEngine
@@ -26,6 +28,10 @@ CHROMIUM_ARGS = [
 SMALL_VIEWPORT = {"width": 800, "height": 600}
 """For the tabs no screenshot is taken of: software WebGL costs CPU per pixel."""
 FRAME = 1 / 30
+needs_box2d = pytest.mark.skipif(
+    sys.version_info >= (3, 14), reason="pybox2d has no wheel for this Python, so the test extra leaves Box2D out"
+)
+"""Marks the tests that run Box2D: pybox2d 2.3.10 has wheels up to Python 3.13 and no source release."""
 
 
 def wait_until(

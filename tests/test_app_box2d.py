@@ -7,16 +7,17 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import viser
-from helpers import FRAME, Frames
+from helpers import FRAME, Frames, needs_box2d
 
 from app.ghost import Ghost
 from app.scenario import Scenario, parse_scenario, scenario_query
 from app.session import Session
 from app.sim_host import Frame, Reset, Run, SimHost
-from biped.engines import BOX2D_MISSING, EngineMissingError
+from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
 from biped.params import BOX2D_SPEED_GAINS, Params, resolve
 from biped.simulation import Simulation
-from biped.simulation_box2d import Simulation as Box2DSimulation
+
+pytestmark = needs_box2d
 
 
 @pytest.fixture
@@ -33,8 +34,8 @@ def session(server: viser.ViserServer) -> Iterator[Session]:
 
 
 def test_the_host_builds_each_reset_on_the_engine_its_parameters_name() -> None:
-    host, box2d = SimHost(), resolve({"engine": "box2d"})
-    for params, kind in ((Params(), Simulation), (box2d, Box2DSimulation), (box2d, Box2DSimulation)):
+    host, box2d, box2d_class = SimHost(), resolve({"engine": "box2d"}), simulation_class("box2d")
+    for params, kind in ((Params(), Simulation), (box2d, box2d_class), (box2d, box2d_class)):
         result = host.handle({1: (Reset(params), Run(5))})[1]
         assert isinstance(result, Frame) and result.last is not None
         assert type(host.simulation(1)) is kind

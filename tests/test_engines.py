@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import pytest
+from helpers import needs_box2d
 
 from biped.engines import BOX2D_MISSING, make_simulation
 from biped.params import BOX2D_SPEED_GAINS, Params, resolve, thesis_gains
@@ -24,6 +25,7 @@ def on(engine: str, **overrides: object) -> Params:
     return resolve({"engine": engine, **SERVO_1MS, **overrides})
 
 
+@needs_box2d
 @pytest.mark.parametrize("engine", ["pymunk", "box2d"])
 def test_each_engine_walks_20_steps_under_the_same_controller(engine: str) -> None:
     result = walk(on(engine, strategy="thesis"), steps=20)
@@ -35,6 +37,7 @@ def test_each_engine_walks_20_steps_under_the_same_controller(engine: str) -> No
     assert all(s.stance in ("left", "right") for s in steps)
 
 
+@needs_box2d
 def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_motor() -> None:
     p = resolve({"variant": FINAL, "engine": "box2d", "strategy": "thesis"})
     assert (p.sim.motor, p.sim.dt, p.sim.substeps) == ("box2d-speed", 0.02, 1)
@@ -44,6 +47,7 @@ def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_moto
     assert result.summary["distance_m"] > 3.0
 
 
+@needs_box2d
 def test_box2d_with_the_thesis_gains_at_50_hz_falls_on_either_motor() -> None:
     for motor in ("box2d-speed", "box2d"):
         p = resolve({"engine": "box2d", **thesis_gains(FINAL), "motor": motor, "strategy": "thesis"})
@@ -70,6 +74,7 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
     assert back == resolve({"engine": "pymunk"})
 
 
+@needs_box2d
 def test_a_swept_engine_brings_its_defaults_as_the_command_line_does() -> None:
     row = run_walk(WalkTask(Params(), (("engine", "box2d"),), 3))
     summary = walk(resolve({"engine": "box2d"}), steps=3).summary
@@ -79,6 +84,7 @@ def test_a_swept_engine_brings_its_defaults_as_the_command_line_does() -> None:
     assert json.loads(out.stdout)["params"]["kp_knee"] == thesis_gains(FINAL)["kp_knee"]
 
 
+@needs_box2d
 def test_box2d_run_is_deterministic() -> None:
     p = resolve({"engine": "box2d", "init_noise": 0.05})
     runs = [walk(p, seed=3, seconds=2.0) for _ in range(2)]
@@ -91,6 +97,7 @@ def test_box2d_run_is_deterministic() -> None:
     assert [sim.step() for _ in range(30)] == ticks
 
 
+@needs_box2d
 def test_engines_share_bodies_telemetry_and_overlay() -> None:
     sims = {engine: make_simulation(on(engine)) for engine in ("pymunk", "box2d")}
     for sim in sims.values():
@@ -107,6 +114,7 @@ def test_engines_share_bodies_telemetry_and_overlay() -> None:
         assert start["box2d"][body] == pytest.approx((x, z, angle), abs=1e-6)
 
 
+@needs_box2d
 def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
     p = on("box2d", kp_posture=0.0, theta_d=0.0)
     sim = make_simulation(p)
@@ -119,6 +127,7 @@ def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
     assert sim.step().vx_com - v_before == pytest.approx(0.5, abs=0.15)
 
 
+@needs_box2d
 @pytest.mark.parametrize("motor", ["box2d-speed", "box2d"])
 def test_box2d_motor_models_keep_to_their_torque_cap_and_joint_speeds(motor: str) -> None:
     p = resolve({"engine": "box2d", "motor": motor})
@@ -131,6 +140,7 @@ def test_box2d_motor_models_keep_to_their_torque_cap_and_joint_speeds(motor: str
         assert joint is None or abs(joint.speed) <= 1.05 * speed  # the limits and contacts add a little
 
 
+@needs_box2d
 def test_box2d_falls_are_reported_like_pymunk_falls() -> None:
     sim = make_simulation(on("box2d", kp_hip=0.0, kd_hip=0.0, kp_knee=0.0, kd_knee=0.0))
     while sim.fall is None and sim.time < 5.0:
@@ -144,6 +154,7 @@ def run_cli(*args: str, code: str = "") -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-c", script, *args], capture_output=True, text=True, timeout=120)
 
 
+@needs_box2d
 def test_cli_reports_the_engine_in_the_json() -> None:
     out = run_cli("walk", "--engine", "box2d", "--seconds", "0.5", "--json")
     assert out.returncode == 0, out.stderr
