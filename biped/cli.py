@@ -192,7 +192,8 @@ def build_parser() -> argparse.ArgumentParser:
         action="append",
         required=True,
         metavar="NAME=START:STOP:COUNT",
-        help="a grid axis (repeatable); also NAME=A,B,... or NAME=VALUE",
+        help="a grid axis (repeatable); also NAME=A,B,... or NAME=VALUE; an engine, variant or motor axis brings"
+        " that choice's defaults, as --engine and --robot do",
     )
     _add_grid(g, 200)
     g.add_argument("--html", metavar="FILE.html", required=True, help="write the heatmap page")
@@ -351,7 +352,8 @@ def _run_sweep(args: argparse.Namespace) -> None:
     failed = sum(row["error"] is not None for row in rows)
     resumed = f", {len(done)} read from {args.resume}" if args.resume else ""
     wrote = f"{args.html} and {table}" if table else args.html
-    print(f"{len(rows)} walks on {base.sim.engine}, {walked} without a fall, {failed} failed{resumed}; wrote {wrote}")
+    engines = ", ".join(dict.fromkeys(str(row.get("engine", base.sim.engine)) for row in rows))
+    print(f"{len(rows)} walks on {engines}, {walked} without a fall, {failed} failed{resumed}; wrote {wrote}")
     for row in rows:
         if row["error"] is not None:
             sys.stderr.write(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}\n")
