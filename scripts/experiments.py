@@ -70,13 +70,30 @@ class Candidate:
     overrides: tuple[tuple[str, float | str], ...]
 
 
+X0_025: tuple[tuple[str, float | str], ...] = (("x0", 0.25),)
+"""The thesis's other initial position (l. 618, 1111): every version runs from both."""
+BOTH_X0 = ((), X0_025)
 # The thesis's robot versions, each run on every engine set-up.
 VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
     ("Point feet (four joints), theta_d = 0.3", "point-feet", (), "4, then falls", "rising until the fall"),
     (
+        "Point feet, x0 = 0.25 (the thesis's start before the final robot, l. 618)",
+        "point-feet",
+        X0_025,
+        "4, then falls",
+        "rising until the fall",
+    ),
+    (
         "Feet, no ankle control (feet held at 0.71 rad)",
         "feet-no-ankle-control",
         (),
+        "256 (end of terrain)",
+        "near 0.6",
+    ),
+    (
+        "Feet, no ankle control, x0 = 0.25 (l. 618)",
+        "feet-no-ankle-control",
+        X0_025,
         "256 (end of terrain)",
         "near 0.6",
     ),
@@ -91,7 +108,7 @@ VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], 
     (
         "Feet with ankle control, x0 = 0.25",
         "feet-ankle-control",
-        (("x0", 0.25),),
+        X0_025,
         "210 (end of terrain)",
         "about 1.0",
     ),
@@ -139,19 +156,23 @@ _BOX2D_ON_PYMUNK = (
 _REGRESSION_SERVO = "meets v_d on Box2D as on pymunk: the law learns each engine's step map"
 _REGRESSION_BOX2D = "meets v_d as on pymunk, on the gains tuned for the thesis's law"
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
+_POINT_STUMBLE = (
+    "falls within its first step, as from 0.173: the torso pitches 0.6 rad forward within 0.2 s, the hip's speed"
+    " swings between -2 and +3.6 m/s, and a part other than a foot hits the ground"
+)
 WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
     **{(variant, overrides, SPEED): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
-    **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in ((), (("x0", 0.25),))},
-    ("feet-no-ankle-control", (), BOX2D): _BOX2D_NO_ANKLE,
+    **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in BOTH_X0},
+    **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_NO_ANKLE for x0 in BOTH_X0},
     ("feet-no-ankle-control", (("xi_fixed", 0.4),), BOX2D): _BOX2D_FLAT_FEET,
-    ("point-feet", (), BOX2D): _POINT,
     **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
-    **{("point-feet", (), setup): _POINT for setup in (PYMUNK, "servo", "servo-mu")},
-    **{("feet-no-ankle-control", (), setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu")},
-    **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in ((), (("x0", 0.25),))},
-    **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in ((), (("x0", 0.25),))},
-    **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in ((), (("x0", 0.25),))},
+    **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, BOX2D, "servo", "servo-mu") for x0 in BOTH_X0},
+    ("point-feet", X0_025, PYMUNK): _POINT_STUMBLE,
+    **{("feet-no-ankle-control", x0, setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu") for x0 in BOTH_X0},
+    **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in BOTH_X0},
+    **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in BOTH_X0},
+    **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in BOTH_X0},
 }
 
 
