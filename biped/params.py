@@ -369,15 +369,15 @@ PRESETS: dict[str, dict[str, Any]] = {
 # gains in its environment (l. 996).
 # With this motor K_p is in (rad/s)/rad and K_d is a pure number (u is a target speed).
 BOX2D_SPEED_GAINS: dict[str, float] = {
-    "kp_hip": 7.1,
-    "kd_hip": 9.5e-05,
-    "kp_knee": 16.0,
-    "kd_knee": 0.099,
-    "kp_ankle": 6.9,
-    "kd_ankle": 0.0014,
-    "a": 0.34,
-    "kp_posture": 1.6,
-    "kd_posture": 0.13,
+    "kp_hip": 5.0,
+    "kd_hip": 0.00062,
+    "kp_knee": 11.0,
+    "kd_knee": 0.055,
+    "kp_ankle": 4.1,
+    "kd_ankle": 0.0037,
+    "a": 1.0,
+    "kp_posture": 0.03,
+    "kd_posture": 0.2,
 }
 
 # The gains that go with a joint motor where they are not the thesis's (`profile_defaults`).

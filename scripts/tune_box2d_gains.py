@@ -30,14 +30,15 @@ STEPS = 250
 TUNE_EXTRA = "tuning needs the tune extra: pip install -e '.[tune]'"
 # Each candidate walks from the thesis's two initial positions (l. 1111-1112), as it is and with
 # seeded noise of 0.05 m/s on its initial speed, and from the first with every K_p 20 % lower
-# and 20 % higher (a gain margin): the worst of the six counts. (x0, noise, seed, K_p scale)
+# and 20 % higher, all together and each on its own (a gain margin, as a student's slider gives):
+# the worst walk counts. (x0, noise, seed, the K_p scaled: "kp" for every one, the scale)
+KP_NAMES = ("kp_hip", "kp_knee", "kp_ankle", "kp_posture")
 STARTS = (
-    (0.173, 0.0, 0, 1.0),
-    (0.25, 0.0, 0, 1.0),
-    (0.173, 0.05, 1, 1.0),
-    (0.25, 0.05, 2, 1.0),
-    (0.173, 0.0, 0, 0.8),
-    (0.173, 0.0, 0, 1.2),
+    (0.173, 0.0, 0, "kp", 1.0),
+    (0.25, 0.0, 0, "kp", 1.0),
+    (0.173, 0.05, 1, "kp", 1.0),
+    (0.25, 0.05, 2, "kp", 1.0),
+    *((0.173, 0.0, 0, name, scale) for name in ("kp", *KP_NAMES) for scale in (0.8, 1.2)),
 )
 # Where the search starts: every joint's speed loop at 0.2 / dt (stable below 2 / dt), light damping.
 START = {
@@ -59,10 +60,19 @@ def gain_names(variant: str) -> tuple[str, ...]:
     return tuple(k for k in START if controlled or "ankle" not in k)
 
 
-def run(task: tuple[str, dict[str, float], tuple[float, float, int, float]]) -> tuple[int, float, float]:
+Start = tuple[float, float, int, str, float]
+
+
+def starts(variant: str) -> tuple[Start, ...]:
+    """The walks of each candidate: those whose scaled gain the search varies for this version."""
+    keys = gain_names(variant)
+    return tuple(start for start in STARTS if start[3] == "kp" or start[3] in keys)
+
+
+def run(task: tuple[str, dict[str, float], Start]) -> tuple[int, float, float]:
     """(steps, mean speed, touchdown speed) of a robot version on Box2D's speed motor with these gains."""
-    variant, gains, (x0, noise, seed, kp_scale) = task
-    gains = {k: v * kp_scale if k.startswith("kp_") else v for k, v in gains.items()}
+    variant, gains, (x0, noise, seed, scaled, scale) = task
+    gains = {k: v * scale if k == scaled or (scaled == "kp" and k.startswith("kp_")) else v for k, v in gains.items()}
     named = {"variant": variant, "engine": "box2d", "motor": "box2d-speed", "strategy": "thesis"}
     params = resolve({**named, **gains, "x0": x0, "init_noise": noise})
     s = walk(params, seed=seed, steps=STEPS).summary
@@ -93,9 +103,10 @@ def two_figures(value: float) -> float:
 def evaluate(
     variant: str, candidates: list[dict[str, float]], jobs: int | None
 ) -> list[list[tuple[int, float, float]]]:
-    tasks = [(variant, gains, start) for gains in candidates for start in STARTS]
+    walks = starts(variant)
+    tasks = [(variant, gains, start) for gains in candidates for start in walks]
     results = parallel_map(run, tasks, jobs=jobs)
-    n = len(STARTS)
+    n = len(walks)
     return [results[i * n : (i + 1) * n] for i in range(len(candidates))]
 
 
@@ -139,12 +150,13 @@ def main(argv: list[str] | None = None) -> int:
                 "x0": x0,
                 "init_noise": noise,
                 "seed": seed,
-                "kp_scale": kp_scale,
+                "scaled": scaled,
+                "scale": scale,
                 "steps": s,
                 "mean_velocity_mps": v,
                 "mean_touchdown_velocity_mps": td,
             }
-            for (x0, noise, seed, kp_scale), (s, v, td) in zip(STARTS, results)
+            for (x0, noise, seed, scaled, scale), (s, v, td) in zip(starts(args.robot), results)
         ],
         "robot": args.robot,
         "generations": args.generations,

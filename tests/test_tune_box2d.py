@@ -44,3 +44,11 @@ def test_without_cma_the_search_exits_2_with_the_install_line() -> None:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     assert out.stderr.strip().splitlines() == [tune.TUNE_EXTRA]
+
+
+def test_every_searched_k_p_has_its_own_margin_beside_all_together() -> None:
+    final, held = tune.starts("feet-ankle-control"), tune.starts("feet-no-ankle-control")
+    margins = {(scaled, scale) for _, _, _, scaled, scale in final}
+    assert {(name, scale) for name in ("kp", *tune.KP_NAMES) for scale in (0.8, 1.2)} <= margins
+    assert len(final) == len(set(final)) == 14
+    assert [s for s in final if s[3] != "kp_ankle"] == list(held)
