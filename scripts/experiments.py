@@ -138,7 +138,7 @@ _FINAL_SAME = (
 )
 _BOX2D_FINAL = (
     "its gains are tuned for the law's aim, the touchdown speed at v_d; tuned for a mean of 1.0 m/s instead, the"
-    " best that holds walks at 0.64-0.68 m/s: the thesis's 1.0 does not come back in its engine"
+    " best that holds walks at 0.58-0.67 m/s: the thesis's 1.0 does not come back in its engine"
 )
 _BOX2D_SPEED = (
     "the speed loop needs K_p dt < 2 and the thesis's knee K_p = 200 gives 4, and its K_d = 4 asks for a"
@@ -146,15 +146,17 @@ _BOX2D_SPEED = (
 )
 _BOX2D_NO_ANKLE = (
     "a flat held foot pins the stance shin, so the knee alone moves the hip, on a circle below h_c: the hip travels"
-    " as the foot rocks, nothing takes back the speed the lean gives (1.7 m/s by 0.7 s), and the torso pitches over"
+    " as the foot rocks, nothing takes back the speed the lean gives (1.6 m/s by 0.7 s), and the torso pitches over"
 )
-_BOX2D_FLAT_FEET = "with no ankle torque the robot rocks back and walks backwards (-0.9 m/s) until the torso tips over"
+_BOX2D_FLAT_FEET = (
+    "with no ankle torque nothing steadies it: the robot rocks back (to -0.2 m/s) and forth until the torso tips over"
+)
 _BOX2D_ON_PYMUNK = (
     "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step where Box2D's"
-    " 180 reach it; with 100 iterations the same set-up walks 250 steps at 0.54 m/s"
+    " 180 reach it; with 100 iterations the same set-up walks 250 steps at 0.62 m/s"
 )
 _REGRESSION_SERVO = "meets v_d on Box2D as on pymunk: the law learns each engine's step map"
-_REGRESSION_BOX2D = "meets v_d as on pymunk, on the gains tuned for the thesis's law"
+_REGRESSION_BOX2D = "5 % short of v_d, on gains tuned for the thesis's law (none were tuned for this one)"
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
 _POINT_STUMBLE = (
     "falls within its first step, as from 0.173: the torso pitches 0.6 rad forward within 0.2 s, the hip's speed"
