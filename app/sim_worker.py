@@ -28,9 +28,10 @@ def serve(connection: Connection) -> None:
     while True:
         try:
             batch = connection.recv()
-        except (EOFError, OSError):
+            results = host.handle(batch)
+            connection.send((results, len(host)))
+        except (EOFError, OSError):  # The server closed its end, perhaps while this batch ran.
             return
-        connection.send((host.handle(batch), len(host)))
         if any(Close() in commands for commands in batch.values()):
             release_memory()  # After the answer: the loop draws meanwhile.
 

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+import socket
 import subprocess
 import sys
+from multiprocessing.connection import Connection
 
 import pytest
 
 from app.engine import LocalEngine, WorkerEngine, WorkerPool, default_workers
 from app.sim_host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
+from app.sim_worker import READY
 from biped.params import Params, with_overrides
 
 PARAMS = Params()
@@ -92,3 +95,19 @@ def test_the_worker_process_imports_no_viser() -> None:
     code = "import sys, app.sim_worker; print(sorted(m for m in sys.modules if m.split('.')[0] == 'viser'))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert result.stdout.strip() == "[]"
+
+
+def test_a_worker_whose_server_closes_mid_batch_exits_quietly() -> None:
+    ours, theirs = socket.socketpair()
+    with theirs:
+        worker = subprocess.Popen(
+            [sys.executable, "-m", "app.sim_worker", str(theirs.fileno())],
+            pass_fds=(theirs.fileno(),),
+            stderr=subprocess.PIPE,
+        )
+    connection = Connection(ours.detach())
+    assert connection.recv() == READY
+    connection.send({1: (Reset(PARAMS), Run(500))})
+    connection.close()  # The server stops while the worker runs the batch.
+    _, stderr = worker.communicate(timeout=60)
+    assert worker.returncode == 0 and b"Traceback" not in stderr, stderr.decode()
