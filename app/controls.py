@@ -8,7 +8,7 @@ from typing import Literal, Protocol
 
 import viser
 
-from biped.params import ENGINES, PARAM_SPECS, PRESETS, VARIANTS, ParamSpec
+from biped.params import ENGINES, PARAM_SPECS, PRESETS, VARIANTS, Params, ParamSpec
 
 FOLDERS = {
     "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
@@ -61,12 +61,33 @@ class Commands(Protocol):
     def set_auto_reset(self, auto_reset: bool) -> None: ...
 
 
-def slider_step(spec: ParamSpec) -> float:
-    """A power-of-ten step of about 1/200 of the range that still hits the thesis value."""
+SPEED_MOTOR_UNITS = {
+    **{f"kp_{joint}": "(rad/s)/rad" for joint in ("hip", "knee", "ankle")},
+    **{f"kd_{joint}": "-" for joint in ("hip", "knee", "ankle")},
+}
+"""The joint gains' units on BipedalWalker's speed motor, where the PD output is a target speed."""
+FINEST_STEP = 1e-7
+"""viser shows a slider's value to at most 7 decimals."""
+
+
+def slider_step(spec: ParamSpec, value: float | None = None) -> float:
+    """A power-of-ten step of about 1/200 of the range that still hits the thesis value (and ``value``)."""
     step = 10.0 ** math.floor(math.log10((spec.hi - spec.lo) / 200.0))
-    while abs(round(spec.default / step) * step - spec.default) > 1e-9 * max(1.0, abs(spec.default)):
+    targets = [float(spec.default)] if value is None else [float(spec.default), value]
+    while step > FINEST_STEP and any(abs(round(t / step) * step - t) > 1e-9 * max(1.0, abs(t)) for t in targets):
         step /= 10.0
     return step
+
+
+def decimals(step: float) -> int:
+    """Decimals a slider of this power-of-ten step shows."""
+    return max(0, -math.floor(math.log10(step) + 1e-9))
+
+
+def slider_label(spec: ParamSpec, motor: str) -> str:
+    """Symbol and unit; a joint gain's unit on the speed motor is that motor's (`SPEED_MOTOR_UNITS`)."""
+    unit = SPEED_MOTOR_UNITS.get(spec.name, spec.unit) if motor == "box2d-speed" else spec.unit
+    return f"{spec.symbol} [{unit}]" if unit else spec.symbol
 
 
 def hint(spec: ParamSpec) -> str:
@@ -137,7 +158,9 @@ class Controls:
                 " versions and presets then run on it.",
             )
             self.defaults = gui.add_button(
-                "Restore defaults", hint="Thesis values of this robot version on this engine; restarts."
+                "Restore defaults",
+                hint="This robot version's defaults on this engine (the thesis's values; on box2d its tuned gains);"
+                " restarts.",
             )
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
         for index, (folder, names) in enumerate(FOLDERS.items()):
@@ -168,9 +191,8 @@ class Controls:
             label = CHOICE_LABELS.get(spec.name, spec.name)
             return self._gui.add_dropdown(label, spec.choices, initial_value=str(value), hint=hint(spec))
         assert spec.lo is not None and spec.hi is not None
-        unit = f" [{spec.unit}]" if spec.unit else ""
         return self._gui.add_slider(
-            f"{spec.symbol}{unit}",
+            slider_label(spec, PARAM_SPECS["motor"].default),
             min=float(spec.lo),
             max=float(spec.hi),
             step=slider_step(spec),
@@ -242,12 +264,20 @@ class Controls:
         self.follow.value = not self.follow.value
         commands.set_follow(self.follow.value)
 
-    def show_values(self, values: Mapping[str, Value], variant: str, preset: str | None, engine: str) -> None:
-        """Move the inputs (and the version, preset and engine dropdowns) to these values (their echo is ignored)."""
-        self.variant.value = variant
+    def show_values(self, values: Mapping[str, Value], base: Params, preset: str | None) -> None:
+        """Move the inputs to these values, and the version, preset and engine dropdowns to ``base``'s (their echo
+        is ignored). Each slider's step hits its value, and a joint gain's unit is that of ``base``'s motor."""
+        self.variant.value = base.variant
         self.preset.value = preset or CHOOSE
-        self.engine.value = engine
+        self.engine.value = base.sim.engine
         for name, handle in self.inputs.items():
+            if isinstance(handle, viser.GuiSliderHandle):
+                spec = PARAM_SPECS[name]
+                step, label = slider_step(spec, float(values[name])), slider_label(spec, base.sim.motor)
+                if handle.step != step:
+                    handle.step, handle.precision = step, decimals(step)
+                if handle.label != label:
+                    handle.label = label
             handle.value = values[name]
 
     def show_paused(self, paused: bool) -> None:

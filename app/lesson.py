@@ -135,7 +135,8 @@ EXERCISES = (
     Exercise(
         "overshoot",
         "3. The thesis's overshoot",
-        "Choose the preset **thesis-final** and reproduce the thesis's result: the robot walks much faster than v_d.",
+        "On pymunk, choose the preset **thesis-final** and reproduce the thesis's result: the robot walks much"
+        " faster than v_d.",
         "How fast will it walk with v_d = 0.6 m/s?",
         check_overshoot,
         "The thesis measured about 1.0 m/s against 0.6. The posture controller's integral keeps the torso "

@@ -22,7 +22,6 @@ from biped.params import (
     VARIANTS,
     ParamError,
     Params,
-    params_for_variant,
     parse_value,
     resolve,
 )
@@ -108,13 +107,15 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
 
 
 def scenario_query(scenario: Scenario) -> str:
-    """The query of a link to ``scenario``: only what differs from the robot version's defaults."""
-    defaults = params_for_variant(scenario.variant)
+    """The query of a link to ``scenario``: its engine if not pymunk, and what differs from the robot
+    version's defaults on that engine (which the link's engine brings back, `Scenario.params`)."""
+    engine = scenario.values.get("engine", Params().sim.engine)
+    defaults = resolve({"variant": scenario.variant, "engine": engine})
     pairs: dict[str, str] = {}
     if scenario.variant != Params().variant:
         pairs["variant"] = scenario.variant
     for name, value in scenario.values.items():
-        if value != defaults.get(name):
+        if value != (Params().sim.engine if name == "engine" else defaults.get(name)):
             pairs[name] = f"{value:g}" if isinstance(value, float) else str(value)
     for key, folders in (("hide", scenario.hidden), ("lock", scenario.locked)):
         if folders:

@@ -24,7 +24,16 @@ import viser
 
 from biped.analysis import hip_energy, v_d_meaning
 from biped.engines import EngineMissingError, simulation_class
-from biped.params import PARAM_SPECS, ParamError, Params, params_for_preset, params_for_variant, resolve, with_overrides
+from biped.params import (
+    PARAM_SPECS,
+    ParamError,
+    Params,
+    params_for_preset,
+    params_for_variant,
+    resolve,
+    thesis_gains,
+    with_overrides,
+)
 from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
@@ -169,7 +178,7 @@ class Session:
 
     def setup(self) -> tuple[str, dict[str, Value]]:
         """The robot version, and the panel's values with the physics engine (read in the loop thread)."""
-        return self._base.variant, {**self._values, "engine": self._base.sim.engine}
+        return self._base.variant, {"engine": self._base.sim.engine, **self._values}
 
     def set_follow(self, follow: bool) -> None:
         self._actions.put(lambda: setattr(self, "follow", follow))
@@ -267,7 +276,7 @@ class Session:
             self._stop_recording(None)
         params = with_overrides(self._base, self._values)
         self._commands.append(Reset(params))
-        self.clock.control_dt = params.sim.control_dt  # Box2D's tick is 20 ms, pymunk's 10 ms.
+        self.clock.control_dt = params.sim.control_dt  # The engine's control tick.
         self.sim = SimView(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
         self._run_params = params
         self.runs.restart(params)
@@ -295,7 +304,13 @@ class Session:
         self.runs.push(impulse, total_mass(self.sim.params))
 
     def _load(self, variant: str, values: dict[str, Value]) -> None:
+        missing = _engine_missing(str(values.get("engine", Params().sim.engine)))
+        if missing:  # A setup for an engine this server lacks: the rest of it on pymunk, its gains the thesis's.
+            dropped = {"engine", *thesis_gains(variant)}
+            values = {name: value for name, value in values.items() if name not in dropped}
         self._use(resolve({"variant": variant, **values}), None)
+        if missing:
+            self.notice = f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -321,10 +336,8 @@ class Session:
 
     def _use(self, base: Params, preset: str | None) -> None:
         """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
-        try:
-            simulation_class(base.sim.engine)
-        except EngineMissingError as error:  # Keep running on the engine in use; say how to install the other.
-            self.notice = f"Ignored: {error}"
+        if missing := _engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
+            self.notice = f"Ignored: {missing}"
             self._show_values(None)
             return
         self._base = base
@@ -336,7 +349,7 @@ class Session:
 
     def _show_values(self, preset: str | None) -> None:
         """Move the panel to the values, robot version and engine in use."""
-        self.controls.show_values(self._values, self._base.variant, preset, self._base.sim.engine)
+        self.controls.show_values(self._values, self._base, preset)
 
     def _toggle_record(self, client: viser.ClientHandle | None) -> None:
         if self.recording is None:
@@ -435,6 +448,15 @@ class Session:
     def status_text(self) -> str:
         """The status panel's Markdown (`app.status.status_text` of `status()`)."""
         return status_text(self.status())
+
+
+def _engine_missing(engine: str) -> str | None:
+    """Why ``engine`` cannot run on this server (the install line of its missing extra), else None."""
+    try:
+        simulation_class(engine)
+    except EngineMissingError as error:
+        return str(error)
+    return None
 
 
 def _assignment(name: str, value: Value) -> str:

@@ -9,15 +9,14 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d
 
+from app.controls import slider_step
 from app.ghost import Ghost
 from app.scenario import Scenario, parse_scenario, scenario_query
 from app.session import Session
 from app.sim_host import Frame, Reset, Run, SimHost
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
-from biped.params import BOX2D_SPEED_GAINS, Params, resolve
+from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, Params, resolve, thesis_gains
 from biped.simulation import Simulation
-
-pytestmark = needs_box2d
 
 
 @pytest.fixture
@@ -33,6 +32,7 @@ def session(server: viser.ViserServer) -> Iterator[Session]:
         yield Session(server, server.gui, server.scene, owner=None, files=files)
 
 
+@needs_box2d
 def test_the_host_builds_each_reset_on_the_engine_its_parameters_name() -> None:
     host, box2d, box2d_class = SimHost(), resolve({"engine": "box2d"}), simulation_class("box2d")
     for params, kind in ((Params(), Simulation), (box2d, box2d_class), (box2d, box2d_class)):
@@ -42,6 +42,7 @@ def test_the_host_builds_each_reset_on_the_engine_its_parameters_name() -> None:
         assert result.last.t == pytest.approx(5 * params.sim.control_dt)
 
 
+@needs_box2d
 def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(session: Session) -> None:
     frames = Frames(session)
     session.choose(engine="box2d")
@@ -65,6 +66,7 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     assert session.clock.control_dt == 0.01 and "Box2D" not in session.status_text()
 
 
+@needs_box2d
 def test_a_ghost_runs_on_its_owners_engine_at_its_tick(server: viser.ViserServer, session: Session) -> None:
     frames = Frames(session)
     session.choose(engine="box2d")
@@ -94,8 +96,13 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
     frames.run(0.5)
     assert session.sim.params.sim.engine == "pymunk" and session.sim.time == pytest.approx(0.5, abs=2 * FRAME)
     assert BOX2D_MISSING in session.status_text() and session.controls.engine.value == "pymunk"
+    session.load("feet-ankle-control", {"engine": "box2d", "v_d": 0.5, "kp_hip": 5.0})  # a Box2D link or setup
+    frames.run(FRAME)
+    assert session.sim.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains
+    assert BOX2D_MISSING in session.status_text()
 
 
+@needs_box2d
 def test_a_link_and_a_teachers_setup_carry_the_engine_with_its_defaults(session: Session) -> None:
     frames = Frames(session)
     session.choose(engine="box2d")
@@ -105,8 +112,31 @@ def test_a_link_and_a_teachers_setup_carry_the_engine_with_its_defaults(session:
     assert not notices and scenario.params() == session.sim.params
     linked, _ = parse_scenario("engine=box2d&v_d=0.5")
     assert linked.params() == resolve({"engine": "box2d", "v_d": 0.5})
+    session.set_param("kp_hip", thesis_gains("feet-ankle-control")["kp_hip"])  # a thesis number, kept in a link
+    frames.run(FRAME)
+    variant, values = session.setup()
+    scenario, _ = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
+    assert scenario.params() == session.sim.params and scenario.params().gains.kp_hip == 48.5
+    assert next(iter(values)) == "engine"  # first, so the teacher's table names a switch of engine
     session.choose(engine="pymunk")
     frames.run(FRAME)
     session.load(variant, values)  # what a teacher's "send setup" does
     frames.run(FRAME)
     assert session.sim.params == scenario.params()
+
+
+@needs_box2d
+def test_on_box2d_the_sliders_show_its_gains_exactly_in_its_motors_units(session: Session) -> None:
+    frames = Frames(session)
+    session.choose(engine="box2d")
+    frames.run(FRAME)
+    for name, value in BOX2D_SPEED_GAINS.items():
+        handle = session.controls.inputs[name]
+        assert handle.value == value and round(value / handle.step) * handle.step == pytest.approx(value)
+        assert handle.precision >= len(f"{handle.step:.7f}".rstrip("0").split(".")[1])
+    assert session.controls.inputs["kp_knee"].label == "K_p knee [(rad/s)/rad]"
+    assert session.controls.inputs["kp_posture"].label == "K_p posture [1/s]"
+    session.choose(engine="pymunk")
+    frames.run(FRAME)
+    assert session.controls.inputs["kp_knee"].label == "K_p knee [N m/rad]"
+    assert session.controls.inputs["kd_hip"].step == slider_step(PARAM_SPECS["kd_hip"])
