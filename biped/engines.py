@@ -1,6 +1,6 @@
 """The physics engines a simulation can run on, and the one place that picks between them.
 
-pymunk is the default and the app's engine; Box2D, the thesis's, is the optional
+pymunk is the default, the app's too; Box2D, the thesis's, is the optional
 `box2d` extra, imported only when asked for.
 """
 

@@ -393,7 +393,6 @@ PROFILES: tuple[str, ...] = ("variant", "engine", "motor")
 """The parameters that bring defaults of their own for others (`profile_defaults`)."""
 
 _GAIN_NAMES = tuple(f.name for f in fields(GainParams) if f.name not in ("theta_d", "posture_reset"))
-_VARIED = tuple(dict.fromkeys(name for values in _VARIANT_OVERRIDES.values() for name in values))
 
 
 def thesis_gains(variant: str) -> dict[str, float]:
@@ -411,17 +410,11 @@ def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dic
     """
     if engine not in ENGINE_DEFAULTS:
         raise ParamError(f"unknown engine {engine!r}; choose one of: {', '.join(ENGINES)}")
-    version = params_for_variant(variant)
     sim = {"engine": engine, **ENGINE_DEFAULTS[engine]}
     if motor is not None:
         sim["motor"] = parse_value("motor", motor)
-    return {
-        "variant": variant,
-        **{name: version.get(name) for name in _VARIED},
-        **thesis_gains(variant),
-        **sim,
-        **MOTOR_GAINS.get(sim["motor"], {}),
-    }
+    theta_d = params_for_variant(variant).gains.theta_d
+    return {"variant": variant, "theta_d": theta_d, **thesis_gains(variant), **sim, **MOTOR_GAINS.get(sim["motor"], {})}
 
 
 def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
@@ -441,11 +434,11 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
     return with_overrides(base, {**profile_defaults(variant, engine, motor), **overrides})
 
 
-def params_for_variant(variant: str, base: Params | None = None) -> Params:
-    """The thesis's parameters for one robot version, on top of `base` (default: all defaults)."""
+def params_for_variant(variant: str) -> Params:
+    """The thesis's parameters for one robot version on pymunk (any engine: `resolve`)."""
     if variant not in _VARIANT_OVERRIDES:
         raise ParamError(f"unknown robot variant {variant!r}; choose one of: {', '.join(VARIANTS)}")
-    return with_overrides(base or Params(), {"variant": variant, **_VARIANT_OVERRIDES[variant]})
+    return with_overrides(Params(), {"variant": variant, **_VARIANT_OVERRIDES[variant]})
 
 
 def params_for_preset(name: str, engine: str = "pymunk") -> Params:

@@ -146,7 +146,7 @@ _BOX2D_SPEED = (
 )
 _BOX2D_NO_ANKLE = (
     "a flat held foot pins the stance shin, so the knee alone moves the hip, on a circle below h_c: the hip travels"
-    " as the foot rocks, nothing takes back the speed the lean gives (1.6 m/s by 0.7 s), and the torso pitches over"
+    " as the foot rocks, nothing takes back the speed the lean gives (from 0.173, 1.6 m/s by 0.7 s), and the torso tips"
 )
 _BOX2D_FLAT_FEET = (
     "with no ankle torque nothing steadies it: the robot rocks back (to -0.2 m/s) and forth until the torso tips over"
@@ -239,7 +239,7 @@ def run(
     """Walk headless with the thesis's foot-placement law on an engine set-up; the summary with the mean lean,
     the peak speed and the landing shortfall."""
     _, engine, setup_overrides = SETUPS[setup]
-    gains = thesis_gains(variant) if setup == SPEED else {}  # the speed motor's own gains otherwise
+    gains = thesis_gains(variant) if setup == SPEED else {}  # else the motor's own (`params.MOTOR_GAINS`)
     named = {"variant": variant, "engine": engine, "strategy": "thesis", **dict(setup_overrides), **gains}
     params = resolve({**named, **dict(overrides)})
     result = walk(params, steps=steps)
