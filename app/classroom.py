@@ -38,6 +38,7 @@ class Row:
     v_d: float  # m/s
     law: str
     variant: str
+    engine: str  # pymunk or box2d
     change: str  # the last change of setup
     changed_at: float  # wall time (time.monotonic) of that change
     exercises: dict[str, bool]  # exercise key -> passed, for those checked
@@ -53,6 +54,7 @@ class RunPoint:
     fell: bool
     law: str
     variant: str
+    engine: str  # pymunk or box2d
     T_step: float  # s
 
 
@@ -200,9 +202,10 @@ class Classroom:
         gait = run.params.gait
         name = student.name or f"tab {client_id}"
         speed = run.mean_speed()
-        row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, run.params.variant, student.change,
+        robot = (run.params.variant, run.params.sim.engine)
+        row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, *robot, student.change,
                   student.changed_at, {k: v.passed for k, (_, v) in student.results.items()})  # fmt: skip
-        point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, run.params.variant, gait.T_step)
+        point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, *robot, gait.T_step)
         with self._lock:
             if client_id in self.students:
                 self.rows[client_id] = row

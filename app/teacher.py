@@ -64,7 +64,7 @@ def table_html(rows: list[Row], now: float) -> str:
             f'<span style="color:{colors[row.state]}"><b>{row.state}</b></span>',
             str(row.steps),
             f"{speed} / {row.v_d:.2f}",
-            f"{escape(row.law)}<br><small>{escape(row.variant)}</small>",
+            f"{escape(row.law)}<br><small>{escape(robot_text(row.variant, row.engine))}</small>",
             f"{escape(row.change)}<br><small>{_ago(now - row.changed_at)}</small>",
             done or "–",
         )
@@ -73,6 +73,11 @@ def table_html(rows: list[Row], now: float) -> str:
     cell = "th,td{border-bottom:1px solid #ddd;padding:3px 4px;text-align:left;vertical-align:top}"
     header = "".join(f"<th>{h}</th>" for h in head)
     return f'<style>{cell}</style><table class="class-table" style="{style}"><tr>{header}</tr>{"".join(body)}</table>'
+
+
+def robot_text(variant: str, engine: str) -> str:
+    """The robot version, and the engine when it is not pymunk (the default)."""
+    return variant if engine == "pymunk" else f"{variant} on {engine}"
 
 
 def class_figure(points: list[RunPoint]) -> go.Figure:
@@ -88,7 +93,10 @@ def class_figure(points: list[RunPoint]) -> go.Figure:
             y=[p.mean_speed if p.mean_speed is not None else 0.0 for p in mine],
             mode="markers",
             name=law,
-            text=[f"{p.name}: {p.variant}, T_step {p.T_step:.2f} s" + (", fell" if p.fell else "") for p in mine],
+            text=[
+                f"{p.name}: {robot_text(p.variant, p.engine)}, T_step {p.T_step:.2f} s" + (", fell" if p.fell else "")
+                for p in mine
+            ],
             marker={
                 "color": LAW_COLORS.get(law, "#ff7f0e"),
                 "symbol": ["x" if p.fell else "circle" for p in mine],

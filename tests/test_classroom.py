@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
 from urllib.parse import parse_qs, urlsplit
 
 import numpy as np
@@ -118,8 +119,9 @@ def test_the_qr_code_is_big_and_black_on_white() -> None:
 def test_the_table_and_chart_take_students_rows() -> None:
     from app.classroom import Row, RunPoint
 
-    row = Row("<Ann>", "fallen", 12, 0.7, 0.6, "thesis", "point-feet", "v_d 0.6 → 0.7", 0.0, {"speed": True})
+    row = Row("<Ann>", "fallen", 12, 0.7, 0.6, "thesis", "point-feet", "box2d", "v_d 0.6 → 0.7", 0.0, {"speed": True})
     html = table_html([row], 30.0)
     assert "&lt;Ann&gt;" in html and "fallen" in html and "✅1" in html and "30 s ago" in html
-    figure = class_figure([RunPoint("Ann", 0.6, 0.7, True, "thesis", "point-feet", 0.4)])
-    assert figure.data[1].marker.symbol == ("x",)
+    assert "point-feet on box2d" in html and "on pymunk" not in table_html([replace(row, engine="pymunk")], 30.0)
+    figure = class_figure([RunPoint("Ann", 0.6, 0.7, True, "thesis", "point-feet", "box2d", 0.4)])
+    assert figure.data[1].marker.symbol == ("x",) and "point-feet on box2d" in figure.data[1].text[0]
