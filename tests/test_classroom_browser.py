@@ -161,8 +161,12 @@ def test_on_a_phone_the_robot_and_the_velocity_chart_are_on_screen(app: App, ope
     chart = page.locator(".uplot", has_text="CoM velocity").first
     chart.wait_for(state="visible", timeout=20000)
     wait_until(lambda: session.sim.step_count >= 2, 20, "walking")
-    box = chart.bounding_box()
-    assert box is not None and box["y"] >= 0 and box["y"] + box["height"] <= viewport["height"]
+
+    def on_screen() -> bool:  # Polled: the chart may be laid out again once the page knows its size.
+        box = chart.bounding_box()
+        return box is not None and box["y"] >= 0 and box["y"] + box["height"] <= viewport["height"]
+
+    wait_until(on_screen, 10, "the velocity chart on screen")
     png = page.screenshot()
     if viewport is PHONE:
         keep_screenshot(png, "screenshot-phone.png")
