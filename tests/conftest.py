@@ -13,10 +13,19 @@ from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
+import viser
 from helpers import CHROMIUM, CHROMIUM_ARGS
 from playwright import sync_api
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
+
+
+@pytest.fixture
+def server() -> Iterator[viser.ViserServer]:
+    """A viser server on a free port of this machine, which needs no browser."""
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    yield server
+    server.stop()
 
 
 @pytest.fixture(scope="module")

@@ -20,13 +20,6 @@ from biped.simulation import Simulation
 
 
 @pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield server
-    server.stop()
-
-
-@pytest.fixture
 def session(server: viser.ViserServer) -> Iterator[Session]:
     with ThreadPoolExecutor(max_workers=1) as files:
         yield Session(server, server.gui, server.scene, owner=None, files=files)

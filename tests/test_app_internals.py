@@ -4,12 +4,10 @@ from __future__ import annotations
 
 import importlib.metadata
 import re
-from collections.abc import Iterator
 from pathlib import Path
 
 import msgspec
 import numpy as np
-import pytest
 import viser
 import viser.infra
 import viser.uplot
@@ -23,13 +21,6 @@ from app.server import ICONS
 from app.viser_internals import behind, place, send_at_once, set_chart_data, update, warm_up
 from biped.params import TerrainParams
 from biped.terrain import terrain_profile
-
-
-@pytest.fixture
-def server() -> Iterator[viser.ViserServer]:
-    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
-    yield server
-    server.stop()
 
 
 def test_place_and_update_set_the_handles_in_one_message_each(server: viser.ViserServer) -> None:
