@@ -109,13 +109,13 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
 def scenario_query(scenario: Scenario) -> str:
     """The query of a link to ``scenario``: its engine if not pymunk, and what differs from the robot
     version's defaults on that engine (which the link's engine brings back, `Scenario.params`)."""
-    engine = scenario.values.get("engine", Params().sim.engine)
-    defaults = resolve({"variant": scenario.variant, "engine": engine})
+    plain = Params()
+    defaults = resolve({"variant": scenario.variant, "engine": scenario.values.get("engine", plain.sim.engine)})
     pairs: dict[str, str] = {}
-    if scenario.variant != Params().variant:
+    if scenario.variant != plain.variant:
         pairs["variant"] = scenario.variant
     for name, value in scenario.values.items():
-        if value != (Params().sim.engine if name == "engine" else defaults.get(name)):
+        if value != (plain if name == "engine" else defaults).get(name):
             pairs[name] = f"{value:g}" if isinstance(value, float) else str(value)
     for key, folders in (("hide", scenario.hidden), ("lock", scenario.locked)):
         if folders:
