@@ -334,9 +334,12 @@ def live_params(running: Params, requested: Params) -> Params:
 # Thesis numbers per robot version (chapter "Experimentation and Results"): the
 # point-feet robot used hip Kp 100.5 and theta_d 0.3; the robot with feet held at
 # 0.71 rad used hip Kp 45.5, no ankle gains and theta_d 0.2; the final robot is the default.
+# Both earlier versions start from the set-up's x0 = 0.25 (l. 618); x0 = 0.173 came with
+# the final robot (l. 1092).
+_EARLIER = {"kp_ankle": 0.0, "kd_ankle": 0.0, "x0": 0.25}
 _VARIANT_OVERRIDES: dict[str, dict[str, Any]] = {
-    "point-feet": {"kp_hip": 100.5, "kp_ankle": 0.0, "kd_ankle": 0.0, "theta_d": 0.3},
-    "feet-no-ankle-control": {"kp_hip": 45.5, "kp_ankle": 0.0, "kd_ankle": 0.0, "theta_d": 0.2},
+    "point-feet": {**_EARLIER, "kp_hip": 100.5, "theta_d": 0.3},
+    "feet-no-ankle-control": {**_EARLIER, "kp_hip": 45.5, "theta_d": 0.2},
     "feet-ankle-control": {},
 }
 
@@ -397,24 +400,36 @@ _GAIN_NAMES = tuple(f.name for f in fields(GainParams) if f.name not in ("theta_
 
 def thesis_gains(variant: str) -> dict[str, float]:
     """The thesis's joint and posture gains and filter weight for one robot version, by flat name."""
-    gains = params_for_variant(variant).gains
-    return {name: getattr(gains, name) for name in _GAIN_NAMES}
+    version = params_for_variant(variant)
+    return {name: version.get(name) for name in _GAIN_NAMES}
+
+
+def motor_gains(variant: str, motor: str) -> dict[str, float]:
+    """The gains tuned for `motor` (`MOTOR_GAINS`, on the final robot) for one robot version.
+
+    Each is scaled by the version's thesis gain over the final robot's, as the thesis
+    retuned its hip K_p per version (100.5 with point feet, 45.5 without ankle control,
+    48.5 on the final robot); a gain the version does not use (0 in the thesis) stays 0.
+    """
+    own, final = thesis_gains(variant), thesis_gains("feet-ankle-control")
+    return {name: value * (own[name] / final[name]) for name, value in MOTOR_GAINS.get(motor, {}).items()}
 
 
 def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dict[str, Any]:
     """Every value a run's robot version, engine and motor choose, by flat name.
 
-    The version's thesis numbers and gains; the engine's time step, sub-steps and motor
-    (`motor` instead when given); then the gains tuned for that motor, if it has its own
-    (`MOTOR_GAINS`: gains go with the motor, docs/design.md).
+    The version's thesis numbers (its start x0, theta_d and gains); the engine's time step,
+    sub-steps and motor (`motor` instead when given); then the gains tuned for that motor,
+    if it has its own (`motor_gains`: gains go with the motor, docs/design.md).
     """
     if engine not in ENGINE_DEFAULTS:
         raise ParamError(f"unknown engine {engine!r}; choose one of: {', '.join(ENGINES)}")
     sim = {"engine": engine, **ENGINE_DEFAULTS[engine]}
     if motor is not None:
         sim["motor"] = parse_value("motor", motor)
-    theta_d = params_for_variant(variant).gains.theta_d
-    return {"variant": variant, "theta_d": theta_d, **thesis_gains(variant), **sim, **MOTOR_GAINS.get(sim["motor"], {})}
+    version = params_for_variant(variant)
+    own = {name: version.get(name) for name in ("variant", "x0", "theta_d", *_GAIN_NAMES)}
+    return {**own, **sim, **motor_gains(variant, sim["motor"])}
 
 
 def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:

@@ -71,33 +71,31 @@ class Candidate:
 
 
 X0_025: tuple[tuple[str, float | str], ...] = (("x0", 0.25),)
-"""The thesis's other initial position (l. 618, 1111): every version runs from both."""
-BOTH_X0 = ((), X0_025)
+X0_0173: tuple[tuple[str, float | str], ...] = (("x0", 0.173),)
+# Every version runs from both of the thesis's initial positions: the earlier versions' own start
+# is the set-up's 0.25 (l. 618), the final robot's 0.173 (l. 1092).
+EARLIER_X0 = ((), X0_0173)
+FINAL_X0 = ((), X0_025)
+HELD_040: tuple[tuple[str, float | str], ...] = (("xi_fixed", 0.4), *X0_0173)
 # The thesis's robot versions, each run on every engine set-up.
 VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
-    ("Point feet (four joints), theta_d = 0.3", "point-feet", (), "4, then falls", "rising until the fall"),
     (
-        "Point feet, x0 = 0.25 (the thesis's start before the final robot, l. 618)",
+        "Point feet (four joints), theta_d = 0.3, x0 = 0.25 (its start, l. 618)",
         "point-feet",
-        X0_025,
+        (),
         "4, then falls",
         "rising until the fall",
     ),
+    ("Point feet, x0 = 0.173 (the final robot's start)", "point-feet", X0_0173, "4, then falls", "rising until the fall"),
     (
-        "Feet, no ankle control (feet held at 0.71 rad)",
+        "Feet, no ankle control (feet held at 0.71 rad), x0 = 0.25 (its start)",
         "feet-no-ankle-control",
         (),
         "256 (end of terrain)",
         "near 0.6",
     ),
-    (
-        "Feet, no ankle control, x0 = 0.25 (l. 618)",
-        "feet-no-ankle-control",
-        X0_025,
-        "256 (end of terrain)",
-        "near 0.6",
-    ),
-    ("Feet, no ankle control, feet held at 0.40 rad", "feet-no-ankle-control", (("xi_fixed", 0.4),), "-", "-"),
+    ("Feet, no ankle control, x0 = 0.173", "feet-no-ankle-control", X0_0173, "256 (end of terrain)", "near 0.6"),
+    ("Feet, no ankle control, feet held at 0.40 rad, x0 = 0.173", "feet-no-ankle-control", HELD_040, "-", "-"),
     (
         "Feet with ankle control, x0 = 0.173 (final)",
         "feet-ankle-control",
@@ -158,6 +156,10 @@ _BOX2D_ON_PYMUNK = (
 _REGRESSION_SERVO = "meets v_d on Box2D as on pymunk: the law learns each engine's step map"
 _REGRESSION_BOX2D = "5 % short of v_d, on gains tuned for the thesis's law (none were tuned for this one)"
 _POINT = "falls as the thesis's did, sooner: with no ankle torque the torso's lean theta_d = 0.3 tips it past 1 rad"
+_POINT_BOX2D = (
+    "falls as the thesis's did, a step later, its speed rising to 1.4 m/s: each foot lands 9-34 cm short of its"
+    " command, so the placement cannot brake, and the torso tips over"
+)
 _POINT_STUMBLE = (
     "falls within its first step, as from 0.173: the torso pitches 0.6 rad forward within 0.2 s, the hip's speed"
     " swings between -2 and +3.6 m/s, and a part other than a foot hits the ground"
@@ -165,16 +167,17 @@ _POINT_STUMBLE = (
 WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
     **{(variant, overrides, SPEED): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
-    **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in BOTH_X0},
-    **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_NO_ANKLE for x0 in BOTH_X0},
-    ("feet-no-ankle-control", (("xi_fixed", 0.4),), BOX2D): _BOX2D_FLAT_FEET,
+    **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in FINAL_X0},
+    **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_NO_ANKLE for x0 in EARLIER_X0},
+    ("feet-no-ankle-control", HELD_040, BOX2D): _BOX2D_FLAT_FEET,
     **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
-    **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, BOX2D, "servo", "servo-mu") for x0 in BOTH_X0},
-    ("point-feet", X0_025, PYMUNK): _POINT_STUMBLE,
-    **{("feet-no-ankle-control", x0, setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu") for x0 in BOTH_X0},
-    **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in BOTH_X0},
-    **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in BOTH_X0},
-    **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in BOTH_X0},
+    **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, BOX2D, "servo", "servo-mu") for x0 in EARLIER_X0},
+    ("point-feet", (), PYMUNK): _POINT_STUMBLE,
+    ("point-feet", (), BOX2D): _POINT_BOX2D,
+    **{("feet-no-ankle-control", x0, setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu") for x0 in EARLIER_X0},
+    **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in FINAL_X0},
+    **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in FINAL_X0},
+    **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in FINAL_X0},
 }
 
 
@@ -185,9 +188,9 @@ EXPERIMENTS = (
         for setup in SETUPS
     ),
     Experiment(
-        "Feet, no ankle control, feet held at 0.40 rad, as written",
+        "Feet, no ankle control, feet held at 0.40 rad, x0 = 0.173, as written",
         "feet-no-ankle-control",
-        (("xi_fixed", 0.4), *AS_WRITTEN),
+        (*HELD_040, *AS_WRITTEN),
         "-",
         "-",
     ),

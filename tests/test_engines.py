@@ -48,6 +48,14 @@ def test_box2d_defaults_walk_the_final_robot_20_steps_at_50_hz_on_its_speed_moto
 
 
 @needs_box2d
+def test_point_feet_on_box2d_defaults_take_a_few_steps_then_fall_as_in_the_thesis() -> None:
+    result = walk(resolve({"variant": "point-feet", "engine": "box2d", "strategy": "thesis"}), steps=250)
+    assert result.summary["fell"] and 3 <= result.summary["steps"] <= 8
+    speeds = [s.v_mean for s in result.telemetry.steps]
+    assert speeds[-1] > speeds[0]  # its speed rises until the fall
+
+
+@needs_box2d
 def test_box2d_with_the_thesis_gains_at_50_hz_falls_on_either_motor() -> None:
     for motor in ("box2d-speed", "box2d"):
         p = resolve({"engine": "box2d", **thesis_gains(FINAL), "motor": motor, "strategy": "thesis"})
@@ -66,9 +74,12 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
     for motor in ("box2d", "torque"):
         other = resolve({"motor": motor}, box2d)
         assert gains(other) == thesis_gains(FINAL) and (other.sim.dt, other.sim.motor) == (0.02, motor)
-    point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor and gains
-    assert gains(point) == BOX2D_SPEED_GAINS and point.gains.theta_d == 0.3
-    assert resolve({"variant": FINAL}, point).gains.theta_d == Params().gains.theta_d
+    point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor
+    own, final = thesis_gains("point-feet"), thesis_gains(FINAL)
+    assert gains(point) == {name: value * (own[name] / final[name]) for name, value in BOX2D_SPEED_GAINS.items()}
+    assert gains(point)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(point)["kp_ankle"] == 0.0
+    assert (point.gains.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
+    assert resolve({"variant": FINAL}, point) == box2d
     assert resolve({"kp_hip": 3.0}, box2d).gains.kd_knee == BOX2D_SPEED_GAINS["kd_knee"]
     back = resolve({"engine": "pymunk"}, resolve({"motor": "box2d"}, box2d))
     assert back == resolve({"engine": "pymunk"})
