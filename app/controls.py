@@ -8,7 +8,7 @@ from typing import Literal, Protocol
 
 import viser
 
-from biped.params import ENGINES, PARAM_SPECS, PRESETS, VARIANTS, Params, ParamSpec
+from biped.params import ENGINES, PARAM_SPECS, PRESETS, SPEED_MOTOR_UNITS, VARIANTS, Params, ParamSpec
 
 FOLDERS = {
     "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
@@ -61,11 +61,6 @@ class Commands(Protocol):
     def set_auto_reset(self, auto_reset: bool) -> None: ...
 
 
-SPEED_MOTOR_UNITS = {
-    **{f"kp_{joint}": "(rad/s)/rad" for joint in ("hip", "knee", "ankle")},
-    **{f"kd_{joint}": "-" for joint in ("hip", "knee", "ankle")},
-}
-"""The joint gains' units on BipedalWalker's speed motor, where the PD output is a target speed."""
 FINEST_STEP = 1e-7
 """viser shows a slider's value to at most 7 decimals."""
 

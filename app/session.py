@@ -89,6 +89,7 @@ class Session:
         self._changes_lock = threading.Lock()
         self._update_lock = threading.Lock()
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
+        self._off_panel: dict[str, Value] = {}
         self.sim = SimView(self._base, STEPS_SHOWN)
         self.clock = SimClock(self._base.sim.control_dt)
         self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
@@ -177,8 +178,9 @@ class Session:
         self._actions.put(action)
 
     def setup(self) -> tuple[str, dict[str, Value]]:
-        """The robot version, and the panel's values with the physics engine (read in the loop thread)."""
-        return self._base.variant, {"engine": self._base.sim.engine, **self._values}
+        """The robot version, and the values of this run: the physics engine, any value off the panel
+        that a link set (a motor, a friction), then the panel's (read in the loop thread)."""
+        return self._base.variant, {"engine": self._base.sim.engine, **self._off_panel, **self._values}
 
     def set_follow(self, follow: bool) -> None:
         self._actions.put(lambda: setattr(self, "follow", follow))
@@ -342,6 +344,7 @@ class Session:
             return
         self._base = base
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
+        self._off_panel = off_panel(base)
         with self._changes_lock:
             self._changes.clear()
         self._show_values(preset)
@@ -448,6 +451,14 @@ class Session:
     def status_text(self) -> str:
         """The status panel's Markdown (`app.status.status_text` of `status()`)."""
         return status_text(self.status())
+
+
+def off_panel(params: Params) -> dict[str, Value]:
+    """The values of ``params`` that no panel input shows and that differ from its robot version's
+    defaults on its engine (`resolve`): what a link set beyond the panel, which a setup carries on."""
+    defaults = resolve({"variant": params.variant, "engine": params.sim.engine})
+    hidden = [name for name in PARAM_SPECS if name not in {*PARAMS, "variant", "engine"}]
+    return {name: params.get(name) for name in hidden if params.get(name) != defaults.get(name)}
 
 
 def _engine_missing(engine: str) -> str | None:

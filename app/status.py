@@ -4,13 +4,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from biped.params import Params
+from biped.params import SPEED_MOTOR_UNITS, Params
 from biped.sim_core import Fall
 
 MOTOR_TEXT = {
     "torque": "the PD output as a torque",
     "box2d": "BipedalWalker's torque-cap motor",
-    "box2d-speed": "BipedalWalker's speed motor (each K_p in (rad/s)/rad, each K_d a pure number)",
+    "box2d-speed": f"BipedalWalker's speed motor (each K_p in {SPEED_MOTOR_UNITS['kp_hip']}, each K_d a pure number)",
 }
 """What each joint motor model (`biped.params.MOTORS`) is, for the status."""
 

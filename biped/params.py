@@ -383,6 +383,12 @@ BOX2D_SPEED_GAINS: dict[str, float] = {
     "kd_posture": 0.2,
 }
 
+SPEED_MOTOR_UNITS: dict[str, str] = {
+    **{f"kp_{joint}": "(rad/s)/rad" for joint in ("hip", "knee", "ankle")},
+    **{f"kd_{joint}": "-" for joint in ("hip", "knee", "ankle")},
+}
+"""The joint gains' units on BipedalWalker's speed motor, where the PD output is a target speed."""
+
 # The gains that go with a joint motor where they are not the thesis's (`profile_defaults`).
 MOTOR_GAINS: dict[str, dict[str, float]] = {"box2d-speed": BOX2D_SPEED_GAINS}
 
@@ -438,7 +444,8 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
     When `overrides` name a robot version, engine or motor (`PROFILES`), their defaults
     (`profile_defaults`, with `base`'s version and engine, and its motor unless the engine
     is named) come first, so that `engine=box2d` brings Box2D's step rate and `motor=box2d`
-    the thesis's gains back.
+    the thesis's gains back. The step rate is the engine's: without `engine` named, `base`'s
+    time step and sub-steps stay.
     """
     base = base or Params()
     if not overrides.keys() & set(PROFILES):
@@ -446,7 +453,10 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
     variant = parse_value("variant", overrides.get("variant", base.variant))
     engine = parse_value("engine", overrides.get("engine", base.sim.engine))
     motor = overrides.get("motor", None if "engine" in overrides else base.sim.motor)
-    return with_overrides(base, {**profile_defaults(variant, engine, motor), **overrides})
+    defaults = profile_defaults(variant, engine, motor)
+    if "engine" not in overrides:
+        defaults.update(dt=base.sim.dt, substeps=base.sim.substeps)
+    return with_overrides(base, {**defaults, **overrides})
 
 
 def params_for_variant(variant: str) -> Params:

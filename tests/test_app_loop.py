@@ -248,6 +248,20 @@ def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session)
     assert session.sim.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
 
 
+def test_a_setup_carries_what_a_link_set_off_the_panel(make_session: Callable[[], Session]) -> None:
+    first, second = make_session(), make_session()
+    first.load("feet-ankle-control", {"mu": 0.5, "motor": "box2d", "v_d": 0.7})  # a link's values
+    Frames(first).run(FRAME)
+    variant, values = first.setup()
+    assert values["mu"] == 0.5 and values["motor"] == "box2d" and "dt" not in values  # only what differs
+    second.load(variant, values)  # a teacher's "send setup"
+    Frames(second).run(FRAME)
+    assert second.sim.params == first.sim.params
+    first.choose(variant="point-feet")  # a version chosen on the panel brings its own defaults back
+    Frames(first).run(FRAME)
+    assert "mu" not in first.setup()[1] and first.sim.params.robot.mu == PARAM_SPECS["mu"].default
+
+
 def test_a_fall_is_reported_and_auto_reset_restarts(session: Session) -> None:
     frames = Frames(session)
     session.set_param("kp_hip", 0.0)  # The legs fold within a few seconds.

@@ -83,6 +83,10 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
     assert resolve({"kp_hip": 3.0}, box2d).gains.kd_knee == BOX2D_SPEED_GAINS["kd_knee"]
     back = resolve({"engine": "pymunk"}, resolve({"motor": "box2d"}, box2d))
     assert back == resolve({"engine": "pymunk"})
+    servo = resolve({"engine": "box2d", "motor": "torque", "dt": 0.001, "substeps": 10})
+    for swept in ({"motor": "box2d"}, {"variant": "point-feet"}):  # a step rate stays unless the engine is named
+        assert (resolve(swept, servo).sim.dt, resolve(swept, servo).sim.substeps) == (0.001, 10)
+    assert resolve({"engine": "box2d"}, servo).sim.dt == 0.02
 
 
 @needs_box2d
