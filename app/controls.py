@@ -149,8 +149,8 @@ class Controls:
                 ENGINES,
                 initial_value=ENGINES[0],
                 hint="pymunk (Biped Lab's), or box2d: the thesis's own engine, one step a 50 Hz tick, its speed"
-                " motor and the gains tuned for it (needs the box2d extra). Restarts with the version's values there;"
-                " versions and presets then run on it.",
+                " motor and the gains tuned for it (needs the box2d extra). Restarts this run there, its values and"
+                " preset kept but the gains, which go with the engine's motor; versions and presets then run on it.",
             )
             self.defaults = gui.add_button(
                 "Restore defaults",

@@ -90,6 +90,7 @@ class Session:
         self._update_lock = threading.Lock()
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         self._off_panel: dict[str, Value] = {}
+        self._preset: str | None = None
         self.sim = SimView(self._base, STEPS_SHOWN)
         self.clock = SimClock(self._base.sim.control_dt)
         self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
@@ -159,7 +160,8 @@ class Session:
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
         """Switch robot version, preset or physics engine, or (none) restore the defaults; restarts the run.
 
-        A version or preset runs on the engine in use, and an engine runs the version in use.
+        A version or preset runs on the engine in use; an engine runs this run's values there,
+        with the gains of that engine's motor.
         """
         self._actions.put(lambda: self._choose(variant, preset, engine))
 
@@ -324,10 +326,15 @@ class Session:
             self._commands.append(Run(1))
 
     def _choose(self, variant: str | None, preset: str | None, engine: str | None) -> None:
+        switch = engine is not None and variant is None and preset is None
         engine = engine or self._base.sim.engine
         try:
             if preset:
                 base = params_for_preset(preset, engine)
+            elif switch:  # This run on another engine: its values, but the gains, which go with the motor.
+                bound = {"engine", "motor", "dt", "substeps", *thesis_gains(self._base.variant)}
+                kept = {name: value for name, value in self.setup()[1].items() if name not in bound}
+                base, preset = resolve({"variant": self._base.variant, **kept, "engine": engine}), self._preset
             else:
                 base = resolve({"variant": variant or self._base.variant, "engine": engine})
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
@@ -342,7 +349,7 @@ class Session:
             self.notice = f"Ignored: {missing}"
             self._show_values(None)
             return
-        self._base = base
+        self._base, self._preset = base, preset
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         self._off_panel = off_panel(base)
         with self._changes_lock:

@@ -15,7 +15,7 @@ from app.scenario import Scenario, parse_scenario, scenario_query
 from app.session import Session
 from app.sim_host import Frame, Reset, Run, SimHost
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
-from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, Params, resolve, thesis_gains
+from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, PRESETS, Params, resolve, thesis_gains
 from biped.simulation import Simulation
 
 
@@ -57,6 +57,26 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     frames.run(1.0)
     assert session.sim.params == resolve({"variant": "point-feet"})
     assert session.clock.control_dt == 0.01 and "Box2D" not in session.status_text()
+
+
+@needs_box2d
+def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(session: Session) -> None:
+    frames = Frames(session)
+    session.choose(preset="ramp up 5°")
+    frames.run(FRAME)
+    session.set_param("v_d", 0.5)
+    session.set_param("kp_hip", 30.0)
+    frames.run(FRAME)
+    session.choose(engine="box2d")
+    frames.run(FRAME)
+    params = session.sim.params
+    kept = {name: params.get(name) for name in ("engine", "terrain", "slope_deg", "v_d")}
+    assert kept == {"engine": "box2d", "terrain": "slope", "slope_deg": 5.0, "v_d": 0.5}
+    assert params.gains.kp_hip == BOX2D_SPEED_GAINS["kp_hip"]  # the gains go with the motor
+    assert session.controls.preset.value == "ramp up 5°"
+    session.choose(engine="pymunk")
+    frames.run(FRAME)
+    assert session.sim.params == resolve({**PRESETS["ramp up 5°"], "v_d": 0.5})
 
 
 @needs_box2d
