@@ -415,10 +415,12 @@ def motor_gains(variant: str, motor: str) -> dict[str, float]:
 
     Each is scaled by the version's thesis gain over the final robot's, as the thesis
     retuned its hip K_p per version (100.5 with point feet, 45.5 without ankle control,
-    48.5 on the final robot); a gain the version does not use (0 in the thesis) stays 0.
+    48.5 on the final robot), to three significant figures; a gain the version does not
+    use (0 in the thesis) stays 0.
     """
     own, final = thesis_gains(variant), thesis_gains("feet-ankle-control")
-    return {name: value * (own[name] / final[name]) for name, value in MOTOR_GAINS.get(motor, {}).items()}
+    tuned = MOTOR_GAINS.get(motor, {})
+    return {name: float(f"{value * own[name] / final[name]:.3g}") for name, value in tuned.items()}
 
 
 def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dict[str, Any]:

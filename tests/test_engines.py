@@ -76,7 +76,7 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
         assert gains(other) == thesis_gains(FINAL) and (other.sim.dt, other.sim.motor) == (0.02, motor)
     point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor
     own, final = thesis_gains("point-feet"), thesis_gains(FINAL)
-    assert gains(point) == {name: value * (own[name] / final[name]) for name, value in BOX2D_SPEED_GAINS.items()}
+    assert gains(point) == pytest.approx({k: v * own[k] / final[k] for k, v in BOX2D_SPEED_GAINS.items()}, rel=5e-3)
     assert gains(point)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(point)["kp_ankle"] == 0.0
     assert (point.gains.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
     assert resolve({"variant": FINAL}, point) == box2d
