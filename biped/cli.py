@@ -105,7 +105,12 @@ def _scheduler(text: str) -> str:
 
 
 def _add_robot(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--robot", choices=VARIANTS, default="feet-ankle-control", help="thesis robot version")
+    parser.add_argument(
+        "--robot",
+        choices=VARIANTS,
+        default="feet-ankle-control",
+        help="thesis robot version, with its gains, theta_d and start x0 (0.25 for the two earlier versions)",
+    )
     parser.add_argument(
         "--engine",
         choices=ENGINES,
