@@ -1,8 +1,9 @@
 """The Atlas tab: a precomputed stability atlas, the student's setup marked on it; a click loads a cell's gait.
 
 The atlas is a `biped sweep` CSV (the long table: one row per walk, every swept
-value a column). The repository ships a small one, made by scripts/make_atlas.sh;
-`python -m app --atlas FILE` shows another. The heatmap is a small image (no
+value a column). The repository ships a small one for each engine, made by
+scripts/make_atlas.sh, and a tab shows the one of the engine it runs on;
+`python -m app --atlas FILE` shows another on every engine. The heatmap is a small image (no
 plotly.js for the browser); below it, one row of buttons per value of the second
 axis loads that cell's values into the panel's sliders and restarts the robot.
 """
@@ -10,7 +11,7 @@ axis loads that cell's values into the panel's sliders and restarts the robot.
 from __future__ import annotations
 
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
 from typing import Any
@@ -25,7 +26,13 @@ from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
 from .controls import PARAMS, Commands, Value
 
-SHIPPED = Path(__file__).with_name("atlas.csv")
+SHIPPED = {"pymunk": Path(__file__).with_name("atlas.csv"), "box2d": Path(__file__).with_name("atlas_box2d.csv")}
+"""The atlas shipped for each engine (Box2D's walked on its defaults: 50 Hz, its speed motor, its gains)."""
+WALKED_ON = {
+    "pymunk": "pymunk with the thesis's values",
+    "box2d": "Box2D's defaults (50 Hz, its speed motor, its gains)",
+}
+"""What a shipped atlas's walks ran on, for its header."""
 CELL_PX = 56  # side of one cell in the image
 MISSING_RGB = (150, 150, 150)  # a cell without a result (a failed walk)
 MARK_RGB = (255, 40, 40)  # the frame around the student's cell
@@ -38,6 +45,7 @@ class Atlas:
     axes: tuple[tuple[str, tuple[Any, ...]], ...]
     rows: tuple[Row, ...]
     source: str
+    engine: str | None = None  # the engine its walks ran on, where known (a shipped atlas)
 
     @property
     def steps(self) -> int:
@@ -82,14 +90,16 @@ def install(atlas: Atlas) -> None:
     _installed[:] = [atlas]
 
 
-@lru_cache(maxsize=1)
-def shipped() -> Atlas:
-    return load_atlas(SHIPPED)
+@lru_cache(maxsize=len(SHIPPED))
+def shipped(engine: str = "pymunk") -> Atlas:
+    """The atlas shipped for `engine` (pymunk's for an engine without one)."""
+    engine = engine if engine in SHIPPED else "pymunk"
+    return replace(load_atlas(SHIPPED[engine]), engine=engine)
 
 
-def current() -> Atlas:
-    """The installed atlas, else the shipped one."""
-    return _installed[0] if _installed else shipped()
+def current(engine: str = "pymunk") -> Atlas:
+    """The installed atlas, else the one shipped for `engine`."""
+    return _installed[0] if _installed else shipped(engine)
 
 
 def nearest(values: Sequence[Any], value: Any) -> Any:
@@ -131,6 +141,7 @@ class AtlasPanel:
         session: Commands,
         atlas: Atlas | None = None,
     ) -> None:
+        self._fixed = atlas  # None: the atlas of the engine the tab runs on (`current`)
         self.atlas = atlas or current()
         self._inputs, self._session = inputs, session
         self.x, y, rest = plane_axes(self.atlas.axes)
@@ -138,13 +149,7 @@ class AtlasPanel:
         self.y = y
         self.cells = Cells(self.atlas.rows, self.atlas.axes)
         self.slices = {slice_label(point): point for point in grid_points(rest)} or {"": {}}
-        gui.add_markdown(
-            f"**Stability atlas** `{self.atlas.source}`: {len(self.atlas.rows)} walks of up to "
-            f"{self.atlas.steps} steps from rest, each with the thesis's values except the ones swept. "
-            f"Colour: steps walked (dark: fell at once, yellow: all {self.atlas.steps}; grey: no result). "
-            f"Columns: **{self._symbol(self.x[0])}** left to right; rows: **{self._symbol(self.y[0])}**, "
-            "largest on top. The red frame is your setup's nearest cell."
-        )
+        self.header = gui.add_markdown(self._header())
         near = {name: nearest(values, inputs[name].value) for name, values in rest}  # the slice of the setup
         initial = slice_label(near) if slice_label(near) in self.slices else next(iter(self.slices))
         self.slice = gui.add_dropdown(
@@ -161,6 +166,25 @@ class AtlasPanel:
             group.on_click(lambda event, y_value=y_value: self._load(x_labels.get(event.target.value), y_value))
             self.rows[y_value] = group
         self._shown: object = None
+
+    def _header(self) -> str:
+        atlas = self.atlas
+        on = f"on {WALKED_ON[atlas.engine]}" if atlas.engine in WALKED_ON else "with the thesis's values"
+        return (
+            f"**Stability atlas** `{atlas.source}`: {len(atlas.rows)} walks of up to {atlas.steps} steps from rest,"
+            f" each {on} except the ones swept. "
+            f"Colour: steps walked (dark: fell at once, yellow: all {atlas.steps}; grey: no result). "
+            f"Columns: **{self._symbol(self.x[0])}** left to right; rows: **{self._symbol(self.y[0])}**, "
+            "largest on top. The red frame is your setup's nearest cell."
+        )
+
+    def _follow(self, engine: str) -> None:
+        """Show the atlas shipped for the tab's engine, if it has the same grid (the buttons are built once)."""
+        atlas = self._fixed or current(engine)
+        if atlas is not self.atlas and atlas.axes == self.atlas.axes:
+            self.atlas, self.cells = atlas, Cells(atlas.rows, atlas.axes)
+            self.header.content = self._header()
+            self._shown = None
 
     @staticmethod
     def _symbol(name: str) -> str:
@@ -181,7 +205,8 @@ class AtlasPanel:
         self._session.reset()
 
     def update(self, get: Any) -> None:
-        """From the loop: redraw the mark if the running setup (`get(name)`) or the slice shown changed."""
+        """From the loop: redraw the mark if the running setup (`get(name)`), its engine or the slice shown changed."""
+        self._follow(get("engine"))
         setup = {name: get(name) for name, _ in self.atlas.axes}
         key = (tuple(setup.items()), self.slice.value)
         if key == self._shown:

@@ -24,6 +24,14 @@ def test_the_shipped_atlas_is_a_three_parameter_sweep_of_200_steps() -> None:
     assert falls == {True, False}  # it maps an edge, not only walking gaits
 
 
+def test_box2ds_shipped_atlas_has_the_same_grid_on_its_own_engine() -> None:
+    pymunk, box2d = atlas.shipped(), atlas.shipped("box2d")
+    assert box2d.axes == pymunk.axes and box2d.steps == pymunk.steps
+    assert (pymunk.engine, box2d.engine, atlas.shipped("no such engine").engine) == ("pymunk", "box2d", "pymunk")
+    assert all(row["error"] is None for row in box2d.rows)
+    assert [row["steps"] for row in box2d.rows] != [row["steps"] for row in pymunk.rows]  # its own walks
+
+
 def write(path: Path, header: str, *lines: str) -> Path:
     path.write_text("\n".join([header, *lines]) + "\n")
     return path

@@ -9,6 +9,7 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d
 
+from app import atlas
 from app.controls import slider_step
 from app.ghost import Ghost
 from app.scenario import Scenario, parse_scenario, scenario_query
@@ -77,6 +78,19 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
     session.choose(engine="pymunk")
     frames.run(FRAME)
     assert session.sim.params == resolve({**PRESETS["ramp up 5°"], "v_d": 0.5})
+
+
+@needs_box2d
+def test_the_atlas_tab_shows_the_atlas_of_the_engine_the_tab_runs_on(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(FRAME)
+    assert session.atlas.atlas.engine == "pymunk" and "pymunk with the thesis's values" in session.atlas.header.content
+    session.choose(engine="box2d")
+    frames.run(FRAME)
+    assert session.atlas.atlas == atlas.shipped("box2d") and "Box2D's defaults" in session.atlas.header.content
+    session.choose(engine="pymunk")
+    frames.run(FRAME)
+    assert session.atlas.atlas == atlas.shipped()
 
 
 @needs_box2d
