@@ -155,6 +155,10 @@ _BOX2D_NO_ANKLE = (
 _BOX2D_FLAT_FEET = (
     "with no ankle torque nothing steadies it: the robot rocks back (to -0.2 m/s) and forth until the torso tips over"
 )
+_POINT_ON_PYMUNK = (
+    "the thesis's row on pymunk: Box2D's motor, step rate and gains give point feet its few steps and fall, where"
+    " pymunk's 1 ms torque servo on the thesis's gains falls within the first step"
+)
 _BOX2D_ON_PYMUNK = (
     "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step where Box2D's"
     " 180 reach it; with 100 iterations the same set-up walks 250 steps at 0.62 m/s"
@@ -203,14 +207,21 @@ EXPERIMENTS = (
     Experiment(
         "Final robot, Box2D's torque-cap motor", "feet-ankle-control", (("motor", "box2d"),), "(a thesis reading)", "-"
     ),
-    Experiment(
-        "Final robot, Box2D's defaults (50 Hz, speed motor, its gains)",
-        "feet-ankle-control",
-        tuple(ENGINE_DEFAULTS["box2d"].items()),
-        "203 (end of terrain)",
-        "about 1.0, peaks 1.5",
-        PYMUNK,
-        _BOX2D_ON_PYMUNK,
+    *(
+        Experiment(
+            f"{name}, Box2D's defaults (50 Hz, speed motor, its gains)",
+            variant,
+            tuple(ENGINE_DEFAULTS["box2d"].items()),
+            steps,
+            velocity,
+            PYMUNK,
+            why,
+        )
+        for name, variant, steps, velocity, why in (
+            ("Point feet", "point-feet", "4, then falls", "rising until the fall", _POINT_ON_PYMUNK),
+            ("Feet, no ankle control", "feet-no-ankle-control", "256 (end of terrain)", "near 0.6", ""),
+            ("Final robot", "feet-ankle-control", "203 (end of terrain)", "about 1.0, peaks 1.5", _BOX2D_ON_PYMUNK),
+        )
     ),
     *(
         Experiment(
