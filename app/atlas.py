@@ -90,10 +90,13 @@ def install(atlas: Atlas) -> None:
     _installed[:] = [atlas]
 
 
-@lru_cache(maxsize=len(SHIPPED))
 def shipped(engine: str = "pymunk") -> Atlas:
-    """The atlas shipped for `engine` (pymunk's for an engine without one)."""
-    engine = engine if engine in SHIPPED else "pymunk"
+    """The atlas shipped for `engine` (pymunk's for an engine without one), read once."""
+    return _read_shipped(engine if engine in SHIPPED else "pymunk")
+
+
+@lru_cache(maxsize=len(SHIPPED))
+def _read_shipped(engine: str) -> Atlas:
     return replace(load_atlas(SHIPPED[engine]), engine=engine)
 
 
@@ -180,7 +183,10 @@ class AtlasPanel:
 
     def _follow(self, engine: str) -> None:
         """Show the atlas shipped for the tab's engine, if it has the same grid (the buttons are built once)."""
-        atlas = self._fixed or current(engine)
+        try:
+            atlas = self._fixed or current(engine)
+        except ParamError:  # A broken shipped file: keep the atlas shown rather than stop the tab.
+            return
         if atlas is not self.atlas and atlas.axes == self.atlas.axes:
             self.atlas, self.cells = atlas, Cells(atlas.rows, atlas.axes)
             self.header.content = self._header()

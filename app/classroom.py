@@ -73,8 +73,11 @@ class Student:
 def _describe(before: tuple[str, dict[str, Value]], after: tuple[str, dict[str, Value]]) -> str:
     """What differs between two setups, in a few words."""
     parts = [f"robot {after[0]}"] if before[0] != after[0] else []
+    old, new = before[1], after[1]
     parts += [
-        f"{name} {before[1].get(name)} → {value}" for name, value in after[1].items() if before[1].get(name) != value
+        f"{name} {old.get(name, 'default')} → {new.get(name, 'default')}"
+        for name in dict.fromkeys([*new, *old])  # a value a link set off the panel may drop out
+        if old.get(name) != new.get(name)
     ]
     return ", ".join(parts[:3]) + (" …" if len(parts) > 3 else "") or "reset"
 

@@ -267,7 +267,7 @@ class Session:
             params = with_overrides(self._base, values)
         except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
             self.notice = f"Ignored: {error}"
-            self._show_values(None)
+            self._show_values(self._preset)
             return
         self._values, self.notice = values, None
         self._commands.append(SetParams(params))
@@ -310,8 +310,7 @@ class Session:
     def _load(self, variant: str, values: dict[str, Value]) -> None:
         missing = _engine_missing(str(values.get("engine", Params().sim.engine)))
         if missing:  # A setup for an engine this server lacks: the rest of it on pymunk, its gains the thesis's.
-            dropped = {"engine", *thesis_gains(variant)}
-            values = {name: value for name, value in values.items() if name not in dropped}
+            values = {name: value for name, value in values.items() if name not in _with_engine(variant)}
         self._use(resolve({"variant": variant, **values}), None)
         if missing:
             self.notice = f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
@@ -332,14 +331,16 @@ class Session:
             if preset:
                 base = params_for_preset(preset, engine)
             elif switch:  # This run on another engine: its values, but the gains, which go with the motor.
-                bound = {"engine", "motor", "dt", "substeps", *thesis_gains(self._base.variant)}
+                if self._changes:  # A slider moved in the same frame is part of the run.
+                    self._apply_changes()
+                bound = _with_engine(self._base.variant)
                 kept = {name: value for name, value in self.setup()[1].items() if name not in bound}
                 base, preset = resolve({"variant": self._base.variant, **kept, "engine": engine}), self._preset
             else:
                 base = resolve({"variant": variant or self._base.variant, "engine": engine})
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
             self.notice = f"Ignored: {error}"
-            self._show_values(None)
+            self._show_values(self._preset)
             return
         self._use(base, preset)
 
@@ -347,7 +348,7 @@ class Session:
         """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
         if missing := _engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
             self.notice = f"Ignored: {missing}"
-            self._show_values(None)
+            self._show_values(self._preset)
             return
         self._base, self._preset = base, preset
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
@@ -466,6 +467,11 @@ def off_panel(params: Params) -> dict[str, Value]:
     defaults = resolve({"variant": params.variant, "engine": params.sim.engine})
     hidden = [name for name in PARAM_SPECS if name not in {*PARAMS, "variant", "engine"}]
     return {name: params.get(name) for name in hidden if params.get(name) != defaults.get(name)}
+
+
+def _with_engine(variant: str) -> set[str]:
+    """The values that go with the physics engine: it, its motor and step rate, and the gains."""
+    return {"engine", "motor", "dt", "substeps", *thesis_gains(variant)}
 
 
 def _engine_missing(engine: str) -> str | None:

@@ -366,10 +366,10 @@ PRESETS: dict[str, dict[str, Any]] = {
 """Named runs: the thesis's final robot from its two starts, and the default robot on each terrain."""
 
 
-# The gains of the thesis's controller for Box2D's speed motor at 50 Hz, the same for every
-# robot version (the versions keep their theta_d): tuned in Box2D by
-# `python scripts/tune_box2d_gains.py` (40 generations, seed 1), as the thesis tuned its own
-# gains in its environment (l. 996).
+# The gains of the thesis's controller for Box2D's speed motor at 50 Hz, on the final robot
+# (the earlier versions get them scaled by their own thesis gains, `motor_gains`): tuned in
+# Box2D by `python scripts/tune_box2d_gains.py` (40 generations, seed 1), as the thesis tuned
+# its own gains in its environment (l. 996).
 # With this motor K_p is in (rad/s)/rad and K_d is a pure number (u is a target speed).
 BOX2D_SPEED_GAINS: dict[str, float] = {
     "kp_hip": 5.0,

@@ -65,19 +65,21 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
     frames = Frames(session)
     session.choose(preset="ramp up 5°")
     frames.run(FRAME)
-    session.set_param("v_d", 0.5)
-    session.set_param("kp_hip", 30.0)
+    for name, value in (("v_d", 0.5), ("x0", 0.2), ("theta_d", 0.05), ("kp_hip", 30.0)):
+        session.set_param(name, value)
     frames.run(FRAME)
+    session.set_param("T_step", 0.45)  # moved in the same frame as the engine
     session.choose(engine="box2d")
     frames.run(FRAME)
     params = session.sim.params
-    kept = {name: params.get(name) for name in ("engine", "terrain", "slope_deg", "v_d")}
-    assert kept == {"engine": "box2d", "terrain": "slope", "slope_deg": 5.0, "v_d": 0.5}
+    moved = {"v_d": 0.5, "x0": 0.2, "theta_d": 0.05, "T_step": 0.45}
+    kept = {name: params.get(name) for name in ("engine", "terrain", "slope_deg", *moved)}
+    assert kept == {"engine": "box2d", "terrain": "slope", "slope_deg": 5.0, **moved}
     assert params.gains.kp_hip == BOX2D_SPEED_GAINS["kp_hip"]  # the gains go with the motor
     assert session.controls.preset.value == "ramp up 5°"
     session.choose(engine="pymunk")
     frames.run(FRAME)
-    assert session.sim.params == resolve({**PRESETS["ramp up 5°"], "v_d": 0.5})
+    assert session.sim.params == resolve({**PRESETS["ramp up 5°"], **moved})
 
 
 @needs_box2d
@@ -119,10 +121,13 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
 
     monkeypatch.setattr("app.session.simulation_class", missing)
     frames = Frames(session)
+    session.choose(preset="thesis-final")
+    frames.run(FRAME)
     session.choose(engine="box2d")
     frames.run(0.5)
     assert session.sim.params.sim.engine == "pymunk" and session.sim.time == pytest.approx(0.5, abs=2 * FRAME)
     assert BOX2D_MISSING in session.status_text() and session.controls.engine.value == "pymunk"
+    assert session.controls.preset.value == "thesis-final"  # the run goes on, and the panel still names it
     session.load("feet-ankle-control", {"engine": "box2d", "v_d": 0.5, "kp_hip": 5.0})  # a Box2D link or setup
     frames.run(FRAME)
     assert session.sim.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import viser
 
+from app.classroom import _describe
 from app.lesson import EXERCISES, check_point_feet, check_push, check_speed
 from app.runs import RunLog
 from app.scenario import Scenario, parse_scenario, scenario_link, scenario_query
@@ -52,6 +53,15 @@ def test_only_what_differs_from_the_defaults_goes_in_the_link() -> None:
     defaults = params_for_variant(Params().variant)
     assert scenario_query(Scenario(values={"v_d": defaults.gait.v_d})) == ""
     assert scenario_query(Scenario(values={"v_d": 0.75})) == "v_d=0.75"
+
+
+def test_the_teachers_table_names_each_change_of_setup_one_dropped_too() -> None:
+    before = ("feet-ankle-control", {"engine": "pymunk", "mu": 0.5, "v_d": 0.6})
+    assert (
+        _describe(before, ("feet-ankle-control", {"engine": "pymunk", "v_d": 0.7})) == "v_d 0.6 → 0.7, mu 0.5 → default"
+    )
+    assert _describe(before, ("point-feet", dict(before[1]))) == "robot point-feet"
+    assert _describe(before, before) == "reset"
 
 
 def test_the_websocket_path_is_read_from_the_live_connection() -> None:
