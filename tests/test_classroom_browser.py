@@ -167,10 +167,15 @@ def test_on_a_phone_the_robot_and_the_velocity_chart_are_on_screen(app: App, ope
         return box is not None and box["y"] >= 0 and box["y"] + box["height"] <= viewport["height"]
 
     wait_until(on_screen, 10, "the velocity chart on screen")
-    png = page.screenshot()
+    shots: list[bytes] = []
+
+    def robot_drawn() -> bool:  # Polled: under load the scene can reach the page after the chart.
+        shots.append(page.screenshot())
+        return leg_pixels(shots[-1]) > 300  # The robot is drawn, not hidden behind the panel.
+
+    wait_until(robot_drawn, 10, "the robot drawn beside the chart")
     if viewport is PHONE:
-        keep_screenshot(png, "screenshot-phone.png")
-    assert leg_pixels(png) > 300  # The robot is drawn, not hidden behind the panel.
+        keep_screenshot(shots[-1], "screenshot-phone.png")
 
 
 EXERCISE_TITLES = {
