@@ -8,7 +8,19 @@ from typing import Literal, Protocol
 
 import viser
 
-from biped.params import ENGINES, PARAM_SPECS, PRESETS, SPEED_MOTOR_UNITS, VARIANTS, Params, ParamSpec
+from biped.params import (
+    ENGINES,
+    MOTOR_GAINS,
+    PARAM_SPECS,
+    PRESETS,
+    SPEED_MOTOR_UNITS,
+    VARIANTS,
+    Params,
+    ParamSpec,
+    resolve,
+)
+
+from .viser_internals import set_marks
 
 FOLDERS = {
     "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
@@ -85,6 +97,14 @@ def slider_label(spec: ParamSpec, motor: str) -> str:
     return f"{spec.symbol} [{unit}]" if unit else spec.symbol
 
 
+def default_mark(name: str, defaults: Params) -> tuple[tuple[float, str], ...]:
+    """A slider's mark: the value ``defaults`` (a robot version's on its engine) give it, "tuned" where that
+    engine's motor brings gains tuned for it (`MOTOR_GAINS`), else "thesis"."""
+    spec = PARAM_SPECS[name]
+    value = min(max(float(defaults.get(name)), float(spec.lo)), float(spec.hi))
+    return ((value, "tuned" if name in MOTOR_GAINS.get(defaults.sim.motor, {}) else "thesis"),)
+
+
 def hint(spec: ParamSpec) -> str:
     """Symbol, meaning, thesis value (the default) and when a change takes effect."""
     if spec.choices is not None:
@@ -105,6 +125,8 @@ class Controls:
     ) -> None:
         self._gui = gui
         self._locked: frozenset[str] = frozenset()
+        defaults = resolve({"variant": variant})
+        self._marks = {name: default_mark(name, defaults) for name in PARAMS if PARAM_SPECS[name].choices is None}
         self.status = gui.add_markdown("Starting…")
         self.folders: dict[str, viser.GuiFolderHandle] = {}
         """Every folder of the panel by title."""
@@ -161,7 +183,7 @@ class Controls:
         for index, (folder, names) in enumerate(FOLDERS.items()):
             with gui.add_folder(folder, expand_by_default=index < 2) as self.folders[folder]:
                 for name in names:
-                    self.inputs[name] = self._input(PARAM_SPECS[name], values[name])
+                    self.inputs[name] = self._input(PARAM_SPECS[name], values[name], self._marks.get(name, ()))
         self.members: dict[str, tuple[viser.GuiInputHandle | viser.GuiButtonHandle, ...]] = {
             "Run": (
                 self.reset,
@@ -181,7 +203,9 @@ class Controls:
         self._wire(commands)
         self._add_hotkeys(commands)
 
-    def _input(self, spec: ParamSpec, value: Value) -> viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]:
+    def _input(
+        self, spec: ParamSpec, value: Value, marks: tuple[tuple[float, str], ...]
+    ) -> viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]:
         if spec.choices is not None:
             label = CHOICE_LABELS.get(spec.name, spec.name)
             return self._gui.add_dropdown(label, spec.choices, initial_value=str(value), hint=hint(spec))
@@ -192,7 +216,7 @@ class Controls:
             max=float(spec.hi),
             step=slider_step(spec),
             initial_value=float(min(max(float(value), spec.lo), spec.hi)),
-            marks=((float(spec.default), "thesis"),),
+            marks=marks,
             hint=hint(spec),
         )
 
@@ -261,10 +285,12 @@ class Controls:
 
     def show_values(self, values: Mapping[str, Value], base: Params, preset: str | None) -> None:
         """Move the inputs to these values, and the version, preset and engine dropdowns to ``base``'s (their echo
-        is ignored). Each slider's step hits its value, and a joint gain's unit is that of ``base``'s motor."""
+        is ignored). Each slider's step hits its value, a joint gain's unit is that of ``base``'s motor, and
+        its mark is the robot version's value on that engine and motor (`default_mark`)."""
         self.variant.value = base.variant
         self.preset.value = preset or CHOOSE
         self.engine.value = base.sim.engine
+        defaults = resolve({"variant": base.variant, "engine": base.sim.engine, "motor": base.sim.motor})
         for name, handle in self.inputs.items():
             if isinstance(handle, viser.GuiSliderHandle):
                 spec = PARAM_SPECS[name]
@@ -273,6 +299,9 @@ class Controls:
                     handle.step, handle.precision = step, decimals(step)
                 if handle.label != label:
                     handle.label = label
+                if self._marks.get(name) != (mark := default_mark(name, defaults)):
+                    set_marks(handle, mark)
+                    self._marks[name] = mark
             handle.value = values[name]
 
     def show_paused(self, paused: bool) -> None:

@@ -6,6 +6,7 @@ nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
 reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
+`set_marks` moves a slider's "thesis" mark to the robot version's value.
 `send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
 otherwise does while the first tab's panel is built.
@@ -46,6 +47,13 @@ def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
     """
     chart._impl.props.data = tuple(columns)
     chart._queue_update("data", msgspec.Raw(msgspec.msgpack.encode(columns.tolist())))
+
+
+def set_marks(slider: viser.GuiSliderHandle, marks: tuple[tuple[float, str], ...]) -> None:
+    """The labelled marks under ``slider``, which viser's public API sets only when the slider is made."""
+    value = tuple(_messages.GuiSliderMark(value=float(at), label=label) for at, label in marks)
+    slider._impl.props._marks = value
+    slider._queue_update("_marks", value)
 
 
 def replay_serializer(server: viser.ViserServer, client: viser.ClientHandle | None) -> viser.infra.StateSerializer:

@@ -47,6 +47,8 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     assert session.sim.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
     assert session.sim.step_count >= 4 and session.sim.fall is None
     assert session.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
+    (mark,) = session.controls.inputs["kp_hip"]._impl.props._marks
+    assert (mark.value, mark.label) == (BOX2D_SPEED_GAINS["kp_hip"], "tuned")  # the gain Restore defaults gives
     session.choose(preset="thesis-final")
     frames.run(FRAME)
     assert (session.sim.params.sim.engine, session.sim.params.gait.strategy) == ("box2d", "thesis")

@@ -18,7 +18,7 @@ from viser import _icons, _image_encoding, _messages  # the modules the app's in
 
 from app.scene import Ground
 from app.server import ICONS
-from app.viser_internals import behind, place, send_at_once, set_chart_data, update, warm_up
+from app.viser_internals import behind, place, send_at_once, set_chart_data, set_marks, update, warm_up
 from biped.params import TerrainParams
 from biped.terrain import terrain_profile
 
@@ -61,6 +61,22 @@ def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserSer
     assert on_the_wire["updates"] == {"data": columns.tolist()}  # What the browser decodes: lists of numbers.
 
 
+def test_set_marks_sends_the_marks_as_add_slider_makes_them(server: viser.ViserServer) -> None:
+    made = server.gui.add_slider("made", min=0.0, max=1.0, step=0.01, initial_value=0.5, marks=((0.25, "thesis"),))
+    slider = server.gui.add_slider("moved", min=0.0, max=1.0, step=0.01, initial_value=0.5, marks=((0.7, "x"),))
+    sent: list[viser.infra.Message] = []
+    websock = slider._impl.gui_api._websock_interface
+    original, websock.queue_message = websock.queue_message, sent.append
+    try:
+        set_marks(slider, ((0.25, "thesis"),))
+    finally:
+        websock.queue_message = original
+    assert slider._impl.props._marks == made._impl.props._marks
+    (message,) = sent
+    on_the_wire = msgspec.msgpack.decode(msgspec.msgpack.encode(message.as_serializable_dict([])))
+    assert on_the_wire["updates"] == {"_marks": [{"value": 0.25, "label": "thesis"}]}
+
+
 def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.ViserServer) -> None:
     version = importlib.metadata.version("viser")
     url = f"ws://127.0.0.1:{server.get_port()}"
@@ -83,6 +99,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
     """Fails with the missing name when a viser upgrade removes one (revisit the `<1.2` pin then)."""
     frame = server.scene.add_frame("/probe", show_axes=False)
     chart = server.gui.add_uplot(data=(np.zeros(1), np.zeros(1)), series=(viser.uplot.Series(label="t"),) * 2)
+    slider = server.gui.add_slider("probe", min=0.0, max=1.0, step=0.1, initial_value=0.5)
     replay = server.get_scene_serializer()
     websock = server._websock_server
     uses = {
@@ -95,6 +112,9 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "node._impl.api._queue_scene_message": frame._impl.api,
         "chart._impl.props": chart._impl,
         "chart._queue_update": chart,
+        "viser._messages.GuiSliderMark": _messages,
+        "slider._impl.props._marks": slider._impl.props,
+        "slider._queue_update": slider,
         "server._websock_server._broadcast_buffer": websock,
         "server._websock_server._live_connections": websock,
         "server._websock_server._client_state_from_id": websock,

@@ -248,6 +248,17 @@ def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session)
     assert session.sim.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
 
 
+def test_a_sliders_thesis_mark_is_the_robot_versions_value(session: Session) -> None:
+    def mark(name: str) -> tuple[float, str | None]:
+        (only,) = session.controls.inputs[name]._impl.props._marks
+        return only.value, only.label
+
+    assert mark("x0") == (0.173, "thesis") and mark("kp_hip") == (48.5, "thesis")
+    session.choose(variant="point-feet")
+    Frames(session).run(FRAME)
+    assert mark("x0") == (0.25, "thesis") and mark("kp_hip") == (100.5, "thesis")
+
+
 def test_a_setup_carries_what_a_link_set_off_the_panel(make_session: Callable[[], Session]) -> None:
     first, second = make_session(), make_session()
     first.load("feet-ankle-control", {"mu": 0.5, "motor": "box2d", "v_d": 0.7})  # a link's values

@@ -83,6 +83,20 @@ def leg_pixels(png: bytes) -> int:
     return int(((r > 150) & (r - b > 90) & (g < 150)).sum())
 
 
+def test_a_robot_versions_thesis_mark_moves_under_its_slider(app: App, open_page) -> None:
+    page, session = student(app, open_page, app.url(), {"width": 1280, "height": 900})
+    x0_mark = page.locator(".mantine-Slider-markLabel", has_text="thesis").nth(3)  # after h_c, T_step and v_d
+
+    def mark_x() -> float:
+        box = x0_mark.bounding_box()
+        return box["x"] if box else -1.0
+
+    wait_until(lambda: mark_x() > 0, 20, "the x0 slider's thesis mark")
+    before = mark_x()
+    session.choose(variant="point-feet")  # its thesis start is 0.25, not the final robot's 0.173
+    wait_until(lambda: mark_x() > before + 5, 10, "the mark at the version's x0")
+
+
 def test_a_scenario_link_opens_with_its_values_and_its_locked_folders(app: App, open_page) -> None:
     link = scenario_link(
         app.class_url(),
