@@ -402,6 +402,8 @@ PROFILES: tuple[str, ...] = ("variant", "engine", "motor")
 """The parameters that bring defaults of their own for others (`profile_defaults`)."""
 
 _GAIN_NAMES = tuple(f.name for f in fields(GainParams) if f.name not in ("theta_d", "posture_reset"))
+_VARIED = tuple(dict.fromkeys(name for values in _VARIANT_OVERRIDES.values() for name in values))
+"""Every value some robot version sets for itself (its start, theta_d, gains)."""
 
 
 def thesis_gains(variant: str) -> dict[str, float]:
@@ -436,7 +438,7 @@ def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dic
     if motor is not None:
         sim["motor"] = parse_value("motor", motor)
     version = params_for_variant(variant)
-    own = {name: version.get(name) for name in ("variant", "x0", "theta_d", *_GAIN_NAMES)}
+    own = {name: version.get(name) for name in ("variant", *_VARIED, *_GAIN_NAMES)}
     return {**own, **sim, **motor_gains(variant, sim["motor"])}
 
 
