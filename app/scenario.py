@@ -14,6 +14,7 @@ browser, the link survives a reload, and a tab opened without it is a plain stud
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from urllib.parse import parse_qsl, quote, urlencode, urlsplit
 
@@ -106,17 +107,24 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
     return scenario, notices
 
 
-def scenario_query(scenario: Scenario) -> str:
-    """The query of a link to ``scenario``: its engine if not pymunk, and what differs from the robot
-    version's defaults on that engine (which the link's engine brings back, `Scenario.params`)."""
+def off_defaults(variant: str, values: Mapping[str, Value]) -> dict[str, Value]:
+    """Those of ``values`` that differ from the robot version's defaults on their engine (`resolve`), the
+    engine itself if not pymunk: what a link or a setup must carry, since that engine brings the rest back."""
     plain = Params()
-    defaults = resolve({"variant": scenario.variant, "engine": scenario.values.get("engine", plain.sim.engine)})
+    defaults = resolve({"variant": variant, "engine": values.get("engine", plain.sim.engine)})
+    return {
+        name: value for name, value in values.items() if value != (plain if name == "engine" else defaults).get(name)
+    }
+
+
+def scenario_query(scenario: Scenario) -> str:
+    """The query of a link to ``scenario``: its robot version and what differs from its defaults
+    (`off_defaults`)."""
     pairs: dict[str, str] = {}
-    if scenario.variant != plain.variant:
+    if scenario.variant != Params().variant:
         pairs["variant"] = scenario.variant
-    for name, value in scenario.values.items():
-        if value != (plain if name == "engine" else defaults).get(name):
-            pairs[name] = f"{value:g}" if isinstance(value, float) else str(value)
+    for name, value in off_defaults(scenario.variant, scenario.values).items():
+        pairs[name] = f"{value:g}" if isinstance(value, float) else str(value)
     for key, folders in (("hide", scenario.hidden), ("lock", scenario.locked)):
         if folders:
             pairs[key] = ",".join(k for k in FOLDER_KEYS if k in folders)

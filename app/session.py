@@ -44,6 +44,7 @@ from .loop import Capacity, SimClock
 from .plots import SAMPLE_SECONDS, LivePlots
 from .recording import MIN_SECONDS, Recording
 from .runs import RunLog
+from .scenario import off_defaults
 from .scene import RobotScene
 from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
 from .sim_view import SimView
@@ -463,10 +464,9 @@ class Session:
 
 def off_panel(params: Params) -> dict[str, Value]:
     """The values of ``params`` that no panel input shows and that differ from its robot version's
-    defaults on its engine (`resolve`): what a link set beyond the panel, which a setup carries on."""
-    defaults = resolve({"variant": params.variant, "engine": params.sim.engine})
-    hidden = [name for name in PARAM_SPECS if name not in {*PARAMS, "variant", "engine"}]
-    return {name: params.get(name) for name in hidden if params.get(name) != defaults.get(name)}
+    defaults on its engine (`off_defaults`): what a link set beyond the panel, which a setup carries on."""
+    hidden = {name: params.get(name) for name in PARAM_SPECS if name not in {*PARAMS, "variant"}}
+    return {name: value for name, value in off_defaults(params.variant, hidden).items() if name != "engine"}
 
 
 def _with_engine(variant: str) -> set[str]:
