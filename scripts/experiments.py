@@ -185,7 +185,7 @@ WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_NO_ANKLE for x0 in EARLIER_X0},
     ("feet-no-ankle-control", HELD_040, BOX2D): _BOX2D_FLAT_FEET,
     **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
-    **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, BOX2D, "servo", "servo-mu") for x0 in EARLIER_X0},
+    **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, "servo", "servo-mu") for x0 in EARLIER_X0},
     ("point-feet", (), PYMUNK): _POINT_STUMBLE,
     ("point-feet", (), BOX2D): _POINT_BOX2D,
     ("point-feet", X0_0173, BOX2D): _POINT_BOX2D_0173,
