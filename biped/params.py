@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, fields, replace
+from functools import cache
 from typing import Any, Literal
 
 Applies = Literal["tick", "step", "reset"]
@@ -463,8 +464,9 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
     return with_overrides(base, {**defaults, **overrides})
 
 
+@cache
 def params_for_variant(variant: str) -> Params:
-    """The thesis's parameters for one robot version on pymunk (any engine: `resolve`)."""
+    """The thesis's parameters for one robot version on pymunk (any engine: `resolve`), built once."""
     if variant not in _VARIANT_OVERRIDES:
         raise ParamError(f"unknown robot variant {variant!r}; choose one of: {', '.join(VARIANTS)}")
     return with_overrides(Params(), {"variant": variant, **_VARIANT_OVERRIDES[variant]})
