@@ -8,6 +8,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import os
 import sys
 from collections.abc import Callable, Sequence
@@ -24,23 +25,38 @@ from .params import (
     VARIANTS,
     ParamError,
     Params,
+    parse_value,
     resolve,
 )
 from .report import html_report
-from .sweep import FROM_STEP, Row, csv_fields, parse_axis, read_rows, sweep
+from .sweep import FROM_STEP, Row, check_grid_size, csv_fields, parse_axis, read_rows, sweep
 from .telemetry import rows_csv
 from .terrain import SPEC_FORMS, parse_terrain
 from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
 from .walk import TimedPush, walk
 
 T = TypeVar("T")
+MAX_BENCH_SECONDS = 3600.0  # s, the longest simulated time `bench` times
+LIST_OPTIONS = ("--speeds", "--dv", "--push")  # options whose value may start with a minus sign
 
 
 class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error and exit status 2."""
+    """argparse with a one-line error, which lists the options when one is unknown, and exit status 2."""
 
     def error(self, message: str) -> NoReturn:
+        if message.startswith("unrecognized arguments"):
+            options = ", ".join(a.option_strings[-1] for a in self._actions if a.option_strings)
+            message += f"; the options of {self.prog} are {options}"
         self.exit(2, f"{self.prog}: error: {message}\n")
+
+    def parse_known_args(self, args: Sequence[str] | None = None, namespace: Any = None) -> Any:
+        # An unknown option of a subcommand is reported by the subcommand's parser, naming its options.
+        parsed, extra = super().parse_known_args(args, namespace)
+        if extra and self._subparsers is not None and getattr(parsed, "command", None):
+            self._subparsers._group_actions[0].choices[parsed.command].error(
+                f"unrecognized arguments: {' '.join(extra)}"
+            )
+        return parsed, extra
 
 
 def _fail(message: str) -> NoReturn:
@@ -58,11 +74,14 @@ def _param(text: str) -> tuple[str, str]:
 def _push(text: str) -> TimedPush:
     when, sep, impulse = text.partition(":")
     try:
-        if not sep:
+        push = TimedPush(time=float(when), impulse=float(impulse))
+        if not sep or not (math.isfinite(push.time) and math.isfinite(push.impulse)) or push.time < 0:
             raise ValueError
-        return TimedPush(time=float(when), impulse=float(impulse))
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected TIME:IMPULSE in s and N s, got {text!r}") from None
+        raise argparse.ArgumentTypeError(
+            f"expected TIME:IMPULSE, a time >= 0 in s and an impulse in N s, both finite, got {text!r}"
+        ) from None
+    return push
 
 
 def positive_int(text: str) -> int:
@@ -76,6 +95,16 @@ def positive_int(text: str) -> int:
     return value
 
 
+def _seed(text: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"expected a whole number, 0 or more, got {text!r}")
+    return value
+
+
 def _positive_float(text: str) -> float:
     try:
         value = float(text)
@@ -84,6 +113,19 @@ def _positive_float(text: str) -> float:
     if not value > 0 or value == float("inf"):
         raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
     return value
+
+
+def _bench_seconds(text: str) -> float:
+    value = _positive_float(text)
+    if value > MAX_BENCH_SECONDS:
+        raise argparse.ArgumentTypeError(f"expected at most {MAX_BENCH_SECONDS:g} simulated seconds, got {text!r}")
+    return value
+
+
+def _path(text: str) -> str:
+    if not text.strip():
+        raise argparse.ArgumentTypeError("expected a file name, got an empty one")
+    return text
 
 
 def _speeds(text: str) -> tuple[float, ...]:
@@ -98,9 +140,15 @@ def _speeds(text: str) -> tuple[float, ...]:
 
 def _scheduler(text: str) -> str:
     try:
-        import distributed  # noqa: F401
+        from distributed.comm import parse_address
     except ImportError:
         raise argparse.ArgumentTypeError(CLUSTER_EXTRA) from None
+    try:
+        location = parse_address(text)[1]
+    except (ValueError, TypeError):
+        location = ""
+    if not location or ":" not in text:
+        raise argparse.ArgumentTypeError(f"expected a scheduler address such as tcp://HOST:8786, got {text!r}")
     return text
 
 
@@ -158,17 +206,22 @@ def build_parser() -> argparse.ArgumentParser:
     _add_params(w)
     w.add_argument("--steps", type=positive_int, help="stop after N walking steps (default 200)")
     w.add_argument("--seconds", type=_positive_float, help="stop after S simulated seconds")
-    w.add_argument("--seed", type=int, default=0, help="random seed")
+    w.add_argument("--seed", type=_seed, default=0, help="random seed (0 or more)")
     w.add_argument(
         "--push", type=_push, action="append", default=[], metavar="TIME:IMPULSE", help="push the torso (N s)"
     )
     w.add_argument("--json", action="store_true", help="print one JSON object")
-    w.add_argument("--csv", metavar="FILE", help="write per-tick telemetry as CSV")
-    w.add_argument("--steps-csv", metavar="FILE", help="write per-step telemetry as CSV")
-    w.add_argument("--report", metavar="FILE.html", help="write a self-contained plotly report")
+    w.add_argument("--csv", type=_path, metavar="FILE", help="write per-tick telemetry as CSV")
+    w.add_argument("--steps-csv", type=_path, metavar="FILE", help="write per-step telemetry as CSV")
+    w.add_argument("--report", type=_path, metavar="FILE.html", help="write a self-contained plotly report")
     b = sub.add_parser("bench", help="physics-only against full-stack speed")
     _add_params(b, terrain=False)
-    b.add_argument("--seconds", type=_positive_float, default=20.0, help="simulated seconds to time")
+    b.add_argument(
+        "--seconds",
+        type=_bench_seconds,
+        default=20.0,
+        help=f"simulated seconds to time (at least one control tick, at most {MAX_BENCH_SECONDS:g})",
+    )
     b.add_argument("--rounds", type=positive_int, default=5, help="timing rounds; each figure is their median")
     b.add_argument("--json", action="store_true", help="print one JSON object")
     t = sub.add_parser("track", help="tracking benchmark: every strategy at several desired speeds")
@@ -201,10 +254,15 @@ def build_parser() -> argparse.ArgumentParser:
         " that choice's defaults, as --engine and --robot do",
     )
     _add_grid(g, 200)
-    g.add_argument("--html", metavar="FILE.html", required=True, help="write the heatmap page")
-    g.add_argument("--csv", metavar="FILE", help="write the results as CSV, one row per walk, as they come in")
+    g.add_argument("--html", type=_path, metavar="FILE.html", required=True, help="write the heatmap page")
     g.add_argument(
-        "--resume", metavar="FILE", help="skip the walks already in this sweep's CSV and add the rest to it (or --csv)"
+        "--csv", type=_path, metavar="FILE", help="write the results as CSV, one row per walk, as they come in"
+    )
+    g.add_argument(
+        "--resume",
+        type=_path,
+        metavar="FILE",
+        help="skip the walks already in this sweep's CSV and add the rest to it (or --csv)",
     )
     return parser
 
@@ -244,16 +302,14 @@ def _emit(result: dict[str, Any], as_json: bool) -> None:
 
 def _run_walk(args: argparse.Namespace) -> None:
     params = params_from_args(args)
+    _check_writable(args.csv, args.steps_csv, args.report)
     result = walk(params, seed=args.seed, steps=args.steps, seconds=args.seconds, pushes=tuple(args.push))
-    try:
-        if args.csv:
-            write_atomic(args.csv, result.telemetry.ticks_csv())
-        if args.steps_csv:
-            write_atomic(args.steps_csv, result.telemetry.steps_csv())
-        if args.report:
-            write_atomic(args.report, html_report(result.telemetry, params, result.summary))
-    except OSError as error:
-        _fail(f"cannot write {error.filename}: {error.strerror}")
+    if args.csv:
+        _write(args.csv, result.telemetry.ticks_csv())
+    if args.steps_csv:
+        _write(args.steps_csv, result.telemetry.steps_csv())
+    if args.report:
+        _write(args.report, html_report(result.telemetry, params, result.summary))
     _emit(result.summary, args.json)
 
 
@@ -265,11 +321,17 @@ def _write(path: str, text: str) -> None:
 
 
 def _check_writable(*paths: str | None) -> None:
-    """Exit 2 before any work if an output file's folder is missing."""
-    for path in filter(None, paths):
+    """Exit 2 before any work if an output file's folder is missing, it is a folder, or two outputs are one file."""
+    named = [path for path in paths if path]
+    for path in named:
         folder = os.path.dirname(os.path.abspath(path))
         if not os.path.isdir(folder):
             _fail(f"cannot write {path}: no folder {folder}")
+        if os.path.isdir(path):
+            _fail(f"cannot write {path}: it is a folder")
+    files = [os.path.realpath(path) for path in named]
+    if len(set(files)) < len(files):
+        _fail(f"each output needs its own file; got {', '.join(named)}")
 
 
 def _print_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> None:
@@ -280,12 +342,20 @@ def _print_table(rows: list[dict[str, Any]], columns: tuple[str, ...]) -> None:
 
 
 def _run_bench(args: argparse.Namespace) -> None:
-    _emit(bench(params_from_args(args), args.seconds, args.rounds), args.json)
+    params = params_from_args(args)
+    if args.seconds < params.sim.control_dt:
+        _fail(f"--seconds must be at least one control tick, {params.sim.control_dt:g} s; got {args.seconds:g}")
+    _emit(bench(params, args.seconds, args.rounds), args.json)
 
 
 def _run_track(args: argparse.Namespace) -> None:
     strategies = tuple(args.strategy or STRATEGIES)
     params = params_from_args(args)
+    try:
+        for v_d in args.speeds:
+            parse_value("v_d", v_d)
+    except ParamError as error:
+        _fail(f"--speeds: {error}")
     rows = _on_cluster(
         lambda: track(params, strategies, args.speeds, args.steps, args.jobs, sys.stderr, args.scheduler)
     )
@@ -294,7 +364,8 @@ def _run_track(args: argparse.Namespace) -> None:
         print(json.dumps(result, indent=2, sort_keys=True))
         return
     print(f"mean velocity error from step {FROM_STEP} on; v_d is the touchdown speed for strategy=thesis")
-    _print_table(rows, ("strategy", "v_d", "steps", "fell", "velocity_error_pct", "touchdown_speed_mps"))
+    columns = ("strategy", "v_d", "steps", "fell", "velocity_error_pct", "touchdown_speed_mps")
+    _print_table(rows, columns + (("error",) if any(row.get("error") for row in rows) else ()))
 
 
 def _run_pushes(args: argparse.Namespace) -> None:
@@ -333,6 +404,8 @@ def _on_cluster(run: Callable[[], T]) -> T:
 
 def _run_sweep(args: argparse.Namespace) -> None:
     table = args.csv or args.resume
+    if args.csv and args.resume and os.path.realpath(args.csv) != os.path.realpath(args.resume):
+        _fail("--resume adds to its own CSV; give --csv the same file or leave it out")
     _check_writable(args.html, table)
     try:
         base = base_params(args)
@@ -340,6 +413,7 @@ def _run_sweep(args: argparse.Namespace) -> None:
         names = [name for name, _ in axes]
         if len(set(names)) < len(names):
             raise ParamError(f"each --param NAME may appear once; got {', '.join(names)}")
+        check_grid_size(axes)
         read = read_rows(_read(args.resume), axes, args.resume) if args.resume else []
         done = [row for row in read if row["error"] is None]  # a failed walk is tried again
         if table:
@@ -370,6 +444,8 @@ def _read(path: str) -> str:
             return f.read()
     except OSError as error:
         _fail(f"cannot read {path}: {error.strerror}")
+    except UnicodeDecodeError:
+        _fail(f"cannot read {path}: it is not a UTF-8 text file (a sweep's CSV is)")
 
 
 def _appender(log: TextIO, axes: list[tuple[str, list[Any]]]) -> Callable[[Row], None]:
@@ -386,11 +462,29 @@ def _appender(log: TextIO, axes: list[tuple[str, list[Any]]]) -> Callable[[Row],
 _COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushes": _run_pushes, "sweep": _run_sweep}
 
 
+def joined_lists(argv: Sequence[str]) -> list[str]:
+    """`argv` with each list option and a value that starts with a minus sign joined (`--dv=-0.5,0.5`),
+    which argparse would otherwise take for an option."""
+    out: list[str] = []
+    for arg in argv:
+        if out and out[-1] in LIST_OPTIONS and arg.startswith("-") and arg[1:2] in tuple("0123456789."):
+            out[-1] = f"{out[-1]}={arg}"
+        else:
+            out.append(arg)
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of `python -m biped`."""
-    args = build_parser().parse_args(argv)
+    args = build_parser().parse_args(joined_lists(sys.argv[1:] if argv is None else argv))
     try:
         _COMMANDS[args.command](args)
+        sys.stdout.flush()
     except EngineMissingError as error:  # an engine named only by a sweep axis
         _fail(str(error))
+    except BrokenPipeError:  # the reader went away (`| head`): say nothing more, as Unix tools do
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 1
+    except OSError as error:
+        _fail(f"cannot write the output: {error.strerror or error}")
     return 0

@@ -13,7 +13,8 @@ Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
   Box2D mixes them as sqrt(mu mu_part).
 - Box2D wraps every polygon and edge in a skin b2_polygonRadius thick. Each
   box is its segment's size less that skin, so its outline is the segment
-  (corners rounded), with the segment's exact mass and moment of inertia; the
+  (corners rounded; a part thinner than two skins keeps a core b2_linearSlop
+  thick, a little wider than it), with the segment's exact mass and moment of inertia; the
   ground edge sits its skin less b2_linearSlop (the overlap Box2D lets contacts
   keep) below z = 0, so the soles rest at z = 0 as in pymunk.
 - The robot's parts never collide with each other (a negative group index),
@@ -98,7 +99,7 @@ class Simulation(SimulationCore):
             leg = LEGS.index(seg.name.split("/")[0]) if "/" in seg.name else None
             sole = leg if seg.name.endswith("foot") else "part"
             part = {"friction": r.mu_part, "groupIndex": _NO_SELF_COLLISION, "density": 1.0}
-            core = (w / 2 - b2.polygonRadius, h / 2 - b2.polygonRadius)
+            core = (max(w / 2 - b2.polygonRadius, b2.linearSlop), max(h / 2 - b2.polygonRadius, b2.linearSlop))
             body.CreatePolygonFixture(box=core, userData=sole, **part)
             if seg.name.endswith("shin") and not has_feet(p):
                 body.CreateCircleFixture(radius=point_foot_radius(p), pos=(0.0, -h / 2), userData=leg, **part)

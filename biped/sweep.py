@@ -13,6 +13,7 @@ from __future__ import annotations
 import csv
 import io
 import itertools
+import math
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from typing import Any, TextIO
@@ -24,6 +25,7 @@ from .telemetry import tracking
 from .walk import walk
 
 FROM_STEP = 20  # tracking is judged on the mean velocity from this step on
+MAX_WALKS = 100_000  # the most walks one sweep runs
 RESULT_FIELDS = (
     "steps",
     "fell",
@@ -49,13 +51,19 @@ def parse_axis(text: str) -> tuple[str, list[Any]]:
     if name not in PARAM_SPECS:
         parse_value(name, 0)  # raises, naming the valid parameters
     parts = spec.split(":")
-    if len(parts) == 3:
+    choices = PARAM_SPECS[name].choices
+    if len(parts) == 3 and choices is None:
         values = _linspace(name, *parts)
     elif len(parts) == 1:
         values = [v.strip() for v in spec.split(",")]
+    elif choices is not None:
+        raise ParamError(f"{name} is a choice: list its values, {name}=A,B,... of {', '.join(choices)}")
     else:
         raise ParamError(f"{name}: expected START:STOP:COUNT, got {spec!r}")
-    return name, [parse_value(name, v) for v in values]
+    checked = [parse_value(name, v) for v in values]
+    if len(set(checked)) < len(checked):
+        raise ParamError(f"{name}: each value may appear once on an axis; got {spec!r}")
+    return name, checked
 
 
 def _linspace(name: str, start: str, stop: str, count: str) -> list[float]:
@@ -63,9 +71,18 @@ def _linspace(name: str, start: str, stop: str, count: str) -> list[float]:
         lo, hi, n = float(start), float(stop), int(count)
     except ValueError:
         raise ParamError(f"{name}: START and STOP must be numbers and COUNT a whole number >= 1") from None
-    if n < 1:
-        raise ParamError(f"{name}: COUNT must be a whole number >= 1, got {count!r}")
+    if not (math.isfinite(lo) and math.isfinite(hi)):
+        raise ParamError(f"{name}: START and STOP must be finite numbers, got {start!r} and {stop!r}")
+    if not 1 <= n <= MAX_WALKS:
+        raise ParamError(f"{name}: COUNT must be a whole number from 1 to {MAX_WALKS}, got {count!r}")
     return [lo] if n == 1 else [round(lo + (hi - lo) * i / (n - 1), 12) for i in range(n)]
+
+
+def check_grid_size(axes: Sequence[tuple[str, list[Any]]]) -> None:
+    """ParamError if the axes make more than MAX_WALKS walks."""
+    total = math.prod(len(values) for _, values in axes)
+    if total > MAX_WALKS:
+        raise ParamError(f"the grid has {total} walks; a sweep walks at most {MAX_WALKS}")
 
 
 def grid_points(axes: Sequence[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
@@ -184,6 +201,10 @@ def read_rows(text: str, axes: Axes, source: str = "the CSV") -> list[Row]:
         raise ParamError(f"{source} has the columns {found}; this sweep writes {', '.join(fields)}")
     rows = []
     for line, raw in enumerate(reader, start=2):
+        if None in raw:
+            raise ParamError(f"{source} line {line} has more cells than its columns; this sweep writes {len(fields)}")
+        if None in raw.values():
+            continue  # a line cut short, as an interrupted append leaves it: that walk runs again
         try:
             row = {name: parse_value(name, raw[name]) for name, _ in axes}
             row.update({k: None if raw[k] in ("", None) else _READERS[k](raw[k]) for k in RESULT_FIELDS})

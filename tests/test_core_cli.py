@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 
+from biped.cli import build_parser, joined_lists, main
+
 
 def run(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "biped", *args], capture_output=True, text=True, timeout=120)
@@ -68,3 +70,60 @@ def test_bench_json() -> None:
     assert result["physics_steps"] == 1000
     assert result["real_time_factor"] > 0 and result["full_over_physics_ratio"] > 0
     assert result["compiled_servo"] is True  # numba is a dependency: the kernel runs
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["walk", "--seed", "-1"], "0 or more"),
+        (["walk", "--foo"], "the options of biped walk are --help, --robot"),
+        (["bench", "--seconds", "0.001"], "at least one control tick"),
+        (["bench", "--seconds", "1e300"], "at most 3600"),
+        (["walk", "--push", "nan:1"], "both finite"),
+        (["walk", "--push=-1:1"], "a time >= 0"),
+        (["walk", "--csv", ""], "empty"),
+        (["track", "--speeds", "5"], "v_d must be between -1.5 and 1.5"),
+        (["track", "--scheduler", "foo"], "tcp://HOST:8786"),
+        (["walk", "--csv", "{tmp}/missing/x.csv"], "no folder"),
+        (["walk", "--report", "{tmp}"], "it is a folder"),
+        (["walk", "--csv", "{tmp}/a", "--report", "{tmp}/a"], "its own file"),
+        (["sweep", "--param", "v_d=0.5", "--html", "{tmp}/a", "--csv", "{tmp}/a"], "its own file"),
+        (["sweep", "--param", "v_d=0.5", "--html", "{tmp}/a", "--csv", "{tmp}/b", "--resume", "{tmp}/c"], "--resume"),
+        (["sweep", "--param", "kp_hip=1:inf:2", "--html", "{tmp}/a"], "finite"),
+        (["sweep", "--param", "strategy=thesis:deadbeat:2", "--html", "{tmp}/a"], "strategy=A,B,... of regression"),
+        (["sweep", "--param", "kp_hip=1:1:3", "--html", "{tmp}/a"], "once"),
+        (["sweep", "--param", "kp_hip=1:2:100000000", "--html", "{tmp}/a"], "COUNT"),
+        (["sweep", "--param", "kp_hip=1:2:1000", "--param", "kd_hip=1:2:1000", "--html", "{tmp}/a"], "at most"),
+    ],
+)
+def test_hostile_input_exits_2_with_one_line_before_any_walk(
+    args: list[str], needle: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as exit_info:
+        main([a.replace("{tmp}", str(tmp_path)) for a in args])
+    err = capsys.readouterr().err
+    assert exit_info.value.code == 2 and len(err.strip().splitlines()) == 1 and needle in err
+    assert list(tmp_path.iterdir()) == []  # nothing written, nothing walked
+
+
+def test_a_resumed_sweep_that_is_not_text_exits_2(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    table = tmp_path / "t.csv"
+    table.write_bytes(bytes(range(128, 256)))
+    with pytest.raises(SystemExit) as exit_info:
+        main(["sweep", "--param", "v_d=0.5", "--html", str(tmp_path / "a.html"), "--resume", str(table)])
+    assert exit_info.value.code == 2 and "not a UTF-8 text file" in capsys.readouterr().err
+
+
+def test_a_list_value_may_start_with_a_minus_sign() -> None:
+    assert joined_lists(["pushes", "--dv", "-0.5,0.5", "--push", "-1:2"]) == ["pushes", "--dv=-0.5,0.5", "--push=-1:2"]
+    assert build_parser().parse_args(joined_lists(["track", "--speeds", "-0.3,0.3"])).speeds == (-0.3, 0.3)
+    assert joined_lists(["walk", "--param", "-x"]) == ["walk", "--param", "-x"]
+
+
+def test_an_output_that_cannot_be_written_is_one_line() -> None:
+    with open("/dev/full", "w") as full:
+        out = subprocess.run(
+            [sys.executable, "-m", "biped", "walk", "--steps", "1"], stdout=full, stderr=subprocess.PIPE, text=True
+        )
+    assert out.returncode == 2
+    assert out.stderr.strip() == "biped: error: cannot write the output: No space left on device"

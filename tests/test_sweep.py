@@ -112,6 +112,24 @@ def test_resume_walks_only_the_missing_and_failed_cells(tmp_path, capsys: pytest
     assert "6 walks" in out.out and "2 read from" in out.out and "4/4 walks" in out.err
 
 
+def test_resume_walks_a_line_cut_short_again_and_rejects_extra_cells(
+    tmp_path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    grid = ["sweep", "--param", "v_d=0.4,0.5", "--steps", "2", "--jobs", "1", "--html", str(tmp_path / "a.html")]
+    full = tmp_path / "full.csv"
+    assert main([*grid, "--csv", str(full)]) == 0
+    header, first, second = full.read_text().splitlines()
+    cut = tmp_path / "cut.csv"
+    cut.write_text(f"{header}\n{first}\n{second[:8]}\n")  # an append interrupted halfway through its line
+    capsys.readouterr()
+    assert main([*grid, "--resume", str(cut)]) == 0
+    assert cut.read_text() == full.read_text() and "1/1 walks" in capsys.readouterr().err
+    cut.write_text(f"{header}\n{first},extra\n")
+    with pytest.raises(SystemExit) as exit_info:
+        main([*grid, "--resume", str(cut)])
+    assert exit_info.value.code == 2 and "more cells than its columns" in capsys.readouterr().err
+
+
 def test_resume_rejects_another_sweeps_csv(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     other = tmp_path / "other.csv"
     other.write_text("h_c,steps\n1.0,3\n")
