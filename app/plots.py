@@ -20,7 +20,7 @@ REFRESH_SECONDS = 0.25
 """Wall time between chart updates sent to the browser (4 Hz): each resends the whole window."""
 QUANTUM = 2.0**-10
 """Values are sent rounded to this (about 1e-3, below a pixel of the charts): the trailing zero
-bits of the rounded numbers let the compression shrink a chart update about fivefold."""
+bits of the rounded numbers let the compression shrink a chart update several times over."""
 
 VELOCITY_SERIES = (
     ("v_d (desired)", "#d62728", (6.0, 4.0)),

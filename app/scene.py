@@ -3,8 +3,8 @@
 Following moves the world under a still camera: the ground and overlays (under
 ``/world``) keep their world coordinates and that frame is shifted by the robot's
 x; the robot's boxes (under ``/robot``, which stays put) are sent already shifted.
-That costs one small message a frame instead of a camera update (about ten times
-dearer in viser), and the user's own orbit and zoom are never overridden. Every
+That costs one small message a frame instead of a camera update (which viser
+makes far dearer), and the user's own orbit and zoom are never overridden. Every
 node is set only when its rounded value changed, so a frame sends only what
 moved: the robot's boxes with the two overlays that move every frame (the LIPM
 leg and the capture point, thin rods among the boxes) in one message, the
@@ -78,8 +78,8 @@ CAMERA_FOV = math.radians(35.0)
 ROOTS = ("/robot", "/world")
 """The robot's frame (fixed) and the world's (the ground with the overlays, which following shifts)."""
 POSITION_STEP, ANGLE_STEP = 2e-3, 4e-3
-"""Rounding of what is sent (m, rad): changes below these do not cost a message. In the
-default view a pixel is 4-6 mm, and 4 mrad turns the end of a 0.5 m leg by 1 mm."""
+"""Rounding of what is sent (m, rad): changes below these do not cost a message. Both stay
+below a pixel of the default view: 4 mrad turns the end of a 0.5 m leg by 2 mm."""
 _POSE_STEP = np.array([POSITION_STEP, POSITION_STEP, ANGLE_STEP])
 ROD_LENGTH_STEP = 0.01
 """Rounding of the LIPM leg rod's length (m): its far end is at most half of it off, about a pixel."""

@@ -1,7 +1,7 @@
 """The server's worker process: ``python -m app.sim_worker FD`` serves a SimHost over the socket FD.
 
 Each batch is answered with its results and the number of simulations the worker
-holds. It imports ``biped`` and :mod:`app.sim_host` only (no viser), and exits when
+holds. It imports ``biped``, :mod:`app.sim_host` and :mod:`app.memory` only (no viser), and exits when
 the server closes its end of the socket, so it never outlives the server.
 """
 

@@ -6,7 +6,7 @@ nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
 reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
-`set_marks` moves a slider's "thesis" mark to the robot version's value.
+`set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
 `send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
 otherwise does while the first tab's panel is built.

@@ -51,7 +51,7 @@ arrives, or its connection is cut without a websocket close (a killed browser)."
 WARMUP = 6
 """Cycles before the start figures are taken (viser's thread pool and caches fill up)."""
 RSS_SLACK_MIB = 20.0
-"""How far the settled, trimmed RSS may end above the start (200 cycles measured +2 to +12 MiB)."""
+"""How far the settled, trimmed RSS may end above the start (MiB)."""
 MEMORY = ("rss_mib", "rss_mib_untrimmed", "heap_in_use_mib", "python_blocks", "worker_rss_mib")
 """The settled memory figures reported at the start and the end (see :func:`settled_memory`)."""
 _LIBC = ctypes.CDLL(None)

@@ -288,8 +288,8 @@ class Controller:
 
         Every law then also moves the stance CoP (the regression law's ankle
         strategy, `placement.cop_offset`, towards the touchdown speed the law aims
-        at): with the foothold fixed and only the step's timing left to the law,
-        the laws without it fell within 40 treads going up.
+        at): with the foothold fixed, the step's timing alone cannot hold the speed
+        (docs/experiments.md, "What the terrain demanded beyond the thesis").
         """
         return self.terrain.stairs_for(self._half_foot())
 

@@ -1,6 +1,6 @@
 """The ground as pure geometry: a piecewise-linear height profile z = h(x), built from its parameters.
 
-No physics here: `simulation` lays the profile's pieces down as static segments,
+No physics here: each engine's simulation lays the profile's pieces down as static segments,
 and the controller asks it for the ground height and slope under its feet. Four
 kinds (`TERRAINS`), each a flat run-up from the start, then its feature for
 `FEATURE_LENGTH` metres, then flat again:
