@@ -14,7 +14,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from functools import lru_cache
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
@@ -24,7 +24,10 @@ from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
-from .controls import PARAMS, Commands, Value
+from .controls import FOLDER_OF, PARAMS, Value
+
+if TYPE_CHECKING:
+    from .session import Session
 
 SHIPPED = {"pymunk": Path(__file__).with_name("atlas.csv"), "box2d": Path(__file__).with_name("atlas_box2d.csv")}
 """The atlas shipped for each engine (Box2D's walked on its defaults: 50 Hz, its speed motor, its gains)."""
@@ -141,7 +144,7 @@ class AtlasPanel:
         self,
         gui: viser.GuiApi,
         inputs: Mapping[str, viser.GuiInputHandle],
-        session: Commands,
+        session: Session,
         atlas: Atlas | None = None,
     ) -> None:
         self._fixed = atlas  # None: the atlas of the engine the tab runs on (`current`)
@@ -166,7 +169,7 @@ class AtlasPanel:
         x_labels = {fmt(v): v for v in self.x[1]}
         for y_value in reversed(self.y[1]):
             group = gui.add_button_group(f"{self._symbol(self.y[0])} = {fmt(y_value)}", tuple(x_labels))
-            group.on_click(lambda event, y_value=y_value: self._load(x_labels.get(event.target.value), y_value))
+            group.on_click(lambda event, y_value=y_value: self._clicked(x_labels.get(event.target.value), y_value))
             self.rows[y_value] = group
         self._shown: object = None
 
@@ -200,11 +203,18 @@ class AtlasPanel:
     def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> np.ndarray:
         return atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark)
 
+    def _clicked(self, x_value: Any, y_value: Any) -> None:
+        """From a click (viser's thread): load the cell in the loop thread."""
+        if x_value is not None:  # a label no button has: only a hostile client sends one
+            self._session.call_soon(lambda: self._load(x_value, y_value))
+
     def _load(self, x_value: Any, y_value: Any) -> None:
-        """From a click (viser's thread): the cell's values to the session and its sliders, then restart."""
-        if x_value is None:  # a label no button has: only a hostile client sends one
-            return
+        """In the loop thread: the cell's values to the session and its sliders, then restart; not into
+        a folder the teacher or a link locked, nor a restart with the Run folder locked."""
         point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
+        if self._session.controls.locked("Run", *(FOLDER_OF[name] for name in point if name in FOLDER_OF)):
+            self._session.notice = "Ignored: this cell's values go into folders that are locked."
+            return
         for name, value in point.items():
             self._session.set_param(name, value)
             self._inputs[name].value = value  # What the panel sets itself its callbacks ignore.

@@ -42,6 +42,7 @@ class Row:
     change: str  # the last change of setup
     changed_at: float  # wall time (time.monotonic) of that change
     exercises: dict[str, bool]  # exercise key -> passed, for those checked
+    predictions: dict[str, str] = field(default_factory=dict)  # exercise key -> what the student predicted
 
 
 @dataclass(frozen=True)
@@ -108,7 +109,9 @@ class Classroom:
         session.controls.arrange(hidden | class_hidden, locked | class_locked)
         if notices:
             session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
-        layout = Layout(client.gui, session.plots, session.side, client.camera, session.controls.status.order)
+        layout = Layout(
+            client.gui, session.plots, session.side, session.call_soon, client.camera, session.controls.status.order
+        )
         with session.side.add_tab("Lesson", icon=viser.Icon.SCHOOL):
             name = client.gui.add_text("Your name", scenario.name, hint="Shown on the teacher's page.")
             name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
@@ -121,6 +124,9 @@ class Classroom:
             session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
         with self._lock:
             self.students[client.client_id] = student
+            arrangement = self.arrangement
+        if arrangement != (class_hidden, class_locked):  # The teacher applied another while this tab was built.
+            session.call_soon(lambda: session.controls.arrange(*arrangement))
         return scenario
 
     def leave(self, client_id: int) -> None:
@@ -173,8 +179,10 @@ class Classroom:
 
     def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
         """Hide or lock these folders (titles) on every student panel; the others are shown and free."""
-        self.arrangement = (hidden, locked)
-        for student in self._each():
+        with self._lock:  # A tab that joins meanwhile gets either this arrangement or the call below.
+            self.arrangement = (hidden, locked)
+            students = list(self.students.values())
+        for student in students:
             student.session.call_soon(lambda s=student.session: s.controls.arrange(hidden, locked))
 
     def snapshot(self) -> tuple[list[Row], dict[tuple[int, int], RunPoint]]:
@@ -207,7 +215,8 @@ class Classroom:
         speed = run.mean_speed()
         robot = (run.params.variant, run.params.sim.engine)
         row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, *robot, student.change,
-                  student.changed_at, {k: v.passed for k, (_, v) in student.results.items()})  # fmt: skip
+                  student.changed_at, {k: v.passed for k, (_, v) in student.results.items()},
+                  {k: said for k, (said, _) in student.results.items() if said.strip()})  # fmt: skip
         point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, *robot, gait.T_step)
         with self._lock:
             if client_id in self.students:

@@ -34,6 +34,8 @@ FOLDERS = {
 """The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
 choices, units and texts come from PARAM_SPECS."""
 PARAMS = tuple(name for names in FOLDERS.values() for name in names)
+FOLDER_OF = {name: folder for folder, names in FOLDERS.items() for name in names}
+"""The panel folder (title) of each parameter on it."""
 CHOICE_LABELS = {
     "strategy": "Foot placement",
     "handover": "LIPM hand-over",
@@ -224,12 +226,15 @@ class Controls:
         Handle = viser.GuiInputHandle | viser.GuiButtonHandle | viser.GuiButtonGroupHandle
 
         def on(handle: Handle, action: Callable[[viser.GuiEvent], object]) -> None:
+            folder = next(title for title, handles in self.members.items() if any(h is handle for h in handles))
+
             async def callback(event: viser.GuiEvent) -> None:
                 # A coroutine: viser runs it on its event loop in the order the browser sent its
                 # input (plain callbacks race on its thread pool: a click sent before Reset could
                 # land after it). It only queues work for the loop, so it never blocks. A value the
-                # panel set itself comes back without a client; a locked input is a hostile client's.
-                if event.client_id is not None and not handle.disabled:
+                # panel set itself comes back without a client; input to a locked folder (a button
+                # group cannot be disabled) or a disabled input is a hostile client's.
+                if event.client_id is not None and not self.locked(folder) and not handle.disabled:
                     action(event)
 
             clickable = isinstance(handle, viser.GuiButtonHandle | viser.GuiButtonGroupHandle)
@@ -269,15 +274,23 @@ class Controls:
     def _unless_locked(
         self, folder: str, action: Callable[[viser.CommandEvent], object]
     ) -> Callable[[viser.CommandEvent], object]:
-        return lambda event: None if folder in self._locked else action(event)
+        return lambda event: None if self.locked(folder) else action(event)
+
+    def locked(self, *folders: str) -> bool:
+        """True if any of these folders (titles) is locked or hidden: its input is ignored, wherever it comes from."""
+        return any(folder in self._locked for folder in folders)
 
     def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
-        """Leave the ``hidden`` folders (titles) off the panel and disable the inputs of the ``locked`` ones."""
+        """Leave the ``hidden`` folders (titles) off the panel and disable the inputs of the ``locked`` ones.
+
+        Button groups cannot be disabled in viser: a lock ignores their clicks (`locked`) instead.
+        """
         self._locked = locked | hidden
         for title, folder in self.folders.items():
             folder.visible = title not in hidden
             for handle in self.members[title]:
-                handle.disabled = title in self._locked or (handle is self.step and self.pause.label == "Pause")
+                if not isinstance(handle, viser.GuiButtonGroupHandle):
+                    handle.disabled = self.locked(title) or (handle is self.step and self.pause.label == "Pause")
 
     def toggle_follow(self, commands: Commands) -> None:
         self.follow.value = not self.follow.value
@@ -307,7 +320,7 @@ class Controls:
     def show_paused(self, paused: bool) -> None:
         self.pause.label = "Play" if paused else "Pause"
         self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
-        self.step.disabled = not paused or "Run" in self._locked
+        self.step.disabled = not paused or self.locked("Run")
 
     def show_push(self, impulse: float, mass: float) -> None:
         """Say what velocity change the push impulse gives a robot of this mass."""

@@ -6,7 +6,9 @@ session gives (its action queue), so only the loop thread changes the session.
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import threading
 import traceback
 from collections.abc import Callable
 from concurrent.futures import Executor
@@ -16,7 +18,7 @@ import viser
 
 from biped.params import Params
 
-from .memory import release_memory
+from .memory import releaser
 from .recording import Recording, keep
 
 
@@ -26,6 +28,14 @@ class Delivery:
     def __init__(self, files: Executor, record_dir: Path | None, report: Callable[[str], None]) -> None:
         """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
         self._files, self._record_dir, self._report = files, record_dir, report
+        self._pending = 0
+        self._lock = threading.Lock()
+
+    @property
+    def busy(self) -> bool:
+        """True while a recording's files are still being built or sent."""
+        with self._lock:
+            return self._pending > 0
 
     def send(
         self,
@@ -52,6 +62,12 @@ class Delivery:
                 done.append(f"**failed**: {type(error).__name__}: {error}")
                 self._report(f"Recording `{recording.stem}` {why}{', then '.join(done)}.")
                 traceback.print_exception(error, file=sys.stderr)
+            finally:
+                with self._lock:
+                    self._pending -= 1
+                with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
+                    releaser(self._files).request()  # A recording and its files are tens of MB: give them back.
 
+        with self._lock:
+            self._pending += 1
         self._files.submit(deliver)
-        self._files.submit(release_memory)  # A recording and its files are tens of MB: give them back.

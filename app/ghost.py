@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import threading
 
 import numpy as np
 import viser
@@ -44,6 +45,8 @@ def ghost_params(params: Params, strategy: str) -> Params:
 
 class Ghost:
     """The ghost's simulation and its boxes in the owner's scene."""
+
+    browser = False  # It draws into its owner's page.
 
     def __init__(self, owner: Session, scene: viser.SceneApi, strategy: str, chart: _Strip) -> None:
         self.key = next(_KEYS)
@@ -132,15 +135,29 @@ class GhostTab:
         self.law = gui.add_dropdown("Ghost's law", (NONE, *STRATEGIES), initial_value=NONE)
         self.chart = _Strip(gui, "CoM velocity: you and the ghost", "m/s", SERIES, 220)
         self.ghost: Ghost | None = None
-        self.law.on_update(lambda event: owner.call_soon(lambda: self.show(str(event.target.value))))
+        self._closed = False
+        self._lock = threading.Lock()  # `close` comes from viser's disconnect thread, `show` from the loop's
+        self.law.on_update(lambda event: owner.call_soon(lambda: self.choose(str(event.target.value))))
 
     @property
     def strategy(self) -> str | None:
         return self.ghost.strategy if self.ghost is not None else None
 
+    def choose(self, strategy: str) -> None:
+        """The student's choice (in the loop thread): a new ghost restarts the run, unless Run is locked."""
+        if strategy in STRATEGIES and self._owner.controls.locked("Run"):
+            self._owner.notice = "Ignored: a ghost restarts the run, and the Run folder is locked."
+            self.law.value = self.strategy or NONE
+        else:
+            self.show(strategy)
+
     def show(self, strategy: str | None) -> None:
         """Walk a ghost under ``strategy`` (None or NONE: no ghost); call in the loop thread."""
-        strategy = strategy if strategy in STRATEGIES else None
+        with self._lock:
+            if not self._closed:
+                self._show(strategy if strategy in STRATEGIES else None)
+
+    def _show(self, strategy: str | None) -> None:
         if strategy == self.strategy:
             return
         if self.ghost is not None:
@@ -154,4 +171,7 @@ class GhostTab:
         self.law.value = strategy or NONE
 
     def close(self) -> None:
-        self.show(None)
+        """Remove the ghost for good: a choice still queued when the tab closed makes none."""
+        with self._lock:
+            self._closed = True
+            self._show(None)

@@ -8,6 +8,8 @@ that sheet and a camera that frames the robot in the screen's upper part.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 import viser
 
@@ -22,7 +24,8 @@ PROJECTOR_CSS = (
 """What projector mode adds to the page: Mantine sizes everything in rem, so the root font size scales it all."""
 LINE_WIDTH, PROJECTOR_LINE_WIDTH = 2.0, 5.0
 """Chart line widths (px): normal and projector."""
-BRAND = (40, 100, 180)
+BRAND, PROJECTOR_BRAND = (40, 100, 180), (0, 40, 120)
+"""The page's brand colour (RGB): normal and projector."""
 PHONE_WIDTH = 900
 """Views narrower than this (CSS px) get the phone and tablet layout."""
 PHONE_CHART_HEIGHT = 170
@@ -30,6 +33,18 @@ PHONE_CHART_HEIGHT = 170
 SMALL_LOOK, SMALL_DISTANCE = np.array([0.3, 0.0, -0.9]), 1.3
 """Where a phone's camera looks, relative to the robot (low, so the robot stands above the control sheet),
 and how much farther than the default camera it stands."""
+
+
+def set_up_page(server: viser.ViserServer) -> None:
+    """A page's theme and its camera's first view (a class page or the teacher's)."""
+    set_theme(server.gui, projector=False)
+    side_view(server.initial_camera)
+
+
+def set_theme(gui: viser.GuiApi, projector: bool) -> None:
+    """The panel's theme: wide controls, no share button, the brand colour (darker in projector mode)."""
+    brand = PROJECTOR_BRAND if projector else BRAND
+    gui.configure_theme(show_share_button=False, control_width="large", brand_color=brand, dark_mode=False)
 
 
 class Layout:
@@ -40,35 +55,32 @@ class Layout:
         gui: viser.GuiApi,
         plots: LivePlots,
         side: viser.PanelHandle,
+        call_soon: Callable[[Callable[[], None]], None],
         camera: viser.CameraHandle | None = None,
         first: float = 0.0,
     ) -> None:
-        """``first``: the order of the main panel's first element (the phone's chart goes above it)."""
+        """``call_soon``: runs its argument in the loop thread, which owns the plots. ``first``: the order of
+        the main panel's first element (the phone's chart goes above it)."""
         self._gui, self._plots, self._side = gui, plots, side
         self._css = gui.add_html("")
         self._chart = plots.velocity_view(gui, PHONE_CHART_HEIGHT, first - 1.0)
         self._chart.visible = False
-        self.projector = False
         self.small: bool | None = None
+        self._call_soon = call_soon
         if camera is not None:
-            camera.on_update(self._fit)
+            camera.on_update(lambda camera: call_soon(lambda: self._fit(camera)))
 
     def add_toggles(self, projector: bool) -> None:
         """A projector checkbox where the GUI context is now."""
         box = self._gui.add_checkbox("Projector mode", projector, hint="Large fonts, thick chart lines, high contrast.")
-        box.on_update(lambda event: self.set_projector(bool(event.target.value)))
+        box.on_update(lambda event: self._call_soon(lambda: self.set_projector(bool(event.target.value))))
         if projector:
             self.set_projector(True)
 
     def set_projector(self, on: bool) -> None:
-        self.projector = on
+        """Projector mode on or off (in the loop thread, or before the page's session runs)."""
         self._css.content = PROJECTOR_CSS if on else ""
-        self._gui.configure_theme(
-            show_share_button=False,
-            control_width="large",
-            brand_color=(0, 40, 120) if on else BRAND,
-            dark_mode=False,
-        )
+        set_theme(self._gui, on)
         self._plots.set_line_width(PROJECTOR_LINE_WIDTH if on else LINE_WIDTH)
 
     def _fit(self, camera: viser.CameraHandle) -> None:

@@ -120,6 +120,8 @@ class Steppable(Protocol):
 
     key: int
     """The engine's key for this session's simulation, unique in the process."""
+    browser: bool
+    """True if it draws for a browser page of its own (a tab, the teacher's page); a ghost draws into its owner's."""
 
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
         """Run queued actions; the commands for this session's simulation this frame."""
@@ -212,7 +214,8 @@ class RealTimeLoop(Generic[S]):
         self._last = now
         with self._lock:
             sessions, closed, self._closed = dict(self._sessions), self._closed, []
-        lagging = self._behind() > BEHIND * len(sessions)
+        tabs = sum(session.browser for session in sessions.values())
+        lagging = self._behind() > BEHIND * tabs
         results = self.engine.collect()
         for session in sessions.values():
             self._guard(session, session.receive, results.get(session.key))
@@ -222,7 +225,7 @@ class RealTimeLoop(Generic[S]):
         self.engine.submit(batch)
         for session in sessions.values():
             self._guard(session, session.draw, now)
-        self._keep_pace(now, wall_dt, len(sessions))
+        self._keep_pace(now, wall_dt, tabs)
         self.frame_seconds = self._clock() - now
         cpu_at = self._cpu_clock()
         cpu, self._cpu_at = cpu_at - self._cpu_at, cpu_at  # Since the last frame's end: a whole cycle.

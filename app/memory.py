@@ -6,6 +6,7 @@ import contextlib
 import ctypes
 import gc
 import threading
+import weakref
 from concurrent.futures import Executor
 
 
@@ -47,6 +48,19 @@ class Releaser:
             self._queued = False
         self.runs += 1
         release_memory()
+
+
+_RELEASERS: weakref.WeakKeyDictionary[Executor, Releaser] = weakref.WeakKeyDictionary()
+_RELEASERS_LOCK = threading.Lock()
+
+
+def releaser(executor: Executor) -> Releaser:
+    """The one Releaser of ``executor``: the server's requests and every delivery's share its runs."""
+    with _RELEASERS_LOCK:
+        found = _RELEASERS.get(executor)
+        if found is None:
+            found = _RELEASERS[executor] = Releaser(executor)
+        return found
 
 
 COLLECTION_THRESHOLDS = (100_000, 50, 1000)

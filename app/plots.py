@@ -49,13 +49,10 @@ def _series(specs: tuple[tuple[str, str, tuple[float, float] | None], ...]) -> t
 class _Strip:
     """A ring buffer of samples behind one uPlot chart.
 
-    The chart is never sent empty data: viser 1.1's chart keeps the x range it shows
-    relative to the data's span, and a chart built (or cleared) with no points has a span
-    of -inf, which turns that range into NaN for good: the chart stays blank whatever
-    data follows. That was the empty-chart race: a tab whose chart was built before the
-    first samples arrived (the first tab of a fresh server, whose worker was still
-    starting) never drew. So the chart starts with one blank point, and a cleared
-    chart keeps its old data until the new run's first sample replaces it.
+    The chart is never sent empty data: viser 1.1's chart keeps its x range relative
+    to the data's span, and an empty chart's span of -inf leaves it blank for good. So
+    the chart starts with one blank point, and a cleared chart keeps its old data
+    until the new run's first sample replaces it.
     """
 
     def __init__(self, gui: viser.GuiApi, title: str, unit: str, specs: tuple, height: int) -> None:

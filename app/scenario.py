@@ -60,16 +60,29 @@ class Scenario:
     projector: bool = False  # large fonts, thick lines
     ghost: str | None = None  # foot-placement law of a ghost robot beside this one
 
-    def params(self) -> Params:
-        """The parameters this scenario runs (an ``engine`` among the values brings its defaults)."""
-        return resolve({"variant": self.variant, **self.values})
-
 
 def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:
     names = {part.strip().lower() for part in text.split(",") if part.strip()}
     if unknown := names - set(FOLDER_KEYS):
         notices.append(f"{key}={','.join(sorted(unknown))} ignored: folders are {', '.join(FOLDER_KEYS)}")
     return frozenset(names & set(FOLDER_KEYS))
+
+
+def _affordable(variant: str, values: dict[str, Value], notices: list[str]) -> dict[str, Value]:
+    """``values`` without a time step, sub-steps or solver iterations that would make the tab dearer to run
+    than its engine's defaults: one link must not slow the class's robots down."""
+    defaults = resolve({"variant": variant, "engine": values.get("engine", Params().sim.engine)}).sim
+    kept = dict(values)
+
+    def drop_if(dearer: bool, name: str, default: float) -> None:
+        if name in kept and dearer:
+            notices.append(f"{name}={kept.pop(name)} costs more than its engine's {default:g}: using that")
+
+    drop_if(float(kept.get("dt", defaults.dt)) < defaults.dt, "dt", defaults.dt)
+    control_dt = float(kept.get("dt", defaults.dt)) * int(kept.get("substeps", defaults.substeps))
+    drop_if(control_dt < defaults.control_dt * (1 - 1e-9), "substeps", defaults.substeps)
+    drop_if(int(kept.get("iterations", defaults.iterations)) > defaults.iterations, "iterations", defaults.iterations)
+    return kept
 
 
 def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
@@ -91,6 +104,7 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
             values[key] = parse_value(key, text)
         except ParamError as error:
             notices.append(f"{error}; using the default")
+    values = _affordable(variant, values, notices)
     ghost = pairs.get("ghost") or None
     if ghost is not None and ghost not in STRATEGIES:
         notices.append(f"ghost={ghost!r} ignored; choose a law: {', '.join(STRATEGIES)}")

@@ -12,8 +12,9 @@ import viser
 
 from .classroom import Classroom
 from .engine import WorkerPool, default_workers
+from .layout import set_up_page
 from .loop import RealTimeLoop
-from .memory import Releaser
+from .memory import releaser
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
@@ -53,8 +54,7 @@ class App:
         warm_up(ICONS)
         self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
-        self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
-        side_view(self.server.initial_camera)
+        set_up_page(self.server)
         self.engine = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
         self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, behind=lambda: behind(self.server))
@@ -66,7 +66,7 @@ class App:
         a class connecting at once would otherwise share the interpreter among them all and stall the
         loop (every running robot) until the last panel is built."""
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
-        self._releaser = Releaser(self._files)
+        self._releaser = releaser(self._files)
         self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
         self.classroom = Classroom(self.server, self.loop, self.class_url)

@@ -58,12 +58,16 @@ STATUS_PERIOD = 0.5
 """Wall seconds between status refreshes."""
 LOST_RECENT = 30.0
 """Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
+MAX_QUEUED = 1000
+"""Actions from the browser a session holds; beyond them (a client flooding the server) they are dropped."""
 _KEYS = itertools.count(1)
 """Numbers the sessions of this server process: the engine's key for each one's simulation."""
 
 
 class Session:
     """A simulation with its own panel and scene: one per browser tab, or one shared by all."""
+
+    browser = True  # It draws for a page of its own.
 
     def __init__(
         self,
@@ -84,7 +88,7 @@ class Session:
         self._delivery = Delivery(files, record_dir, self._report)
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
-        self._actions: queue.SimpleQueue[Callable[[], None]] = queue.SimpleQueue()
+        self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
         self._commands: list[Command] = [Reset(self._base)]
         self._changes: dict[str, Value] = {}
         self._changes_lock = threading.Lock()
@@ -137,26 +141,26 @@ class Session:
             self._changes[name] = value
 
     def reset(self) -> None:
-        self._actions.put(self._reset)
+        self._queue(self._reset, heavy=True)
 
     def toggle_pause(self) -> None:
-        self._actions.put(self._toggle_pause)
+        self._queue(self._toggle_pause)
 
     def step_once(self) -> None:
-        self._actions.put(self._step_once)
+        self._queue(self._step_once)
 
     def set_speed(self, speed: float) -> None:
-        self._actions.put(lambda: setattr(self, "speed", speed))
+        self._queue(lambda: setattr(self, "speed", speed))
 
     def toggle_record(self, client: viser.ClientHandle | None) -> None:
-        self._actions.put(lambda: self._toggle_record(client))
+        self._queue(lambda: self._toggle_record(client), heavy=True)
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
-        self._actions.put(lambda: self._push(direction * self.push_impulse))
+        self._queue(lambda: self._push(direction * self.push_impulse))
 
     def set_push_impulse(self, impulse: float) -> None:
-        self._actions.put(lambda: self._set_push_impulse(impulse))
+        self._queue(lambda: self._set_push_impulse(impulse))
 
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
         """Switch robot version, preset or physics engine, or (none) restore the defaults; restarts the run.
@@ -164,21 +168,26 @@ class Session:
         A version or preset runs on the engine in use; an engine runs this run's values there,
         with the gains of that engine's motor.
         """
-        self._actions.put(lambda: self._choose(variant, preset, engine))
+        self._queue(lambda: self._choose(variant, preset, engine), heavy=True)
 
     def load(self, variant: str, values: dict[str, Value]) -> None:
         """Switch to this robot version with these values over its defaults (checked already); restarts.
 
         An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`).
         """
-        self._actions.put(lambda: self._load(variant, values))
+        self._queue(lambda: self._load(variant, values), heavy=True)
 
     def set_paused(self, paused: bool) -> None:
-        self._actions.put(lambda: self._toggle_pause() if self.paused != paused else None)
+        self._queue(lambda: self._toggle_pause() if self.paused != paused else None)
 
     def call_soon(self, action: Callable[[], None]) -> None:
         """Run ``action`` in the loop thread before the next frame (where the session's state may be read)."""
-        self._actions.put(action)
+        self._actions.put((action, False))
+
+    def _queue(self, action: Callable[[], None], heavy: bool = False) -> None:
+        """Queue a browser's action for the loop thread; dropped while MAX_QUEUED wait (a flood)."""
+        if self._actions.qsize() < MAX_QUEUED:
+            self._actions.put((action, heavy))
 
     def setup(self) -> tuple[str, dict[str, Value]]:
         """The robot version, and the values of this run: the physics engine, any value off the panel
@@ -186,10 +195,10 @@ class Session:
         return self._base.variant, {"engine": self._base.sim.engine, **self._off_panel, **self._values}
 
     def set_follow(self, follow: bool) -> None:
-        self._actions.put(lambda: setattr(self, "follow", follow))
+        self._queue(lambda: setattr(self, "follow", follow))
 
     def set_auto_reset(self, auto_reset: bool) -> None:
-        self._actions.put(lambda: setattr(self, "auto_reset", auto_reset))
+        self._queue(lambda: setattr(self, "auto_reset", auto_reset))
 
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
@@ -198,7 +207,10 @@ class Session:
             if self.closed:
                 return ()
             while not self._actions.empty():
-                self._actions.get()()
+                action, heavy = self._actions.get()
+                action()
+                if heavy:  # One restart or recording toggle a frame (each rebuilds the run or the scene).
+                    break
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
             running = not (self.paused or self.sim.fall or self.error)
@@ -258,7 +270,7 @@ class Session:
 
     def _report(self, notice: str) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
-        self._actions.put(lambda: setattr(self, "notice", notice))
+        self._actions.put((lambda: setattr(self, "notice", notice), False))
 
     def _apply_changes(self) -> None:
         with self._changes_lock:
@@ -277,6 +289,7 @@ class Session:
         if self._changes:
             self._apply_changes()
         restart = self.recording is not None
+        client = self.recording.client if self.recording is not None else None  # who gets the next files
         if restart:
             self._stop_recording(None)
         params = with_overrides(self._base, self._values)
@@ -294,7 +307,7 @@ class Session:
         self.scene.build(self.sim.body_sizes())
         self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
         if restart:
-            self._start_recording(None)
+            self._start_recording(client)
 
     def _set_push_impulse(self, impulse: float) -> None:
         try:
@@ -364,10 +377,12 @@ class Session:
         self.controls.show_values(self._values, self._base, preset)
 
     def _toggle_record(self, client: viser.ClientHandle | None) -> None:
-        if self.recording is None:
-            self._start_recording(client)
-        else:
+        if self.recording is not None:
             self._stop_recording(client)
+        elif self._delivery.busy:  # One recording's files at a time: a click storm queues no more.
+            self.notice = "The last recording's files are still on their way: press Record again in a moment."
+        else:
+            self._start_recording(client)
 
     def _start_recording(self, client: viser.ClientHandle | None) -> None:
         replay = replay_serializer(self._server, self.owner)

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from html import escape
 
 from biped.params import SPEED_MOTOR_UNITS, Params
 from biped.sim_core import Fall
@@ -95,5 +96,5 @@ def status_text(s: Status) -> str:
     if s.pending:
         lines.append(f"{', '.join(s.pending)} applies at the next **Reset**.")
     if s.notice:
-        lines.append(s.notice)
+        lines.append(escape(s.notice, quote=False))  # It may quote a link or a hostile client: no markup of theirs.
     return "\n\n".join(lines)

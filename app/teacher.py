@@ -19,9 +19,8 @@ import segno
 import viser
 
 from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
-from .layout import Layout
+from .layout import Layout, set_up_page
 from .scenario import FOLDER_KEYS
-from .scene import side_view
 from .session import Session
 
 TEACHER_HOST = "127.0.0.1"
@@ -43,6 +42,10 @@ def qr_image(text: str, module_px: int = QR_MODULE_PX) -> np.ndarray:
     return np.repeat(pixels[:, :, None], 3, axis=2)
 
 
+PREDICTION_SHOWN = 60
+"""Characters of a student's prediction the table shows beside the exercise's mark."""
+
+
 def _ago(seconds: float) -> str:
     return f"{seconds:.0f} s ago" if seconds < 90 else f"{seconds / 60:.0f} min ago"
 
@@ -57,7 +60,11 @@ def table_html(rows: list[Row], now: float) -> str:
     for row in sorted(rows, key=lambda r: r.name.lower()):
         speed = f"{row.mean_speed:.2f}" if row.mean_speed is not None else "–"
         done = " ".join(
-            ("✅" if row.exercises[k] else "❌") + str(i + 1) for i, k in enumerate(EXERCISE_KEYS) if k in row.exercises
+            ("✅" if row.exercises[k] else "❌")
+            + str(i + 1)
+            + (f" <small>“{escape(row.predictions[k][:PREDICTION_SHOWN])}”</small>" if k in row.predictions else "")
+            for i, k in enumerate(EXERCISE_KEYS)
+            if k in row.exercises
         )
         cells = (
             f"<b>{escape(row.name)}</b>",
@@ -119,12 +126,11 @@ class TeacherPage:
     def __init__(self, app, classroom: Classroom, port: int, files, record_dir: Path | None) -> None:
         self._classroom = classroom
         self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
-        self.server.gui.configure_theme(show_share_button=False, control_width="large", brand_color=(40, 100, 180))
-        side_view(self.server.initial_camera)
+        set_up_page(self.server)
         self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
                                record_dir=record_dir)  # fmt: skip
         self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
-        self.layout = Layout(self.server.gui, self.session.plots, self.session.side)
+        self.layout = Layout(self.server.gui, self.session.plots, self.session.side, self.session.call_soon)
         panel = self.server.gui.add_panel()
         gui = self.server.gui
         with panel.add_tab("Class", icon=viser.Icon.USERS):

@@ -41,7 +41,7 @@ def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
     """``chart.data = tuple(columns)``, sent as lists of numbers instead of raw float64 buffers.
 
     viser appends arrays to a message uncompressed; lists of rounded numbers go
-    through its compression (a chart window shrinks about fivefold). They go
+    through its compression, which they suit. They go
     already encoded (``msgspec.Raw``, the same bytes), which viser's serializer
     passes through instead of walking every number in Python.
     """

@@ -300,6 +300,8 @@ def parse_value(name: str, value: Any) -> Any:
         number = float(value)
     except (TypeError, ValueError):
         raise ParamError(f"{name}={value!r} is not a number; {_range(spec)}") from None
+    except OverflowError:
+        raise ParamError(f"{name}={value!r} is out of range; {_range(spec)}") from None
     if not math.isfinite(number) or not (spec.lo <= number <= spec.hi):
         raise ParamError(f"{name}={value!r} is out of range; {_range(spec)}")
     if spec.is_int:

@@ -14,7 +14,9 @@ from playwright import sync_api
 
 from app.engine import LocalEngine
 from app.loop import RealTimeLoop
+from app.scenario import Scenario
 from app.session import Session
+from biped.params import Params, resolve
 
 CHROMIUM = Path("/usr/bin/chromium")
 CHROMIUM_ARGS = [
@@ -95,3 +97,8 @@ def keep_screenshot(png: bytes, name: str) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     (folder / name).write_bytes(png)
     return folder / name
+
+
+def scenario_params(scenario: Scenario) -> Params:
+    """The parameters a scenario runs (an ``engine`` among its values brings that engine's defaults)."""
+    return resolve({"variant": scenario.variant, **scenario.values})

@@ -7,7 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import viser
-from helpers import FRAME, Frames, needs_box2d
+from helpers import FRAME, Frames, needs_box2d, scenario_params
 
 from app import atlas
 from app.controls import slider_step
@@ -143,20 +143,20 @@ def test_a_link_and_a_teachers_setup_carry_the_engine_with_its_defaults(session:
     frames.run(FRAME)
     variant, values = session.setup()
     scenario, notices = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
-    assert not notices and scenario.params() == session.sim.params
+    assert not notices and scenario_params(scenario) == session.sim.params
     linked, _ = parse_scenario("engine=box2d&v_d=0.5")
-    assert linked.params() == resolve({"engine": "box2d", "v_d": 0.5})
+    assert scenario_params(linked) == resolve({"engine": "box2d", "v_d": 0.5})
     session.set_param("kp_hip", thesis_gains("feet-ankle-control")["kp_hip"])  # a thesis number, kept in a link
     frames.run(FRAME)
     variant, values = session.setup()
     scenario, _ = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
-    assert scenario.params() == session.sim.params and scenario.params().gains.kp_hip == 48.5
+    assert scenario_params(scenario) == session.sim.params and scenario_params(scenario).gains.kp_hip == 48.5
     assert next(iter(values)) == "engine"  # first, so the teacher's table names a switch of engine
     session.choose(engine="pymunk")
     frames.run(FRAME)
     session.load(variant, values)  # what a teacher's "send setup" does
     frames.run(FRAME)
-    assert session.sim.params == scenario.params()
+    assert session.sim.params == scenario_params(scenario)
 
 
 @needs_box2d

@@ -22,7 +22,9 @@ from helpers import FRAME, Downloads, Frames
 
 import app.__main__ as cli
 from app import recording
+from app import session as session_module
 from app.analysis_panel import STEPS_SHOWN
+from app.ghost import NONE, GhostTab
 from app.memory import Releaser
 from app.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
 from app.server import App
@@ -294,3 +296,85 @@ def test_tabs_that_close_together_share_one_collection() -> None:
             releaser.request()
         release.set()
     assert releaser.runs == 1
+
+
+def test_a_locked_or_hidden_run_folder_holds_every_way_in(server: viser.ViserServer, files: ThreadPoolExecutor) -> None:
+    session = recorded(server, files, None)
+    frames = Frames(session)
+    for hidden, locked in ((frozenset(), frozenset({"Run", "Gait"})), (frozenset({"Run", "Gait"}), frozenset())):
+        session.controls.arrange(hidden, locked)  # button groups (Speed, Push) cannot be disabled in viser
+        assert session.controls.locked("Run") and session.controls.locked("Gait")
+        assert session.controls.reset.disabled and session.controls.folders["Run"].visible == (not hidden)
+        run = session.runs.number
+        atlas = session.atlas
+        atlas._load(atlas.x[1][0], atlas.y[1][0])  # the Atlas tab's cell: Gait values and a restart
+        frames.run(FRAME)
+        assert session.runs.number == run and "locked" in session.status_text()
+    session.controls.arrange(frozenset(), frozenset())
+    assert not session.controls.locked("Run")
+
+
+def test_a_ghost_needs_run_unlocked_and_none_comes_after_its_tab_closed(
+    server: viser.ViserServer, files: ThreadPoolExecutor
+) -> None:
+    session = recorded(server, files, None)
+    frames = Frames(session)
+    tab = GhostTab(server.gui, session, server.scene, frames.loop)
+    session.controls.arrange(frozenset(), frozenset({"Run"}))
+    tab.choose("thesis")
+    assert tab.ghost is None and tab.law.value == NONE and "Run folder is locked" in session.status_text()
+    session.controls.arrange(frozenset(), frozenset())
+    tab.choose("thesis")
+    frames.run(FRAME)
+    assert tab.ghost is not None and frames.loop.capacity.tabs == 1  # a ghost is no browser tab
+    tab.close()
+    tab.show("raibert")  # a choice still queued when the tab closed
+    assert tab.ghost is None and list(frames.loop.sessions()) == [session.key]
+
+
+def test_a_flood_of_restarts_runs_one_a_frame_and_the_queue_is_bounded(
+    server: viser.ViserServer, files: ThreadPoolExecutor, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    session = recorded(server, files, None)
+    session.prepare(0.0, 0.0)  # the first run's start
+    for _ in range(5):
+        session.reset()
+    session.toggle_pause()
+    counts = [sum(type(c).__name__ == "Reset" for c in session.prepare(0.0, 0.0)) for _ in range(6)]
+    assert counts == [1, 1, 1, 1, 1, 0] and session.paused
+    monkeypatch.setattr(session_module, "MAX_QUEUED", 3)
+    for _ in range(10):
+        session.toggle_pause()
+    session.call_soon(lambda: None)  # the server's own actions are never dropped
+    assert session._actions.qsize() == 4
+
+
+def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_browser(
+    server: viser.ViserServer, files: ThreadPoolExecutor
+) -> None:
+    session = recorded(server, files, None)
+    frames = Frames(session)
+    browser = Downloads()
+    session.toggle_record(browser)  # type: ignore[arg-type]
+    frames.run(0.5)
+    session.reset()  # the shared panel's restart goes on recording for the same browser
+    frames.run(0.5)
+    assert session.recording is not None and session.recording.client is browser
+    started, release = threading.Event(), threading.Event()
+    files.submit(lambda: (started.set(), release.wait(10)))  # the file worker is busy
+    started.wait(10)
+    session.toggle_record(browser)  # type: ignore[arg-type]
+    session.toggle_record(browser)  # type: ignore[arg-type]
+    frames.run(FRAME)
+    assert session.recording is None and "still on their way" in session.status_text()
+    release.set()
+    files.submit(lambda: None).result(timeout=60)
+    frames.run(FRAME)
+    assert len(browser.files) == 8  # both recordings' files (4 each), the second once the first's were built
+
+
+def test_a_notice_shows_a_links_markup_as_text(server: viser.ViserServer, files: ThreadPoolExecutor) -> None:
+    session = recorded(server, files, None)
+    session.notice = 'Ignored: hide=<img src=x onerror="alert(1)"> **bold**'
+    text = session.status_text()
+    assert "<img" not in text and "&lt;img" in text and "**bold**" in text

@@ -86,6 +86,7 @@ class Work:
     """A session whose update takes ``seconds`` of a fake wall clock (and ``elsewhere`` more of CPU)."""
 
     key = 1
+    browser = True
 
     def __init__(self) -> None:
         self.now, self.seconds, self.cpu, self.elsewhere = 0.0, 0.0, 0.0, 0.0

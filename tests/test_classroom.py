@@ -8,6 +8,7 @@ from urllib.parse import parse_qs, urlsplit
 import numpy as np
 import pytest
 import viser
+from helpers import scenario_params
 
 from app.classroom import _describe
 from app.lesson import EXERCISES, check_point_feet, check_push, check_speed
@@ -36,7 +37,7 @@ def test_a_link_round_trips_its_scenario() -> None:
     parsed, notices = parse_scenario(urlsplit(websocket).query)
     assert notices == []
     assert parsed == scenario
-    assert parsed.params().gait.v_d == 0.8 and parsed.params().variant == "point-feet"
+    assert scenario_params(parsed).gait.v_d == 0.8 and scenario_params(parsed).variant == "point-feet"
 
 
 def test_a_bad_value_falls_back_alone_with_one_notice_each() -> None:
@@ -47,6 +48,16 @@ def test_a_bad_value_falls_back_alone_with_one_notice_each() -> None:
     assert len(notices) == 5
     assert any("v_d" in n and "between" in n for n in notices)
     assert any("strategy" in n and "regression" in n for n in notices)
+
+
+def test_a_link_cannot_make_its_tab_dearer_than_its_engines_defaults() -> None:
+    scenario, notices = parse_scenario("dt=0.0001&substeps=5&iterations=100&mu=0.5")
+    assert scenario.values == {"mu": 0.5} and len(notices) == 3
+    assert "dt=0.0001 costs more than its engine's 0.001" in notices[0]
+    box2d, notices = parse_scenario("engine=box2d&dt=0.001")
+    assert box2d.values == {"engine": "box2d"} and "0.02" in notices[0]
+    cheaper, notices = parse_scenario("dt=0.002&substeps=5")
+    assert cheaper.values == {"dt": 0.002, "substeps": 5} and notices == []
 
 
 def test_only_what_differs_from_the_defaults_goes_in_the_link() -> None:
@@ -129,9 +140,11 @@ def test_the_qr_code_is_big_and_black_on_white() -> None:
 def test_the_table_and_chart_take_students_rows() -> None:
     from app.classroom import Row, RunPoint
 
-    row = Row("<Ann>", "fallen", 12, 0.7, 0.6, "thesis", "point-feet", "box2d", "v_d 0.6 → 0.7", 0.0, {"speed": True})
+    row = Row("<Ann>", "fallen", 12, 0.7, 0.6, "thesis", "point-feet", "box2d", "v_d 0.6 → 0.7", 0.0, {"speed": True},
+              {"speed": "<b>faster</b> than v_d"})  # fmt: skip
     html = table_html([row], 30.0)
     assert "&lt;Ann&gt;" in html and "fallen" in html and "✅1" in html and "30 s ago" in html
+    assert "“&lt;b&gt;faster&lt;/b&gt; than v_d”" in html  # the student's prediction, as text
     assert "point-feet on box2d" in html and "on pymunk" not in table_html([replace(row, engine="pymunk")], 30.0)
     figure = class_figure([RunPoint("Ann", 0.6, 0.7, True, "thesis", "point-feet", "box2d", 0.4)])
     assert figure.data[1].marker.symbol == ("x",) and "point-feet on box2d" in figure.data[1].text[0]

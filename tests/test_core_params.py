@@ -47,6 +47,7 @@ def test_override_by_flat_name() -> None:
         ("h_c", "tall", "not a number"),
         ("h_c", "9", "between 0.5 and 1.3 m"),
         ("h_c", "nan", "out of range"),
+        ("h_c", 10**400, "out of range"),
         ("substeps", "2.5", "whole number"),
         ("motor", "jet", "torque, box2d, box2d-speed"),
     ],
