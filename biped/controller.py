@@ -216,17 +216,16 @@ class Controller:
         measured: the hip's position relative to the new stance ankle and its speed,
         the initial conditions "updated after each step" (thesis l. 420); the law's
         v_s is then the LIPM's prediction from them (l. 468). ideal: x0' = -p,
-        xdot0' = the LIPM's predicted end speed, "fully" relying on the ideal
-        relation xdot_s^(n+1) = xdot_e^n (l. 466); the law's p is then the same
-        every step, whatever the robot does.
+        xdot0' = v_s, the end speed the law planned the step for, "fully" relying
+        on the ideal relation xdot_s^(n+1) = xdot_e^n (l. 466); the law's p is then
+        the same every step, whatever the robot does.
         """
         old = self.plan_
         stance = 1 - old.stance
         if self.params.gait.handover == "measured":
             x0 = obs.hip[0] - obs.ankles[stance][0]
             return self._plan(obs, stance, x0, obs.hip_velocity[0], (old.v_s, old.p))
-        _, v_end = lipm_state(old.x0, old.xdot0, old.gait.T_step, old.Tc)
-        return self._plan(obs, stance, -old.p, v_end, (old.v_s, old.p))
+        return self._plan(obs, stance, -old.p, old.v_s, (old.v_s, old.p))
 
     def _plan(self, obs: Observation, stance: int, x0: float, xdot0: float, placed: tuple[float, float]) -> StepPlan:
         gait = self.params.gait

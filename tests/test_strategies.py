@@ -172,3 +172,17 @@ def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle
     assert regression.reference() == pytest.approx(lipm_state_cop(x0, v, 0.0, Tc, ANKLE.u_max))
     plan = Controller(with_overrides(params, {"strategy": "deadbeat", "x0": x0, "xdot0": v}), obs).plan_
     assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
+
+
+def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for() -> None:
+    sim = Simulation(with_overrides(Params(), {"handover": "ideal"}))  # the regression law, ankle strategy and all
+    plans = [sim.controller.plan_]
+    while sim.step_count < 6:
+        sim.step()
+        if sim.controller.plan_.t_start != plans[-1].t_start:
+            plans.append(sim.controller.plan_)
+        else:
+            plans[-1] = sim.controller.plan_  # the step's plan as it ends
+    assert len(plans) == 7
+    for old, new in zip(plans, plans[1:]):
+        assert (new.x0, new.xdot0) == (-old.p, old.v_s)
