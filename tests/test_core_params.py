@@ -30,7 +30,8 @@ def test_thesis_defaults() -> None:
 
 def test_every_field_has_unit_symbol_and_doc() -> None:
     for spec in PARAM_SPECS.values():
-        assert spec.doc and spec.symbol
+        assert spec.doc and spec.symbol  # "-" where the thesis names none
+        assert spec.unit or spec.choices  # a number has a unit ("-" when it has none)
         assert spec.choices or (spec.lo is not None and spec.lo <= spec.default <= spec.hi)
 
 

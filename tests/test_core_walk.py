@@ -1,6 +1,7 @@
 """The thesis's final robot walks, deterministically, and its telemetry says what happened."""
 
 import dataclasses
+import math
 
 import pytest
 
@@ -19,7 +20,7 @@ def test_default_robot_walks_200_steps_without_falling(walk200: dict) -> None:
     assert walk200["steps"] >= 200
     assert walk200["fell"] is False
     assert walk200["distance_m"] > 20.0
-    assert 0.3 < walk200["mean_velocity_mps"] < 1.0
+    assert walk200["mean_velocity_mps"] == pytest.approx(walk200["v_d"], abs=0.05)  # the default law's aim
 
 
 def test_thesis_law_as_written_regulates_touchdown_speed() -> None:
@@ -62,7 +63,7 @@ def test_tick_telemetry_has_every_joint() -> None:
     tick = sim.step()
     assert len(tick.q) == len(tick.q_des) == len(tick.tau) == len(JOINTS)
     assert tick.t == pytest.approx(sim.params.sim.control_dt)
-    assert set(sim.poses()) == set(sim.body_sizes())
+    assert all(math.isfinite(v) for pose in sim.poses().values() for v in pose)
 
 
 def test_step_records_commanded_and_actual_landing() -> None:

@@ -145,8 +145,9 @@ def test_box2d_soles_rest_on_the_ground_and_a_push_moves_the_robot() -> None:
 @needs_box2d
 @pytest.mark.parametrize("part", ["thigh_w", "shin_w", "foot_h"])
 def test_box2d_builds_the_thinnest_part_a_parameter_allows(part: str) -> None:
-    thinnest = resolve({"engine": "box2d", part: 0.01})
-    assert make_simulation(thinnest).step().t > 0  # thinner than Box2D's two skins
+    sim = make_simulation(resolve({"engine": "box2d", part: 0.01}))  # thinner than Box2D's two skins
+    sim.step()
+    assert sim._contacts == [1, 1]  # built, and both feet stand on the ground
 
 
 @needs_box2d

@@ -1,5 +1,6 @@
 """The controller under each foot-placement strategy: the thesis's overshoot, the others on measured state."""
 
+import itertools
 import math
 import statistics
 
@@ -184,5 +185,5 @@ def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for()
         else:
             plans[-1] = sim.controller.plan_  # the step's plan as it ends
     assert len(plans) == 7
-    for old, new in zip(plans, plans[1:]):
+    for old, new in itertools.pairwise(plans):
         assert (new.x0, new.xdot0) == (-old.p, old.v_s)
