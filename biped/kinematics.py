@@ -56,11 +56,6 @@ def segment_end(x: float, z: float, phi: float, length: float) -> tuple[float, f
     return x + length * math.sin(phi), z - length * math.cos(phi)
 
 
-def leg_fk(thigh: float, shin: float, l_thigh: float, l_shin: float) -> tuple[float, float]:
-    """Ankle position (dx, dz) from the hip for absolute segment angles: thigh, then shin."""
-    return segment_end(*segment_end(0.0, 0.0, thigh, l_thigh), shin, l_shin)
-
-
 def joint_angles(leg: LegAngles, torso_angle: float) -> tuple[float, float, float]:
     """(hip, knee, ankle) joint angles for absolute leg angles, a torso angle and a level foot."""
     return leg.thigh - torso_angle, leg.shin - leg.thigh, -leg.shin

@@ -60,8 +60,3 @@ def capture_point(x: float, xdot: float, Tc: float) -> float:
     foot placed there brings the LIPM to rest over it.
     """
     return x + Tc * xdot
-
-
-def step_mean_velocity(x0: float, xdot0: float, T_step: float, Tc: float) -> float:
-    """Mean forward speed over one LIPM step (m/s): (x(T) - x(0)) / T."""
-    return (lipm_state(x0, xdot0, T_step, Tc)[0] - x0) / T_step

@@ -15,6 +15,8 @@ from dataclasses import dataclass, field, fields, replace
 from functools import cache
 from typing import Any, Literal
 
+from .lipm import time_constant
+
 Applies = Literal["tick", "step", "reset"]
 
 VARIANTS: tuple[str, ...] = ("point-feet", "feet-no-ankle-control", "feet-ankle-control")
@@ -80,11 +82,6 @@ class RobotParams:
         0.71, "rad", "xi", -1.5, 1.5, "ankle angle held by feet-no-ankle-control", "reset"
     )  # rad, ankle to shin
     g: float = _p(9.81, "m/s^2", "g", 0.1, 30.0, "gravity", "reset")  # m/s^2
-
-    @property
-    def leg_length(self) -> float:
-        """Hip to sole with a straight leg (m): thigh + shin + foot height."""
-        return self.thigh_l + self.shin_l + self.foot_h
 
 
 @dataclass(frozen=True)
@@ -209,8 +206,8 @@ class Params:
 
     @property
     def Tc(self) -> float:
-        """LIPM time constant (s): Tc = sqrt(h_c / g)."""
-        return math.sqrt(self.gait.h_c / self.robot.g)
+        """LIPM time constant (s): Tc = sqrt(h_c / g) (`lipm.time_constant`)."""
+        return time_constant(self.gait.h_c, self.robot.g)
 
     def get(self, name: str) -> Any:
         """The value of a parameter by its flat name."""

@@ -11,9 +11,10 @@ step at x = -s/2 and touches down at x = +s/2 with speed
 v_touch = (s/2) / (Tc tanh(tau/2)) (`touchdown_speed_for_mean`); its placement
 is p* = s/2. The laws below differ in how they steer back to it.
 
-`cop_offset` and `cop_end_state` are the ankle strategy the regression law's
-stance reference adds: a centre-of-pressure offset within the foot that takes
-out part of an error within the current step, before the next placement.
+`cop_offset` and `cop_end_state` are the ankle strategy: a centre-of-pressure
+offset within the foot that takes out part of an error within the current step,
+before the next placement (the regression law's on every ground, every law's on
+stairs whose footholds are fixed).
 """
 
 from __future__ import annotations

@@ -11,6 +11,7 @@ from .analysis import analysis_figures, v_d_meaning
 from .params import Params
 from .robot import JOINTS
 from .telemetry import Telemetry
+from .walk import WALL_CLOCK_FIELDS
 
 VELOCITY_TITLE = "Forward CoM velocity: desired vs actual"
 
@@ -56,14 +57,17 @@ def torso_figure(telemetry: Telemetry, theta_d: float) -> go.Figure:
 def html_report(
     telemetry: Telemetry, params: Params, summary: dict[str, Any] | None = None, extra: list[go.Figure] = ()
 ) -> str:
-    """One HTML page, plotly.js inlined: the run's figures, the per-step analysis, `extra` and its parameters."""
+    """One HTML page, plotly.js inlined: the run's figures, the per-step analysis, `extra`, the run's figures
+    and its parameters; the same run gives the same page, byte for byte (no wall-clock time in it)."""
     figures = [velocity_figure(telemetry), joint_figure(telemetry), torso_figure(telemetry, params.gains.theta_d)]
     figures += analysis_figures(telemetry.steps, params) + list(extra)
-    divs = [fig.to_html(full_html=False, include_plotlyjs=(i == 0)) for i, fig in enumerate(figures)]
+    divs = [
+        fig.to_html(full_html=False, include_plotlyjs=(i == 0), div_id=f"figure-{i}") for i, fig in enumerate(figures)
+    ]
+    run = [(k, v) for k, v in (summary or {}).items() if k not in (*WALL_CLOCK_FIELDS, "params")]
     rows = "".join(
         f"<tr><td>{html.escape(str(k))}</td><td>{html.escape(str(v))}</td></tr>"
-        for k, v in {**(summary or {}), **params.flat()}.items()
-        if k != "params"
+        for k, v in run + list(params.flat().items())
     )
     return (
         "<!DOCTYPE html><html><head><meta charset='utf-8'><title>Biped Lab run report</title></head>"

@@ -17,6 +17,7 @@ from dataclasses import dataclass
 
 from .controller import Controller, Observation, StepPlan
 from .kinematics import segment_end
+from .lipm import capture_point
 from .params import Params, live_params
 from .robot import LEGS, body_sizes, segments
 from .telemetry import StepRecord, Telemetry, Tick
@@ -178,7 +179,7 @@ class SimulationCore:
             hip=(x, z),
             target_foot=(plan.stance_x + plan.x_fe, plan.ground_e),
             swing_path=self._path,
-            capture_point=x + plan.Tc * vx,
+            capture_point=capture_point(x, vx, plan.Tc),
             constraint_line=(
                 (plan.stance_x + ends[0], c.line_height(ends[0])),
                 (plan.stance_x + ends[1], c.line_height(ends[1])),

@@ -104,7 +104,7 @@ class WalkTask:
 def run_walk(task: WalkTask) -> Row:
     """Walk `task.steps` steps (or until a fall) and report steps, fall and tracking from FROM_STEP on.
 
-    A time limit of 1.5 times the planned duration guards against a gait that stalls.
+    A time limit of 1.5 times the planned duration and 5 s guards against a gait that stalls.
     """
     params = resolve(dict(task.overrides), task.base)
     seconds = 1.5 * task.steps * params.gait.T_step + 5.0

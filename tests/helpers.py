@@ -16,6 +16,7 @@ from app.engine import LocalEngine
 from app.loop import RealTimeLoop
 from app.scenario import Scenario
 from app.session import Session
+from biped.lipm import lipm_state
 from biped.params import Params, resolve
 
 CHROMIUM = Path("/usr/bin/chromium")
@@ -102,3 +103,8 @@ def keep_screenshot(png: bytes, name: str) -> Path:
 def scenario_params(scenario: Scenario) -> Params:
     """The parameters a scenario runs (an ``engine`` among its values brings that engine's defaults)."""
     return resolve({"variant": scenario.variant, **scenario.values})
+
+
+def step_mean_velocity(x0: float, xdot0: float, T_step: float, Tc: float) -> float:
+    """Mean forward speed over one LIPM step (m/s): (x(T) - x(0)) / T, the speed a placement law aims at."""
+    return (lipm_state(x0, xdot0, T_step, Tc)[0] - x0) / T_step

@@ -4,7 +4,13 @@ import math
 
 import pytest
 
-from biped.kinematics import joint_angles, leg_fk, leg_ik
+from biped.kinematics import joint_angles, leg_ik, segment_end
+
+
+def leg_fk(thigh: float, shin: float, l_thigh: float, l_shin: float) -> tuple[float, float]:
+    """Ankle position (dx, dz) from the hip for absolute segment angles: the forward kinematics the IK inverts."""
+    return segment_end(*segment_end(0.0, 0.0, thigh, l_thigh), shin, l_shin)
+
 
 L = 0.57
 

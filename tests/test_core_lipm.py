@@ -3,12 +3,12 @@
 import math
 
 import pytest
+from helpers import step_mean_velocity
 
 from biped.lipm import (
     capture_point,
     lipm_state,
     orbital_energy,
-    step_mean_velocity,
     thesis_foot_placement,
     time_constant,
 )

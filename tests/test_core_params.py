@@ -25,7 +25,7 @@ def test_thesis_defaults() -> None:
     r = p.robot
     assert (r.mu, r.omega_hip, r.omega_knee, r.omega_ankle, r.tau_max) == (2.5, 4.0, 6.0, 4.0, 100.0)
     assert p.Tc == pytest.approx(0.3364, abs=1e-4)
-    assert p.gait.h_c == pytest.approx(0.9 * r.leg_length, abs=0.01)  # thesis: 0.9 of thigh + shin + foot
+    assert p.gait.h_c == pytest.approx(0.9 * (r.thigh_l + r.shin_l + r.foot_h), abs=0.01)  # thesis: 0.9 of the leg
 
 
 def test_every_field_has_unit_symbol_and_doc() -> None:

@@ -6,6 +6,7 @@ import math
 import pytest
 
 from biped.params import Params, params_for_variant, with_overrides
+from biped.report import html_report
 from biped.robot import JOINTS, total_mass
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, walk
@@ -115,3 +116,10 @@ def test_live_changes_wait_for_their_boundary() -> None:
     assert sim.controller.plan_.gait.h_c == 1.0
     sim.reset()
     assert sim.params.gait.x0 == 0.25 and sim.params.sim.substeps == 5
+
+
+def test_the_same_run_gives_the_same_report_byte_for_byte() -> None:
+    first, second = (walk(Params(), steps=3) for _ in range(2))
+    assert first.summary["wall_time_s"] != second.summary["wall_time_s"]
+    page = html_report(first.telemetry, Params(), first.summary)
+    assert page == html_report(second.telemetry, Params(), second.summary) and "wall_time_s" not in page

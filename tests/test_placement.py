@@ -5,9 +5,10 @@ import math
 
 import numpy as np
 import pytest
+from helpers import step_mean_velocity
 
 from biped import placement
-from biped.lipm import lipm_state, lipm_state_cop, step_mean_velocity
+from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params
 
 T, TC = 0.4, math.sqrt(1.11 / 9.81)
