@@ -10,10 +10,10 @@ import viser
 
 from biped.params import (
     ENGINES,
+    MOTOR_GAIN_UNITS,
     MOTOR_GAINS,
     PARAM_SPECS,
     PRESETS,
-    SPEED_MOTOR_UNITS,
     VARIANTS,
     Params,
     ParamSpec,
@@ -94,8 +94,8 @@ def decimals(step: float) -> int:
 
 
 def slider_label(spec: ParamSpec, motor: str) -> str:
-    """Symbol and unit; a joint gain's unit on the speed motor is that motor's (`SPEED_MOTOR_UNITS`)."""
-    unit = SPEED_MOTOR_UNITS.get(spec.name, spec.unit) if motor == "box2d-speed" else spec.unit
+    """Symbol and unit; a joint gain's unit on one of BipedalWalker's motors is that motor's (`MOTOR_GAIN_UNITS`)."""
+    unit = MOTOR_GAIN_UNITS.get(motor, {}).get(spec.name, spec.unit)
     return f"{spec.symbol} [{unit}]" if unit else spec.symbol
 
 

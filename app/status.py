@@ -5,13 +5,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 from html import escape
 
-from biped.params import SPEED_MOTOR_UNITS, Params
+from biped.params import MOTOR_GAIN_UNITS, Params
 from biped.sim_core import Fall
 
 MOTOR_TEXT = {
     "torque": "the PD output as a torque",
-    "box2d": "BipedalWalker's torque-cap motor",
-    "box2d-speed": f"BipedalWalker's speed motor (each K_p in {SPEED_MOTOR_UNITS['kp_hip']}, each K_d a pure number)",
+    "box2d": f"BipedalWalker's torque-cap motor (each K_p in {MOTOR_GAIN_UNITS['box2d']['kp_hip']},"
+    f" each K_d in {MOTOR_GAIN_UNITS['box2d']['kd_hip']})",
+    "box2d-speed": f"BipedalWalker's speed motor (each K_p in {MOTOR_GAIN_UNITS['box2d-speed']['kp_hip']},"
+    " each K_d a pure number)",
 }
 """What each joint motor model (`biped.params.MOTORS`) is, for the status."""
 

@@ -383,11 +383,13 @@ BOX2D_SPEED_GAINS: dict[str, float] = {
     "kd_posture": 0.2,
 }
 
-SPEED_MOTOR_UNITS: dict[str, str] = {
-    **{f"kp_{joint}": "(rad/s)/rad" for joint in ("hip", "knee", "ankle")},
-    **{f"kd_{joint}": "-" for joint in ("hip", "knee", "ankle")},
+_JOINT_GAINS = ("hip", "knee", "ankle")
+MOTOR_GAIN_UNITS: dict[str, dict[str, str]] = {
+    "box2d-speed": {**{f"kp_{j}": "(rad/s)/rad" for j in _JOINT_GAINS}, **{f"kd_{j}": "-" for j in _JOINT_GAINS}},
+    "box2d": {**{f"kp_{j}": "1/rad" for j in _JOINT_GAINS}, **{f"kd_{j}": "s/rad" for j in _JOINT_GAINS}},
 }
-"""The joint gains' units on BipedalWalker's speed motor, where the PD output is a target speed."""
+"""The joint gains' units on BipedalWalker's motors: the speed motor's PD output is a target speed (rad/s),
+the torque-cap motor's an action whose size, clipped to 1, scales the torque cap (a pure number)."""
 
 # The gains that go with a joint motor where they are not the thesis's (`profile_defaults`).
 MOTOR_GAINS: dict[str, dict[str, float]] = {"box2d-speed": BOX2D_SPEED_GAINS}

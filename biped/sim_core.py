@@ -15,6 +15,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+import numpy as np
+
 from .controller import Controller, Observation, StepPlan
 from .kinematics import segment_end
 from .lipm import capture_point
@@ -88,6 +90,8 @@ class SimulationCore:
         if seed is not None:
             self.seed = seed
         self.terrain: Terrain = terrain_profile(self.params.ground)
+        r = self.params.robot
+        self._speeds = (r.omega_hip, r.omega_knee, r.omega_ankle) * 2  # each joint's speed limit, JOINTS order
         self._build()
         self._index_bodies()
         self._state = self._read_bodies()  # body states at the end of the last tick
@@ -105,6 +109,11 @@ class SimulationCore:
         self.start_x = self._com(self._state)[0]
         self._step_start = (0.0, self.start_x)
         self._touchdown: float | None = None
+
+    def _initial_speed(self) -> float:
+        """xdot(0) with the seeded noise `init_noise` (m/s): every body starts at it."""
+        p = self.params
+        return p.gait.xdot0 + p.sim.init_noise * float(np.random.default_rng(self.seed).standard_normal())
 
     @property
     def step_count(self) -> int:

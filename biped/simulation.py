@@ -77,8 +77,7 @@ class Simulation(SimulationCore):
         space.collision_slop = 0.001
         space.add(*_ground_shapes(space.static_body, self.terrain, r.mu))
         pose = initial_pose(p)
-        rng = np.random.default_rng(self.seed)
-        vx = p.gait.xdot0 + p.sim.init_noise * float(rng.standard_normal())
+        vx = self._initial_speed()
         robot_filter = pymunk.ShapeFilter(group=1)
         self._bodies: dict[str, pymunk.Body] = {}
         self._feet: dict[pymunk.Body, int] = {}
@@ -112,8 +111,6 @@ class Simulation(SimulationCore):
         self._torques = array.array("d", bytes(8 * (len(self._body_list) + 1)))
         self._torque_buffer = batch.Buffer()
         self._torque_buffer.set_float_buf(self._torques)
-        speeds = (r.omega_hip, r.omega_knee, r.omega_ankle)
-        self._speeds = speeds + speeds
 
     def _index_bodies(self) -> None:
         super()._index_bodies()

@@ -29,7 +29,6 @@ Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
 from __future__ import annotations
 
 import Box2D
-import numpy as np
 from Box2D import b2
 
 from .params import Params
@@ -90,7 +89,7 @@ class Simulation(SimulationCore):
         for a, b in self.terrain.pieces():
             ground.CreateEdgeFixture(vertices=[a, b], friction=r.mu, userData=_GROUND)
         pose = initial_pose(p)
-        vx = p.gait.xdot0 + p.sim.init_noise * float(np.random.default_rng(self.seed).standard_normal())
+        vx = self._initial_speed()
         self._bodies: dict[str, b2.body] = {}
         for seg in segments(p):
             x, z, angle = pose.bodies[seg.name]
@@ -110,8 +109,6 @@ class Simulation(SimulationCore):
         for leg in LEGS:
             self._add_leg_joints(world, leg)
         self._world = world
-        speeds = (r.omega_hip, r.omega_knee, r.omega_ankle)
-        self._speeds = speeds + speeds
         self._body_list = list(self._bodies.values())
 
     def _add_leg_joints(self, world: b2.world, leg: str) -> None:
