@@ -28,6 +28,7 @@ from .terrain import Terrain, terrain_profile
 KNEE_MIN = -2.9  # rad, the most a knee can fold
 MAX_PITCH = 1.0  # rad, torso lean counted as a fall
 MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
+TOUCHDOWN_AFTER = 0.25  # share of T_step before a swing foot's contact counts as its touchdown (not its lift-off)
 LINE_MARGIN = 0.3  # m, how far the drawn constraint line reaches beyond the swing foot's start and target
 IDLE = [0.0] * 6  # motor commands once the robot has fallen
 BLOW_UP = "physics blow-up (non-finite or runaway state)"
@@ -306,7 +307,7 @@ class SimulationCore:
     def _check_touchdown(self) -> None:
         c = self.controller
         swing = 1 - c.plan_.stance
-        if self._touchdown is None and self._contacts[swing] > 0 and c.phase > 0.25 * c.plan_.gait.T_step:
+        if self._touchdown is None and self._contacts[swing] > 0 and c.phase > TOUCHDOWN_AFTER * c.plan_.gait.T_step:
             self._touchdown = self.time
 
     def _record_step(self, before: StepPlan, obs: Observation) -> None:
