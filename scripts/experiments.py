@@ -77,6 +77,7 @@ X0_0173: tuple[tuple[str, float | str], ...] = (("x0", 0.173),)
 EARLIER_X0 = ((), X0_0173)
 FINAL_X0 = ((), X0_025)
 HELD_040: tuple[tuple[str, float | str], ...] = (("xi_fixed", 0.4), *X0_0173)
+NO_ANKLE_SPEED = "not given; below the final robot's (l. 1167)"  # the thesis without ankle control
 # The thesis's robot versions, each run on every engine set-up.
 VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
     (
@@ -98,9 +99,9 @@ VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], 
         "feet-no-ankle-control",
         (),
         "256 (end of terrain)",
-        "near 0.6",
+        NO_ANKLE_SPEED,
     ),
-    ("Feet, no ankle control, x0 = 0.173", "feet-no-ankle-control", X0_0173, "256 (end of terrain)", "near 0.6"),
+    ("Feet, no ankle control, x0 = 0.173", "feet-no-ankle-control", X0_0173, "256 (end of terrain)", NO_ANKLE_SPEED),
     ("Feet, no ankle control, feet held at 0.40 rad, x0 = 0.173", "feet-no-ankle-control", HELD_040, "-", "-"),
     (
         "Feet with ankle control, x0 = 0.173 (final)",
@@ -224,7 +225,7 @@ EXPERIMENTS = (
         )
         for name, variant, steps, velocity, why in (
             ("Point feet", "point-feet", "4, then falls", "rising until the fall", _POINT_ON_PYMUNK),
-            ("Feet, no ankle control", "feet-no-ankle-control", "256 (end of terrain)", "near 0.6", ""),
+            ("Feet, no ankle control", "feet-no-ankle-control", "256 (end of terrain)", NO_ANKLE_SPEED, ""),
             ("Final robot", "feet-ankle-control", "203 (end of terrain)", "about 1.0, peaks 1.5", _BOX2D_ON_PYMUNK),
         )
     ),
