@@ -100,7 +100,7 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
     )  # fmt: skip
     parser.add_argument(
         "--atlas", type=atlas_file, metavar="FILE",
-        help="a `python -m biped sweep` CSV for the Atlas tab (default: the small one shipped)",
+        help="a `python -m biped sweep` CSV for the Atlas tab (default: the atlas shipped for each tab's engine)",
     )  # fmt: skip
     parser.add_argument(
         "--workers", type=positive_int, default=default_workers(), metavar="N",

@@ -112,7 +112,7 @@ def hint(spec: ParamSpec) -> str:
     if spec.choices is not None:
         return f"{spec.symbol}: {spec.doc}. Default {spec.default}; {WHEN[spec.applies]}."
     unit = f" {spec.unit}" if spec.unit not in ("", "-") else ""
-    return f"{spec.symbol}: {spec.doc}. Thesis value {spec.default:g}{unit}; {WHEN[spec.applies]}."
+    return f"{spec.symbol}: {spec.doc}. Default {spec.default:g}{unit}; {WHEN[spec.applies]}."
 
 
 class Controls:

@@ -25,7 +25,7 @@ MIN_SECONDS = 0.2
 MAX_MEGABYTES = 64.0
 """Estimated memory a recording may hold before it stops by itself (many tabs share the server)."""
 TICK_BYTES, MESSAGE_BYTES = 1100, 500
-"""Measured memory of one kept tick and, roughly, one recorded scene message (without its arrays)."""
+"""Estimated bytes of one kept tick and of one recorded scene message (without its arrays), for MAX_MEGABYTES."""
 _NUMBERS = itertools.count(1)
 """Numbers the recordings of this server process, so no two share a file name."""
 

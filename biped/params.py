@@ -91,9 +91,15 @@ class GaitParams:
     h_c: float = _p(1.11, "m", "h_c", 0.5, 1.3, "constant LIPM height of the hip (CoM)", "step")  # m
     T_step: float = _p(0.4, "s", "T_step", 0.15, 1.0, "duration of one step", "step")  # s
     v_d: float = _p(
-        0.6, "m/s", "v_d", -1.5, 1.5, "desired forward speed: mean speed, or touchdown speed under strategy=thesis"
+        0.6,
+        "m/s",
+        "v_d",
+        -1.5,
+        1.5,
+        "desired forward speed: mean speed, or touchdown speed under strategy=thesis",
+        "step",
     )  # m/s
-    x0: float = _p(0.173, "m", "x(0)", -0.4, 0.4, "initial CoM position ahead of stance foot", "reset")  # m
+    x0: float = _p(0.173, "m", "x(0)", -0.4, 0.4, "initial hip (LIPM point) ahead of the stance foot", "reset")  # m
     xdot0: float = _p(0.0, "m/s", "xdot(0)", -2.0, 2.0, "initial CoM velocity", "reset")  # m/s
     strategy: str = _choice(
         "regression", STRATEGIES, "p", "foot-placement law (biped.placement); thesis: v_d is touchdown speed", "step"
