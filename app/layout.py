@@ -15,6 +15,7 @@ import viser
 
 from .plots import LivePlots
 from .scene import CAMERA_OFFSET, side_view
+from .viser_internals import accept_values_only
 
 PROJECTOR_CSS = (
     "<style>html{font-size:135%}"
@@ -36,7 +37,9 @@ and how much farther than the default camera it stands."""
 
 
 def set_up_page(server: viser.ViserServer) -> None:
-    """A page's theme and its camera's first view (a class page or the teacher's)."""
+    """A page's theme and its camera's first view (a class page or the teacher's); its shared panel takes
+    only values from browsers (`accept_values_only`)."""
+    accept_values_only(server.gui)
     set_theme(server.gui, projector=False)
     side_view(server.initial_camera)
 

@@ -18,7 +18,7 @@ from .memory import releaser
 from .scene import side_view
 from .session import Session
 from .teacher import TeacherPage
-from .viser_internals import behind, send_at_once, warm_up
+from .viser_internals import accept_values_only, behind, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -128,6 +128,7 @@ class App:
                     with self._lock:
                         self._admitted.discard(client.client_id)
                     return  # The tab closed while it waited for its turn.
+                accept_values_only(client.gui)
                 session = Session(
                     self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
                 )

@@ -9,7 +9,8 @@ reads what a scenario link put in the page's websocket URL. `replay_serializer`,
 `set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
 `send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
-otherwise does while the first tab's panel is built.
+otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser from
+setting anything of a GUI handle but its value.
 """
 
 from __future__ import annotations
@@ -22,6 +23,23 @@ import numpy as np
 import viser
 import viser.infra
 from viser import _icons, _image_encoding, _messages
+
+
+def accept_values_only(gui: viser.GuiApi) -> None:
+    """Let a browser's GUI updates to ``gui`` set an input's value and nothing else.
+
+    viser's client only ever sends ``{"value": ...}``, but viser sets whatever field an
+    update names on the handle's state (its callbacks, its removed flag): one hostile
+    browser could break a panel, and on the shared panel everyone's.
+    """
+    handler = gui._handle_gui_updates
+
+    async def values_only(client_id: int, message: _messages.GuiUpdateMessage) -> None:
+        if isinstance(message.updates, dict) and message.updates.keys() <= {"value"}:
+            await handler(client_id, message)
+
+    gui._websock_interface.unregister_handler(_messages.GuiUpdateMessage, handler)
+    gui._websock_interface.register_handler(_messages.GuiUpdateMessage, values_only)
 
 
 def place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:

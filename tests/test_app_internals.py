@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import asyncio
 import importlib.metadata
 import re
 from pathlib import Path
@@ -18,7 +19,16 @@ from viser import _icons, _image_encoding, _messages  # the modules the app's in
 
 from app.scene import Ground
 from app.server import ICONS
-from app.viser_internals import behind, place, send_at_once, set_chart_data, set_marks, update, warm_up
+from app.viser_internals import (
+    accept_values_only,
+    behind,
+    place,
+    send_at_once,
+    set_chart_data,
+    set_marks,
+    update,
+    warm_up,
+)
 from biped.params import TerrainParams
 from biped.terrain import terrain_profile
 
@@ -95,6 +105,21 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
 
 
+def test_a_browser_sets_an_inputs_value_and_nothing_else(server: viser.ViserServer) -> None:
+    slider = server.gui.add_slider("probe", min=0.0, max=1.0, step=0.1, initial_value=0.5)
+    accept_values_only(server.gui)
+    (handler,) = server._websock_server._incoming_handlers[_messages.GuiUpdateMessage]
+
+    async def send(updates: dict) -> None:
+        await handler(0, _messages.GuiUpdateMessage(slider._impl.uuid, updates))
+
+    asyncio.run(send({"update_cb": "broken", "removed": True}))  # what no viser client sends
+    asyncio.run(send({"value": 0.2, "min": 0.1}))
+    assert slider._impl.update_cb == [] and not slider._impl.removed and slider.min == 0.0 and slider.value == 0.5
+    asyncio.run(send({"value": 0.3}))
+    assert slider.value == 0.3
+
+
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
     """Fails with the missing name when a viser upgrade removes one (revisit the `<1.2` pin then)."""
     frame = server.scene.add_frame("/probe", show_axes=False)
@@ -129,6 +154,10 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "replay._insert_message": replay,
         "replay._handler._record_lock": replay._handler,
         "replay._handler._record_handles": replay._handler,
+        "gui._handle_gui_updates": server.gui,
+        "gui._websock_interface": server.gui,
+        "interface .unregister_handler": websock,
+        "interface ._incoming_handlers": websock,
     }
     missing = [name for name, owner in uses.items() if not hasattr(owner, name.rsplit(".", 1)[-1])]
     assert not missing, f"viser no longer has: {', '.join(missing)} (app/viser_internals.py uses them)"
