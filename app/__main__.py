@@ -12,7 +12,7 @@ from typing import NoReturn
 
 import segno
 
-from biped.cli import positive_int
+from biped.cli import OneLineParser, positive_int
 from biped.params import ParamError
 
 from . import atlas
@@ -45,16 +45,6 @@ def record_dir(text: str) -> Path:
     return path
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error that lists the options, and exit status 2."""
-
-    def error(self, message: str) -> NoReturn:
-        if message.startswith("unrecognized arguments"):
-            options = ", ".join(a.option_strings[-1] for a in self._actions if a.option_strings)
-            message += f"; the options are {options}"
-        self.exit(2, f"{self.prog}: error: {message}\n")
-
-
 def host_address(text: str) -> str:
     """A host name or address this machine can listen on."""
     try:
@@ -77,7 +67,7 @@ def lan_address() -> str:
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
-    parser = _Parser(
+    parser = OneLineParser(
         prog="python -m app", description="Biped Lab: a walking biped under LIPM control, in your browser."
     )
     parser.add_argument(

@@ -270,7 +270,7 @@ class Session:
 
     def _report(self, notice: str) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
-        self._actions.put((lambda: setattr(self, "notice", notice), False))
+        self.call_soon(lambda: setattr(self, "notice", notice))
 
     def _apply_changes(self) -> None:
         with self._changes_lock:
@@ -289,7 +289,7 @@ class Session:
         if self._changes:
             self._apply_changes()
         restart = self.recording is not None
-        client = self.recording.client if self.recording is not None else None  # who gets the next files
+        client = self.recording.client if restart else None  # who gets the next files
         if restart:
             self._stop_recording(None)
         params = with_overrides(self._base, self._values)

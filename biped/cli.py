@@ -40,8 +40,9 @@ MAX_BENCH_SECONDS = 3600.0  # s, the longest simulated time `bench` times
 LIST_OPTIONS = ("--speeds", "--dv", "--push")  # options whose value may start with a minus sign
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with a one-line error, which lists the options when one is unknown, and exit status 2."""
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with a one-line error, which lists the options when one is unknown, and exit status 2
+    (the `biped` command line and the app's)."""
 
     def error(self, message: str) -> NoReturn:
         if message.startswith("unrecognized arguments"):
@@ -200,8 +201,8 @@ def _add_scheduler(parser: argparse.ArgumentParser) -> None:
 
 def build_parser() -> argparse.ArgumentParser:
     """The `biped` argument parser."""
-    parser = _Parser(prog="biped", description="Headless runs of the thesis's LIPM-controlled biped.")
-    sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
+    parser = OneLineParser(prog="biped", description="Headless runs of the thesis's LIPM-controlled biped.")
+    sub = parser.add_subparsers(dest="command", required=True, parser_class=OneLineParser)
     w = sub.add_parser("walk", help="walk headless and report")
     _add_params(w)
     w.add_argument("--steps", type=positive_int, help="stop after N walking steps (default 200)")
