@@ -23,7 +23,7 @@ from .laws import ANKLE, Aim, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
-from .robot import LEGS, ankles_controlled, has_feet, sole_height
+from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach
 from .swing import pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
@@ -171,8 +171,9 @@ class Controller:
         x, _ = pta_x(t, plan.x_fs, plan.x_fe, plan.gait.T_step)
         z, _ = pta_z(t, plan.z_fs, plan.z_peak, plan.ground_e, plan.gait.T_m, plan.gait.T_step)
         if self.terrain.risers:  # the sole stays above every stair edge under it, and a margin around it
-            reach = self._half_foot() + _EDGE_MARGIN
-            z = max(z, self.terrain.highest(plan.stance_x + x - reach, plan.stance_x + x + reach))
+            sole_x, half = self._sole(plan.stance_x + x)
+            reach = half + _EDGE_MARGIN
+            z = max(z, self.terrain.highest(sole_x - reach, sole_x + reach))
         return plan.stance_x + x, z + self._ankle_height(plan.tilt_e)
 
     def _ankle_height(self, tilt: float) -> float:
@@ -233,7 +234,7 @@ class Controller:
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
         ground = self.terrain
-        ground_s, slope_s = ground.support(stance_x, self._half_foot())
+        ground_s, slope_s = ground.support(*self._sole(stance_x))
         plan = StepPlan(
             stance=stance,
             t_start=obs.t,
@@ -276,7 +277,7 @@ class Controller:
         u = 0.0
         if law.uses_ankle or self._fixed_footholds():
             v_star = law.touchdown_speed(v_d, T, Tc, self.model)
-            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc)
+            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
         if law.clamped:
             p = min(max(p, -gait.p_max), gait.p_max)
@@ -290,7 +291,7 @@ class Controller:
         at): with the foothold fixed, the step's timing alone cannot hold the speed
         (docs/experiments.md, "What the terrain demanded beyond the thesis").
         """
-        return self.terrain.stairs_for(self._half_foot())
+        return self.terrain.stairs_for(self._sole(0.0)[1])
 
     def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
         """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
@@ -320,9 +321,10 @@ class Controller:
         x_end, v_end, _, u = self._law(plan, T)
         return replace(plan, gait=replace(plan.gait, T_step=T), p=reach - x_end, v_s=v_end, u=u)
 
-    def _half_foot(self) -> float:
-        """Half the sole's length (m); 0 for point feet."""
-        return self.params.robot.foot_l / 2 if has_feet(self.params) else 0.0
+    def _sole(self, ankle_x: float) -> tuple[float, float]:
+        """(x of the sole's centre, half its length) (m) for an ankle at `ankle_x`; half is 0 for point feet."""
+        back, front = sole_reach(self.params)
+        return ankle_x + sole_centre(self.params), (back + front) / 2.0
 
     def _speed_for_ground(self, plan: StepPlan) -> float:
         """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
@@ -352,10 +354,10 @@ class Controller:
         target, which clears a stair's edge.
         """
         ground = self.terrain
-        half = self._half_foot()
-        shift = ground.foothold(plan.stance_x + plan.x_fe, half, _OVERHANG * half, plan.stance_x)
+        sole_x, half = self._sole(plan.stance_x + plan.x_fe)
+        shift = ground.foothold(sole_x, half, _OVERHANG * half, self._sole(plan.stance_x)[0])
         target = plan.stance_x + (plan.x_fe + shift)
-        ground_e, slope_e = ground.support(target, half)
+        ground_e, slope_e = ground.support(self._sole(target)[0], half)
         x_fe = plan.x_fe + shift
         slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
         fitted = replace(

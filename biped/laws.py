@@ -22,14 +22,21 @@ from .placement import StepModel
 class AnkleStrategy:
     """The stance reference's CoP offset u within the foot (`placement.cop_offset`, `placement.cop_end_state`)."""
 
-    u_max: float = 0.12  # m, largest offset (the foot reaches 0.19 each way)
+    u_max: float = 0.12  # m, largest offset (the final robot's foot reaches 0.19 each way)
+    edge: float = 0.07  # m, how far inside the sole's ends the offset stays
     efficiency: float = 0.75  # share of the offset's ideal LIPM speed change the robot delivers
 
     def shift(
-        self, x0: float, xdot0: float, v_end: float, v_target: float, T: float, Tc: float
+        self, x0: float, xdot0: float, v_end: float, v_target: float, T: float, Tc: float, sole: tuple[float, float]
     ) -> tuple[float, float, float]:
-        """(u, x_end, v_end): the offset that takes v_end - v_target out within a step of T, and the new end state."""
+        """(u, x_end, v_end): the offset that takes v_end - v_target out within a step of T, and the new end state.
+
+        `sole` is how far the sole reaches behind and ahead of the ankle (m): the offset stays
+        `edge` inside it, and at the ankle where the sole does not reach that far (point feet).
+        """
+        back, front = sole
         u = placement.cop_offset(v_end, v_target, T, Tc, self.u_max, self.efficiency)
+        u = min(max(u, min(0.0, self.edge - back)), max(0.0, front - self.edge))
         return (u, *placement.cop_end_state(x0, xdot0, T, Tc, u, self.efficiency))
 
 

@@ -81,6 +81,9 @@ class RobotParams:
     xi_fixed: float = _p(
         0.71, "rad", "xi", -1.5, 1.5, "ankle angle held by feet-no-ankle-control", "reset"
     )  # rad, ankle to shin
+    ankle_at: float = _p(
+        0.5, "-", "-", 0.0, 1.0, "the ankle's place along the foot, a share of its length from the heel", "reset"
+    )  # 1, 0.5: over the foot's centre; the thesis does not say
     g: float = _p(9.81, "m/s^2", "g", 0.1, 30.0, "gravity", "reset")  # m/s^2
 
 

@@ -9,6 +9,7 @@ version has four joints and ends each shin in a small round tip.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from .kinematics import LegAngles, leg_ik, segment_end
@@ -45,6 +46,20 @@ def ankles_controlled(params: Params) -> bool:
 def sole_height(params: Params) -> float:
     """h_f (m): height of the ankle (or of the shin's end) above a level sole."""
     return params.robot.foot_h if has_feet(params) else point_foot_radius(params)
+
+
+def sole_reach(params: Params) -> tuple[float, float]:
+    """How far the sole reaches behind and ahead of the ankle (m), along the foot; (0, 0) for point feet."""
+    if not has_feet(params):
+        return 0.0, 0.0
+    r = params.robot
+    return r.ankle_at * r.foot_l, (1.0 - r.ankle_at) * r.foot_l
+
+
+def sole_centre(params: Params) -> float:
+    """How far the sole's centre lies ahead of the ankle (m), along the foot."""
+    back, front = sole_reach(params)
+    return (front - back) / 2.0
 
 
 def point_foot_radius(params: Params) -> float:
@@ -109,6 +124,7 @@ def _leg_pose(
     }
     if has_feet(params):
         foot = angles.shin + r.xi_fixed if ankles_held(params) else 0.0
-        half = r.foot_h / 2
-        pose[f"{leg}/foot"] = (*segment_end(ax, az, foot, half), foot)
+        x, z = segment_end(ax, az, foot, r.foot_h / 2)
+        ahead = sole_centre(params)
+        pose[f"{leg}/foot"] = (x + ahead * math.cos(foot), z + ahead * math.sin(foot), foot)
     return pose

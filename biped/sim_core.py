@@ -21,7 +21,7 @@ from .controller import Controller, Observation, StepPlan
 from .kinematics import segment_end
 from .lipm import capture_point
 from .params import Params, live_params
-from .robot import LEGS, body_sizes, segments
+from .robot import LEGS, body_sizes, segments, sole_centre
 from .telemetry import StepRecord, Telemetry, Tick
 from .terrain import Terrain, terrain_profile
 
@@ -58,7 +58,7 @@ class Overlay:
     stance_foot: tuple[float, float]
     pivot: tuple[float, float]  # the LIPM's centre of pressure: the stance ankle plus the ankle strategy's offset u
     hip: tuple[float, float]  # the torso's centre, the LIPM point the controller steers
-    target_foot: tuple[float, float]
+    target_foot: tuple[float, float]  # the centre of the target footstep's sole
     swing_path: list[tuple[float, float]]
     capture_point: float
     constraint_line: tuple[tuple[float, float], tuple[float, float]]  # the hip's line z = k x + z_c over the step
@@ -187,7 +187,7 @@ class SimulationCore:
             stance_foot=(plan.stance_x, plan.ground_s),
             pivot=(plan.stance_x + plan.u, plan.ground_s),
             hip=(x, z),
-            target_foot=(plan.stance_x + plan.x_fe, plan.ground_e),
+            target_foot=(plan.stance_x + plan.x_fe + sole_centre(self.params), plan.ground_e),
             swing_path=self._path,
             capture_point=capture_point(x, vx, plan.Tc),
             constraint_line=(

@@ -10,8 +10,9 @@ import pytest
 from helpers import needs_box2d
 
 from biped.engines import BOX2D_MISSING, make_simulation
+from biped.kinematics import segment_end
 from biped.params import BOX2D_SPEED_GAINS, Params, resolve, thesis_gains
-from biped.robot import total_mass
+from biped.robot import initial_pose, total_mass
 from biped.sweep import WalkTask, run_walk
 from biped.walk import WALL_CLOCK_FIELDS, walk
 
@@ -127,6 +128,23 @@ def test_engines_share_bodies_telemetry_and_overlay() -> None:
     start = {name: make_simulation(on(name)).poses() for name in sims}
     for body, (x, z, angle) in start["pymunk"].items():
         assert start["box2d"][body] == pytest.approx((x, z, angle), abs=1e-6)
+
+
+@pytest.mark.parametrize("ankle_at", [0.0, 0.25, 0.5, 1.0])
+def test_the_ankle_joins_the_foot_where_ankle_at_says_and_the_target_footprint_follows_the_sole(
+    ankle_at: float,
+) -> None:
+    p = resolve({"ankle_at": ankle_at})
+    r = p.robot
+    x, z, angle = initial_pose(p).bodies["left/foot"]
+    shin_x, shin_z, shin_angle = initial_pose(p).bodies["left/shin"]
+    ankle_x, ankle_z = segment_end(shin_x, shin_z, shin_angle, r.shin_l / 2)
+    assert angle == 0.0 and z == pytest.approx(ankle_z - r.foot_h / 2)
+    assert x - r.foot_l / 2 == pytest.approx(ankle_x - ankle_at * r.foot_l)  # the heel
+    sim = make_simulation(p)
+    sim.step()
+    plan = sim.controller.plan_
+    assert sim.overlay().target_foot[0] == pytest.approx(plan.stance_x + plan.x_fe + (0.5 - ankle_at) * r.foot_l)
 
 
 @needs_box2d

@@ -175,6 +175,24 @@ def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle
     assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
 
 
+def test_the_ankle_strategy_keeps_the_centre_of_pressure_on_the_sole() -> None:
+    params = Params()
+    x0, v = -0.3, 1.5  # far too fast: the CoP goes forward, as far as the sole allows
+    obs = Observation(
+        t=0.0, hip=(x0, params.gait.h_c), hip_velocity=(v, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1))
+    )
+
+    def offset(**overrides: float | str) -> float:
+        return Controller(with_overrides(params, {"x0": x0, "xdot0": v, **overrides}), obs).plan_.u
+
+    assert offset(ankle_at=0.0) == ANKLE.u_max  # the whole sole ahead of the ankle
+    assert offset(ankle_at=1.0) == 0.0  # the ankle at the toe: no sole ahead of it
+    assert offset(ankle_at=0.6) == pytest.approx(params.robot.foot_l * 0.4 - ANKLE.edge)  # edge inside the toe
+    assert offset(variant="point-feet") == 0.0
+    v = 0.0  # far too slow: the CoP goes back, and with the ankle at the heel it cannot
+    assert offset(ankle_at=0.0) == 0.0 and offset() == -ANKLE.u_max
+
+
 def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for() -> None:
     sim = Simulation(with_overrides(Params(), {"handover": "ideal"}))  # the regression law, ankle strategy and all
     plans = [sim.controller.plan_]

@@ -74,6 +74,24 @@ def test_a_stair_foothold_is_the_next_tread_and_clear_of_a_higher_riser() -> Non
         assert t.risers[3] < x - 0.19 + 0.095 + 1e-9 and x + 0.19 < t.risers[4]
 
 
+@pytest.mark.parametrize("ankle_at", [0.0, 0.5, 1.0])
+def test_a_stair_foothold_keeps_the_whole_sole_on_its_tread_wherever_the_ankle_joins_the_foot(ankle_at: float) -> None:
+    params = with_overrides(ground("stairs:0.04:0.45"), {"ankle_at": ankle_at})
+    sim = Simulation(params)
+    back, front = ankle_at * params.robot.foot_l, (1.0 - ankle_at) * params.robot.foot_l
+    overhang = 0.5 * params.robot.foot_l / 2  # the heel may hang this far over the lower tread behind
+    risers = sim.terrain.risers
+    targets = set()
+    while sim.step_count < 10 and sim.fall is None:
+        plan = sim.controller.plan_
+        x = plan.stance_x + plan.x_fe
+        if x + front > risers[0]:
+            targets.add(x)
+            assert all(r - (x - back) <= overhang + 1e-9 for r in risers if x - back < r < x + front), x
+        sim.step()
+    assert len(targets) >= 3
+
+
 def test_flat_ground_walks_bit_for_bit_as_before_terrain() -> None:
     """Figures of `walk --steps 200 --seed 3 --param init_noise=0.05` on main before terrain existed (21b432a)."""
     summary = walk(with_overrides(Params(), {"init_noise": 0.05}), seed=3, steps=200).summary
