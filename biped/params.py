@@ -345,10 +345,13 @@ def live_params(running: Params, requested: Params) -> Params:
 # 0.71 rad used hip Kp 45.5, no ankle gains and theta_d 0.2; the final robot is the default.
 # Both earlier versions start from the set-up's x0 = 0.25 (l. 618); x0 = 0.173 came with
 # the final robot (l. 1092).
+# The thesis does not say where the ankle joins the foot: over its centre on the final robot,
+# at its heel for the held feet, whose sole then rocks about the ankle the LIPM pivots on
+# (docs/design.md, "Where the ankle joins the foot").
 _EARLIER = {"kp_ankle": 0.0, "kd_ankle": 0.0, "x0": 0.25}
 _VARIANT_OVERRIDES: dict[str, dict[str, Any]] = {
     "point-feet": {**_EARLIER, "kp_hip": 100.5, "theta_d": 0.3},
-    "feet-no-ankle-control": {**_EARLIER, "kp_hip": 45.5, "theta_d": 0.2},
+    "feet-no-ankle-control": {**_EARLIER, "kp_hip": 45.5, "theta_d": 0.2, "ankle_at": 0.0},
     "feet-ankle-control": {},
 }
 
@@ -392,6 +395,19 @@ BOX2D_SPEED_GAINS: dict[str, float] = {
     "kd_posture": 0.2,
 }
 
+# The same for the version without ankle control (its feet held, the ankle at the heel): the final
+# robot's gains, scaled, throw it over within three steps; tuned by `python scripts/tune_box2d_gains.py
+# --robot feet-no-ankle-control` (40 generations, seed 1), as the thesis fine-tuned its hip for it (l. 1012).
+BOX2D_SPEED_GAINS_HELD_FEET: dict[str, float] = {
+    "kp_hip": 25.0,
+    "kd_hip": 0.29,
+    "kp_knee": 32.0,
+    "kd_knee": 0.1,
+    "a": 0.11,
+    "kp_posture": 0.00067,
+    "kd_posture": 0.064,
+}
+
 _JOINT_GAINS = ("hip", "knee", "ankle")
 MOTOR_GAIN_UNITS: dict[str, dict[str, str]] = {
     "box2d-speed": {**{f"kp_{j}": "(rad/s)/rad" for j in _JOINT_GAINS}, **{f"kd_{j}": "-" for j in _JOINT_GAINS}},
@@ -402,6 +418,10 @@ the torque-cap motor's an action whose size, clipped to 1, scales the torque cap
 
 # The gains that go with a joint motor where they are not the thesis's (`profile_defaults`).
 MOTOR_GAINS: dict[str, dict[str, float]] = {"box2d-speed": BOX2D_SPEED_GAINS}
+VERSION_MOTOR_GAINS: dict[tuple[str, str], dict[str, float]] = {
+    ("feet-no-ankle-control", "box2d-speed"): BOX2D_SPEED_GAINS_HELD_FEET
+}
+"""A robot version's own gains for a motor (by version and motor), where the scaled ones do not walk it."""
 
 ENGINE_DEFAULTS: dict[str, dict[str, Any]] = {
     "pymunk": {name: PARAM_SPECS[name].default for name in ("dt", "substeps", "motor")},
@@ -424,13 +444,15 @@ def thesis_gains(variant: str) -> dict[str, float]:
 
 
 def motor_gains(variant: str, motor: str) -> dict[str, float]:
-    """The gains tuned for `motor` (`MOTOR_GAINS`, on the final robot) for one robot version.
+    """The gains tuned for `motor` for one robot version: its own (`VERSION_MOTOR_GAINS`), else the final robot's.
 
-    Each is scaled by the version's thesis gain over the final robot's, as the thesis
-    retuned its hip K_p per version (100.5 with point feet, 45.5 without ankle control,
-    48.5 on the final robot), to three significant figures; a gain the version does not
-    use (0 in the thesis) stays 0.
+    The final robot's (`MOTOR_GAINS`) are each scaled by the version's thesis gain over the
+    final robot's, as the thesis retuned its hip K_p per version (100.5 with point feet,
+    45.5 without ankle control, 48.5 on the final robot), to three significant figures; a
+    gain the version does not use (0 in the thesis) stays 0.
     """
+    if (variant, motor) in VERSION_MOTOR_GAINS:
+        return dict(VERSION_MOTOR_GAINS[variant, motor])
     own, final = thesis_gains(variant), thesis_gains("feet-ankle-control")
     tuned = MOTOR_GAINS.get(motor, {})
     return {name: float(f"{value * own[name] / final[name]:.3g}") for name, value in tuned.items()}

@@ -76,7 +76,8 @@ X0_0173: tuple[tuple[str, float | str], ...] = (("x0", 0.173),)
 # is the set-up's 0.25 (l. 618), the final robot's 0.173 (l. 1092).
 EARLIER_X0 = ((), X0_0173)
 FINAL_X0 = ((), X0_025)
-HELD_040: tuple[tuple[str, float | str], ...] = (("xi_fixed", 0.4), *X0_0173)
+# The version without ankle control with its ankle over the foot's centre, as on the final robot.
+CENTRED: tuple[tuple[str, float | str], ...] = (("ankle_at", 0.5),)
 NO_ANKLE_SPEED = "not given; below the final robot's (l. 1167)"  # the thesis without ankle control
 # The thesis's robot versions, each run on every engine set-up.
 VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], ...] = (
@@ -95,14 +96,20 @@ VERSIONS: tuple[tuple[str, str, tuple[tuple[str, float | str], ...], str, str], 
         "rising until the fall",
     ),
     (
-        "Feet, no ankle control (feet held at 0.71 rad), x0 = 0.25 (its start)",
+        "Feet, no ankle control (feet held at 0.71 rad, the ankle at the heel), x0 = 0.25 (its start)",
         "feet-no-ankle-control",
         (),
         "256 (end of terrain)",
         NO_ANKLE_SPEED,
     ),
     ("Feet, no ankle control, x0 = 0.173", "feet-no-ankle-control", X0_0173, "256 (end of terrain)", NO_ANKLE_SPEED),
-    ("Feet, no ankle control, feet held at 0.40 rad, x0 = 0.173", "feet-no-ankle-control", HELD_040, "-", "-"),
+    (
+        "Feet, no ankle control, the ankle over the foot's centre (ankle_at = 0.5), x0 = 0.25",
+        "feet-no-ankle-control",
+        CENTRED,
+        "256 (end of terrain)",
+        NO_ANKLE_SPEED,
+    ),
     (
         "Feet with ankle control, x0 = 0.173 (final)",
         "feet-ankle-control",
@@ -149,12 +156,24 @@ _BOX2D_SPEED = (
     "the speed loop needs K_p dt < 2 and the thesis's knee K_p = 200 gives 4, and its K_d = 4 asks for a"
     " target speed four times the joint's own, against it: the knees oscillate and the robot tips over"
 )
-_BOX2D_NO_ANKLE = (
-    "a flat held foot pins the stance shin, so the knee alone moves the hip, on a circle below h_c: the hip travels"
-    " as the foot rocks, nothing takes back the speed the lean gives (from 0.173, 1.6 m/s by 0.7 s), and the torso tips"
+_BOX2D_HELD = (
+    "walks every step asked (the thesis's ran to its terrain's end), on gains of its own tuned in Box2D: its first"
+    " eight steps swing between -0.07 and 0.84 m/s a step as it leans and over-corrects, as the thesis's did"
+    " (l. 1044), then it settles; each foot lands within 8 cm of its command; the torso stays near upright"
+    " (0.01 rad against theta_d = 0.2), its tuned posture K_p near 0"
 )
-_BOX2D_FLAT_FEET = (
-    "with no ankle torque nothing steadies it: the robot rocks back (to -0.2 m/s) and forth until the torso tips over"
+_HELD_SERVO = (
+    "the thesis's gains under a 1 ms torque servo, on either engine: the swing foot lands further short of its"
+    " command step by step (to 28-98 cm before the fall, against Box2D's defaults' 8 cm at most) and the speed"
+    " runs away forward or back until the torso tips"
+)
+_BOX2D_CENTRED = (
+    "the held foot rocks on a heel 0.19 m behind the ankle the LIPM pivots on: the first foot lands 14 cm short"
+    " and the torso tips over within the first step (at step 2 on the final robot's gains, scaled)"
+)
+_HELD_ON_PYMUNK = (
+    "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step, as for the"
+    " final robot; with 100 iterations it walks 8 and 11 steps from the two starts"
 )
 _POINT_BOX2D_0173 = (
     "falls sooner than from its own start: its speed runs to 1.3 m/s within two steps, the second foot lands 35 cm"
@@ -183,14 +202,19 @@ WHY: dict[tuple[str, tuple[tuple[str, float | str], ...], str], str] = {
     **{(variant, overrides, "gym"): _GYM for _, variant, overrides, _, _ in VERSIONS},
     **{(variant, overrides, SPEED): _BOX2D_SPEED for _, variant, overrides, _, _ in VERSIONS},
     **{("feet-ankle-control", x0, BOX2D): _BOX2D_FINAL for x0 in FINAL_X0},
-    **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_NO_ANKLE for x0 in EARLIER_X0},
-    ("feet-no-ankle-control", HELD_040, BOX2D): _BOX2D_FLAT_FEET,
+    **{("feet-no-ankle-control", x0, BOX2D): _BOX2D_HELD for x0 in EARLIER_X0},
+    ("feet-no-ankle-control", CENTRED, BOX2D): _BOX2D_CENTRED,
     **{(variant, overrides, "motor-1ms"): _MOTOR_1MS for _, variant, overrides, _, _ in VERSIONS},
     **{("point-feet", x0, setup): _POINT for setup in (PYMUNK, "servo", "servo-mu") for x0 in EARLIER_X0},
     ("point-feet", (), PYMUNK): _POINT_STUMBLE,
     ("point-feet", (), BOX2D): _POINT_BOX2D,
     ("point-feet", X0_0173, BOX2D): _POINT_BOX2D_0173,
-    **{("feet-no-ankle-control", x0, setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu") for x0 in EARLIER_X0},
+    **{
+        ("feet-no-ankle-control", x0, setup): _HELD_SERVO
+        for setup in (PYMUNK, "servo", "servo-mu")
+        for x0 in EARLIER_X0
+    },
+    **{("feet-no-ankle-control", CENTRED, setup): _HEELS for setup in (PYMUNK, "servo", "servo-mu")},
     **{("feet-ankle-control", x0, PYMUNK): _FINAL_PYMUNK for x0 in FINAL_X0},
     **{("feet-ankle-control", x0, "servo"): _FINAL_SERVO for x0 in FINAL_X0},
     **{("feet-ankle-control", x0, "servo-mu"): _FINAL_SAME for x0 in FINAL_X0},
@@ -202,13 +226,6 @@ EXPERIMENTS = (
         Experiment(name, variant, overrides, steps, velocity, setup, WHY.get((variant, overrides, setup), ""))
         for name, variant, overrides, steps, velocity in VERSIONS
         for setup in SETUPS
-    ),
-    Experiment(
-        "Feet, no ankle control, feet held at 0.40 rad, x0 = 0.173, as written",
-        "feet-no-ankle-control",
-        (*HELD_040, *AS_WRITTEN),
-        "-",
-        "-",
     ),
     Experiment(
         "Final robot, Box2D's torque-cap motor", "feet-ankle-control", (("motor", "box2d"),), "(a thesis reading)", "-"
@@ -225,7 +242,13 @@ EXPERIMENTS = (
         )
         for name, variant, steps, velocity, why in (
             ("Point feet", "point-feet", "4, then falls", "rising until the fall", _POINT_ON_PYMUNK),
-            ("Feet, no ankle control", "feet-no-ankle-control", "256 (end of terrain)", NO_ANKLE_SPEED, ""),
+            (
+                "Feet, no ankle control",
+                "feet-no-ankle-control",
+                "256 (end of terrain)",
+                NO_ANKLE_SPEED,
+                _HELD_ON_PYMUNK,
+            ),
             ("Final robot", "feet-ankle-control", "203 (end of terrain)", "about 1.0, peaks 1.5", _BOX2D_ON_PYMUNK),
         )
     ),
@@ -294,7 +317,8 @@ def render(rows: list[tuple[Experiment, dict]], candidates: list[tuple[Candidate
         f"Generated by `python scripts/experiments.py --steps {steps}`; every run is headless and deterministic,"
         " with the thesis's foot-placement law (`strategy=thesis`, its defaults: the measured hand-over and one"
         " running posture integral) unless the row says otherwise, the thesis's gains for each version (on"
-        " Box2D's defaults, the gains tuned for its speed motor, scaled per version) and v_d = 0.6 m/s."
+        " Box2D's defaults, the gains tuned for its speed motor: the final robot's, scaled per version, and"
+        " the version without ankle control's own) and v_d = 0.6 m/s."
         " *Mean velocity* is the forward CoM velocity averaged from step 10 to the end;"
         " *touchdown velocity* is the hip's speed at each leg exchange, averaged over the same steps, which is"
         " the number the thesis's law regulates to v_d. *As written* is the thesis's controller read most"

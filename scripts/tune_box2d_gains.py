@@ -6,7 +6,8 @@ searches the gains again with CMA-ES (the `cma` package, in log space, seeded) o
 version (the final robot by default) under the thesis's law from both of the thesis's initial
 positions, for the law's own aim: 250 steps and the touchdown speed at v_d. Candidates are
 rounded to two significant figures before they walk, so the printed best gains (JSON, with
-what they walk) are the ones `params.BOX2D_SPEED_GAINS` holds.
+what they walk) are the ones `params.BOX2D_SPEED_GAINS` holds (`BOX2D_SPEED_GAINS_HELD_FEET` for
+`--robot feet-no-ankle-control`).
 
 Usage: python scripts/tune_box2d_gains.py [--generations N] [--seed S] [--jobs N] [--robot VERSION]
 (each generation's best so far goes to stderr as a JSON line)

@@ -11,7 +11,7 @@ from helpers import needs_box2d
 
 from biped.engines import BOX2D_MISSING, make_simulation
 from biped.kinematics import segment_end
-from biped.params import BOX2D_SPEED_GAINS, Params, resolve, thesis_gains
+from biped.params import BOX2D_SPEED_GAINS, BOX2D_SPEED_GAINS_HELD_FEET, Params, resolve, thesis_gains
 from biped.robot import initial_pose, total_mass
 from biped.sweep import WalkTask, run_walk
 from biped.walk import WALL_CLOCK_FIELDS, walk
@@ -54,6 +54,21 @@ def test_point_feet_on_box2d_defaults_take_a_few_steps_then_fall_as_in_the_thesi
     assert result.summary["fell"] and 3 <= result.summary["steps"] <= 8
     speeds = [s.v_mean for s in result.telemetry.steps]
     assert speeds[-1] > speeds[0]  # its speed rises until the fall
+
+
+@needs_box2d
+def test_held_feet_walk_on_box2d_with_the_ankle_at_the_heel_and_fall_with_it_under_the_foot_centre() -> None:
+    for x0 in (0.25, 0.173):  # the version's own start and the final robot's
+        p = resolve({"variant": "feet-no-ankle-control", "engine": "box2d", "strategy": "thesis", "x0": x0})
+        assert p.robot.ankle_at == 0.0 and gains(p) == {
+            **thesis_gains("feet-no-ankle-control"),
+            **BOX2D_SPEED_GAINS_HELD_FEET,
+        }
+        result = walk(p, steps=250)
+        assert result.summary["steps"] == 250 and not result.summary["fell"]
+        assert 0.4 < result.summary["mean_velocity_mps"] < 0.8
+        centred = walk(resolve({"ankle_at": 0.5}, p), steps=250)
+        assert centred.summary["fell"] and centred.summary["steps"] <= 5
 
 
 @needs_box2d
