@@ -171,8 +171,7 @@ class Controller:
         x, _ = pta_x(t, plan.x_fs, plan.x_fe, plan.gait.T_step)
         z, _ = pta_z(t, plan.z_fs, plan.z_peak, plan.ground_e, plan.gait.T_m, plan.gait.T_step)
         if self.terrain.risers:  # the sole stays above every stair edge under it, and a margin around it
-            sole_x, half = self._sole(plan.stance_x + x)
-            reach = half + _EDGE_MARGIN
+            sole_x, reach = self._sole_x(plan.stance_x + x), self._half_sole() + _EDGE_MARGIN
             z = max(z, self.terrain.highest(sole_x - reach, sole_x + reach))
         return plan.stance_x + x, z + self._ankle_height(plan.tilt_e)
 
@@ -234,7 +233,7 @@ class Controller:
         stance_x = obs.ankles[stance][0]
         swing_x, swing_z = obs.ankles[1 - stance]
         ground = self.terrain
-        ground_s, slope_s = ground.support(*self._sole(stance_x))
+        ground_s, slope_s = ground.support(stance_x, *sole_reach(self.params))
         plan = StepPlan(
             stance=stance,
             t_start=obs.t,
@@ -291,7 +290,7 @@ class Controller:
         at): with the foothold fixed, the step's timing alone cannot hold the speed
         (docs/experiments.md, "What the terrain demanded beyond the thesis").
         """
-        return self.terrain.stairs_for(self._sole(0.0)[1])
+        return self.terrain.stairs_for(self._half_sole())
 
     def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
         """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
@@ -321,10 +320,13 @@ class Controller:
         x_end, v_end, _, u = self._law(plan, T)
         return replace(plan, gait=replace(plan.gait, T_step=T), p=reach - x_end, v_s=v_end, u=u)
 
-    def _sole(self, ankle_x: float) -> tuple[float, float]:
-        """(x of the sole's centre, half its length) (m) for an ankle at `ankle_x`; half is 0 for point feet."""
-        back, front = sole_reach(self.params)
-        return ankle_x + sole_centre(self.params), (back + front) / 2.0
+    def _sole_x(self, ankle_x: float) -> float:
+        """x (m) of the sole's centre for an ankle at `ankle_x`."""
+        return ankle_x + sole_centre(self.params)
+
+    def _half_sole(self) -> float:
+        """Half the sole's length (m); 0 for point feet."""
+        return sum(sole_reach(self.params)) / 2.0
 
     def _speed_for_ground(self, plan: StepPlan) -> float:
         """The laws' v_d: as set, but on stairs the speed whose step length is one tread (tread / T_step).
@@ -354,10 +356,12 @@ class Controller:
         target, which clears a stair's edge.
         """
         ground = self.terrain
-        sole_x, half = self._sole(plan.stance_x + plan.x_fe)
-        shift = ground.foothold(sole_x, half, _OVERHANG * half, self._sole(plan.stance_x)[0])
+        half = self._half_sole()
+        shift = ground.foothold(
+            self._sole_x(plan.stance_x + plan.x_fe), half, _OVERHANG * half, self._sole_x(plan.stance_x)
+        )
         target = plan.stance_x + (plan.x_fe + shift)
-        ground_e, slope_e = ground.support(self._sole(target)[0], half)
+        ground_e, slope_e = ground.support(target, *sole_reach(self.params))
         x_fe = plan.x_fe + shift
         slope = (ground_e - plan.ground_s) / x_fe if abs(x_fe) > _K_MIN_SPAN else ground.slope(plan.stance_x)
         fitted = replace(
@@ -366,7 +370,7 @@ class Controller:
             p=plan.p + shift,
             ground_e=ground_e,
             k=slope,
-            z_peak=ground.highest(plan.stance_x + plan.x_fs, target) + plan.gait.z_fm,
+            z_peak=ground.highest(self._sole_x(plan.stance_x + plan.x_fs), self._sole_x(target)) + plan.gait.z_fm,
             tilt_e=math.atan(slope_e),
         )
         return fitted, target

@@ -22,7 +22,7 @@ from .placement import StepModel
 class AnkleStrategy:
     """The stance reference's CoP offset u within the foot (`placement.cop_offset`, `placement.cop_end_state`)."""
 
-    u_max: float = 0.12  # m, largest offset (the final robot's foot reaches 0.19 each way)
+    u_max: float = 0.12  # m, largest offset either way: `edge` inside the final robot's sole (0.19 each way)
     edge: float = 0.07  # m, how far inside the sole's ends the offset stays
     efficiency: float = 0.75  # share of the offset's ideal LIPM speed change the robot delivers
 

@@ -395,9 +395,9 @@ BOX2D_SPEED_GAINS: dict[str, float] = {
     "kd_posture": 0.2,
 }
 
-# The same for the version without ankle control (its feet held, the ankle at the heel): the final
-# robot's gains, scaled, throw it over within three steps; tuned by `python scripts/tune_box2d_gains.py
-# --robot feet-no-ankle-control` (40 generations, seed 1), as the thesis fine-tuned its hip for it (l. 1012).
+# The same for the version without ankle control (its feet held, the ankle at the heel), where the
+# final robot's gains, scaled, do not walk: tuned by `python scripts/tune_box2d_gains.py --robot
+# feet-no-ankle-control` (40 generations, seed 1), as the thesis fine-tuned its hip for it (l. 1012).
 BOX2D_SPEED_GAINS_HELD_FEET: dict[str, float] = {
     "kp_hip": 25.0,
     "kd_hip": 0.29,

@@ -97,7 +97,7 @@ class Pose:
 
 
 def initial_pose(params: Params) -> Pose:
-    """Standing start: both soles level at x = 0, hip at (x0, h_c), torso upright.
+    """Standing start: both ankles at x = 0 (level soles, held feet at their angle), hip at (x0, h_c), torso upright.
 
     The thesis starts from (x(0), xdot(0)) = (x0, 0) with the CoM ahead of the
     support point so that gravity starts the walk; both legs take the stance

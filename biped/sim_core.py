@@ -187,7 +187,10 @@ class SimulationCore:
             stance_foot=(plan.stance_x, plan.ground_s),
             pivot=(plan.stance_x + plan.u, plan.ground_s),
             hip=(x, z),
-            target_foot=(plan.stance_x + plan.x_fe + sole_centre(self.params), plan.ground_e),
+            target_foot=(
+                plan.stance_x + plan.x_fe + sole_centre(self.params),
+                plan.ground_e + sole_centre(self.params) * math.tan(plan.tilt_e),
+            ),
             swing_path=self._path,
             capture_point=capture_point(x, vx, plan.Tc),
             constraint_line=(

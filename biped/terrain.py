@@ -81,18 +81,18 @@ class Terrain:
         """Highest ground between x0 and x1 (m)."""
         return max(z for _, z in self.profile(min(x0, x1), max(x0, x1)))
 
-    def support(self, x: float, half: float) -> tuple[float, float]:
-        """(z, slope) at x of the line a rigid sole from x - half to x + half rests on, pressed down at x.
+    def support(self, x: float, back: float, front: float) -> tuple[float, float]:
+        """(z, slope) at x of the line a rigid sole from x - back to x + front rests on, pressed down at x.
 
         The sole lies on the upper convex hull of the ground under it (monotone
         chain), on the hull's edge over x: on a plane that is the plane, on a tread
         it is the tread even where the sole hangs over a lower edge, on rough
         ground it bridges the hollows.
         """
-        if half <= 0.0:
+        if back + front <= 0.0:
             return self.height(x), self.slope(x)
         hull: list[tuple[float, float]] = []
-        for point in self.profile(x - half, x + half):
+        for point in self.profile(x - back, x + front):
             while len(hull) > 1 and _cross(hull[-2], hull[-1], point) >= 0.0:
                 hull.pop()
             hull.append(point)

@@ -169,7 +169,7 @@ _HELD_SERVO = (
 )
 _BOX2D_CENTRED = (
     "the held foot rocks on a heel 0.19 m behind the ankle the LIPM pivots on: the first foot lands 14 cm short"
-    " and the torso tips over within the first step (at step 2 on the final robot's gains, scaled)"
+    " and the torso tips over at step 1 (at step 2 on the final robot's gains, scaled)"
 )
 _HELD_ON_PYMUNK = (
     "pymunk's motor, solved in 10 iterations, falls short of its target speed within a 20 ms step, as for the"

@@ -2,6 +2,7 @@
 
 import dataclasses
 import json
+import math
 import subprocess
 import sys
 from pathlib import Path
@@ -160,6 +161,20 @@ def test_the_ankle_joins_the_foot_where_ankle_at_says_and_the_target_footprint_f
     sim.step()
     plan = sim.controller.plan_
     assert sim.overlay().target_foot[0] == pytest.approx(plan.stance_x + plan.x_fe + (0.5 - ankle_at) * r.foot_l)
+
+
+@pytest.mark.parametrize("x0", [0.25, 0.173])
+def test_a_held_foot_hangs_from_its_top_heel_corner_at_its_held_angle(x0: float) -> None:
+    p = resolve({"variant": "feet-no-ankle-control", "x0": x0})
+    r, bodies = p.robot, initial_pose(p).bodies
+    x, z, angle = bodies["right/foot"]
+    ankle = segment_end(*bodies["right/shin"], r.shin_l / 2)
+    assert angle - bodies["right/shin"][2] == pytest.approx(r.xi_fixed) and angle != 0.0
+    heel_top = (  # the foot's corner (-l/2, +h/2) in its own frame, turned by its angle
+        x - r.foot_l / 2 * math.cos(angle) - r.foot_h / 2 * math.sin(angle),
+        z - r.foot_l / 2 * math.sin(angle) + r.foot_h / 2 * math.cos(angle),
+    )
+    assert heel_top == pytest.approx(ankle, abs=1e-12)
 
 
 @needs_box2d

@@ -3,6 +3,7 @@
 import itertools
 import math
 import statistics
+from dataclasses import replace
 
 import pytest
 
@@ -182,15 +183,16 @@ def test_the_ankle_strategy_keeps_the_centre_of_pressure_on_the_sole() -> None:
         t=0.0, hip=(x0, params.gait.h_c), hip_velocity=(v, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1))
     )
 
-    def offset(**overrides: float | str) -> float:
-        return Controller(with_overrides(params, {"x0": x0, "xdot0": v, **overrides}), obs).plan_.u
+    def offset(speed: float, **overrides: float | str) -> float:
+        hip = replace(obs, hip_velocity=(speed, 0.0))
+        return Controller(with_overrides(params, {"x0": x0, "xdot0": speed, **overrides}), hip).plan_.u
 
-    assert offset(ankle_at=0.0) == ANKLE.u_max  # the whole sole ahead of the ankle
-    assert offset(ankle_at=1.0) == 0.0  # the ankle at the toe: no sole ahead of it
-    assert offset(ankle_at=0.6) == pytest.approx(params.robot.foot_l * 0.4 - ANKLE.edge)  # edge inside the toe
-    assert offset(variant="point-feet") == 0.0
-    v = 0.0  # far too slow: the CoP goes back, and with the ankle at the heel it cannot
-    assert offset(ankle_at=0.0) == 0.0 and offset() == -ANKLE.u_max
+    assert offset(v, ankle_at=0.0) == ANKLE.u_max  # the whole sole ahead of the ankle
+    assert offset(v, ankle_at=1.0) == 0.0  # the ankle at the toe: no sole ahead of it
+    assert offset(v, ankle_at=0.6) == pytest.approx(params.robot.foot_l * 0.4 - ANKLE.edge)  # edge inside the toe
+    assert offset(v, variant="point-feet") == 0.0
+    # far too slow: the CoP goes back, and with the ankle at the heel it cannot
+    assert offset(0.0, ankle_at=0.0) == 0.0 and offset(0.0) == -ANKLE.u_max
 
 
 def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for() -> None:

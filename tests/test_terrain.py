@@ -61,9 +61,9 @@ def test_rough_ground_is_seeded_and_within_its_amplitude() -> None:
 def test_a_sole_rests_flat_on_its_tread_even_over_a_lower_edge() -> None:
     t = terrain_profile(ground("stairs:-0.04:0.45").ground)
     edge = t.risers[3]
-    assert t.support(edge - 0.1, 0.19) == pytest.approx((t.height(edge - 0.1), 0.0))
+    assert t.support(edge - 0.1, 0.19, 0.19) == pytest.approx((t.height(edge - 0.1), 0.0))
     slope = terrain_profile(ground("slope:5").ground)
-    assert slope.support(10.0, 0.19) == pytest.approx((slope.height(10.0), math.tan(math.radians(5))))
+    assert slope.support(10.0, 0.19, 0.19) == pytest.approx((slope.height(10.0), math.tan(math.radians(5))))
 
 
 def test_a_stair_foothold_is_the_next_tread_and_clear_of_a_higher_riser() -> None:
@@ -90,6 +90,20 @@ def test_a_stair_foothold_keeps_the_whole_sole_on_its_tread_wherever_the_ankle_j
             assert all(r - (x - back) <= overhang + 1e-9 for r in risers if x - back < r < x + front), x
         sim.step()
     assert len(targets) >= 3
+
+
+@pytest.mark.parametrize("spec", ["slope:5", "slope:-5"])
+def test_the_ground_a_plan_stands_on_is_the_ground_under_the_ankle_wherever_it_joins_the_foot(spec: str) -> None:
+    sim = Simulation(with_overrides(ground(spec), {"ankle_at": 0.0}))
+    checked = 0
+    while sim.step_count < 12 and sim.fall is None:
+        plan = sim.controller.plan_
+        if plan.stance_x > sim.params.ground.run_up:  # a plane under the whole sole: it lies on the plane
+            assert plan.ground_s == pytest.approx(sim.terrain.height(plan.stance_x), abs=1e-9)
+            assert plan.ground_e == pytest.approx(sim.terrain.height(plan.stance_x + plan.x_fe), abs=1e-9)
+            checked += 1
+        sim.step()
+    assert checked > 100
 
 
 def test_flat_ground_walks_bit_for_bit_as_before_terrain() -> None:
