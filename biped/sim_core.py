@@ -182,15 +182,13 @@ class SimulationCore:
             self._path, self._path_plan = [c.swing_target(T * i / 16) for i in range(17)], plan
         _, x, z, vx, _ = self._state[0]
         ends = (plan.x_fs - LINE_MARGIN, plan.x_fe + LINE_MARGIN)
+        ahead = sole_centre(self.params)  # the target sole's centre from its ankle, along the ground under it
         return Overlay(
             stance=c.stance_leg,
             stance_foot=(plan.stance_x, plan.ground_s),
             pivot=(plan.stance_x + plan.u, plan.ground_s),
             hip=(x, z),
-            target_foot=(
-                plan.stance_x + plan.x_fe + sole_centre(self.params),
-                plan.ground_e + sole_centre(self.params) * math.tan(plan.tilt_e),
-            ),
+            target_foot=(plan.stance_x + plan.x_fe + ahead, plan.ground_e + ahead * math.tan(plan.tilt_e)),
             swing_path=self._path,
             capture_point=capture_point(x, vx, plan.Tc),
             constraint_line=(

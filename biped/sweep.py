@@ -207,7 +207,7 @@ def read_rows(text: str, axes: Axes, source: str = "the CSV") -> list[Row]:
             continue  # a line cut short, as an interrupted append leaves it: that walk runs again
         try:
             row = {name: parse_value(name, raw[name]) for name, _ in axes}
-            row.update({k: None if raw[k] in ("", None) else _READERS[k](raw[k]) for k in RESULT_FIELDS})
+            row.update({k: None if raw[k] == "" else _READERS[k](raw[k]) for k in RESULT_FIELDS})
         except (ParamError, ValueError) as error:
             raise ParamError(f"{source} line {line}: {error}") from None
         rows.append(row)

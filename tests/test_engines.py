@@ -152,8 +152,9 @@ def test_the_ankle_joins_the_foot_where_ankle_at_says_and_the_target_footprint_f
 ) -> None:
     p = resolve({"ankle_at": ankle_at})
     r = p.robot
-    x, z, angle = initial_pose(p).bodies["left/foot"]
-    shin_x, shin_z, shin_angle = initial_pose(p).bodies["left/shin"]
+    bodies = initial_pose(p).bodies
+    x, z, angle = bodies["left/foot"]
+    shin_x, shin_z, shin_angle = bodies["left/shin"]
     ankle_x, ankle_z = segment_end(shin_x, shin_z, shin_angle, r.shin_l / 2)
     assert angle == 0.0 and z == pytest.approx(ankle_z - r.foot_h / 2)
     assert x - r.foot_l / 2 == pytest.approx(ankle_x - ankle_at * r.foot_l)  # the heel
