@@ -39,6 +39,9 @@ WALKED_ON = {
 CELL_PX = 56  # side of one cell in the image
 MISSING_RGB = (150, 150, 150)  # a cell without a result (a failed walk)
 MARK_RGB = (255, 40, 40)  # the frame around the student's cell
+IMPOSSIBLE_RGB = (60, 60, 60)  # a cell the robot cannot do (`biped.reach`): hatched on dark grey
+HATCH_RGB = (200, 200, 200)
+HATCH_EVERY = 8  # px between the hatching's diagonals
 
 
 @dataclass(frozen=True)
@@ -118,15 +121,24 @@ def nearest(values: Sequence[Any], value: Any) -> Any:
 def atlas_image(
     cells: Cells, x: tuple[str, Sequence[Any]], y: tuple[str, Sequence[Any]], fixed: dict[str, Any], steps: int, mark
 ) -> np.ndarray:
-    """An RGB image of steps walked (Viridis, 0 to `steps`), the last y value on top, `mark` (x, y) framed."""
+    """An RGB image of steps walked (Viridis, 0 to `steps`), the last y value on top, `mark` (x, y) framed.
+
+    A cell the robot cannot do (`Cells.impossible`) is hatched dark grey, whatever its walk did.
+    """
     (x_name, x_values), (y_name, y_values) = x, y
     image = np.zeros((CELL_PX * len(y_values), CELL_PX * len(x_values), 3), dtype=np.uint8)
+    rows, cols = np.indices((CELL_PX, CELL_PX))
+    hatch = (rows + cols) % HATCH_EVERY < 2
     for j, y_value in enumerate(reversed(y_values)):
         for i, x_value in enumerate(x_values):
-            walked = cells.get({**fixed, x_name: x_value, y_name: y_value}, "steps")
+            point = {**fixed, x_name: x_value, y_name: y_value}
+            walked = cells.get(point, "steps")
             rgb = MISSING_RGB if walked is None else _viridis(walked / max(steps, 1))
             block = image[j * CELL_PX : (j + 1) * CELL_PX, i * CELL_PX : (i + 1) * CELL_PX]
             block[...] = rgb
+            if cells.impossible(point):
+                block[...] = IMPOSSIBLE_RGB
+                block[hatch] = HATCH_RGB
             block[:1, :], block[:, :1] = 255, 255  # thin white grid lines
             if mark == (x_value, y_value):
                 block[1:5, 1:], block[-4:, 1:], block[1:, 1:5], block[1:, -4:] = (MARK_RGB,) * 4
@@ -179,7 +191,8 @@ class AtlasPanel:
         return (
             f"**Stability atlas** `{atlas.source}`: {len(atlas.rows)} walks of up to {atlas.steps} steps from rest,"
             f" each {on} except the ones swept. "
-            f"Colour: steps walked (dark: fell at once, yellow: all {atlas.steps}; grey: no result). "
+            f"Colour: steps walked (dark: fell at once, yellow: all {atlas.steps}; grey: no result; hatched:"
+            " impossible for this robot, its leg cannot reach or swing in time). "
             f"Columns: **{self._symbol(self.x[0])}** left to right; rows: **{self._symbol(self.y[0])}**, "
             "largest on top. The red frame is your setup's nearest cell."
         )
@@ -243,7 +256,10 @@ class AtlasPanel:
         assert row is not None
         cell = ", ".join(f"{name} = {fmt(value)}" for name, value in near.items())
         result = f"fell after {row['steps']} steps" if row["fell"] else f"walked all {row['steps']} steps"
-        if row["error"] is not None:
+        impossible = self.cells.impossible(near)
+        if impossible is not None:
+            result = f"impossible for this robot: {impossible}"
+        elif row["error"] is not None:
             result = f"failed: {row['error']}"
         elif row["mean_velocity_mps"] is not None:
             result += f" at a mean speed of {row['mean_velocity_mps']:.2f} m/s"

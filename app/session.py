@@ -34,6 +34,7 @@ from biped.params import (
     thesis_gains,
     with_overrides,
 )
+from biped.reach import limits
 from biped.robot import total_mass
 
 from .analysis_panel import STEPS_SHOWN, AnalysisPanel
@@ -470,6 +471,7 @@ class Session:
             ),
             notice=self.notice,
             engine=engine_line(sim.params),
+            limits=limits(sim.params),
         )
 
     def status_text(self) -> str:

@@ -42,6 +42,7 @@ class Status:
     pending: tuple[str, ...]  # "symbol = value" of settings that apply at the next Reset
     notice: str | None  # the last message for the user (an ignored value, a recording's files)
     engine: str | None = None  # what runs the robot when it is not pymunk (`engine_line`)
+    limits: tuple[str, ...] = ()  # what the setting asks that the robot cannot do (`biped.reach.limits`)
 
     @property
     def mean_velocity(self) -> float:
@@ -79,6 +80,8 @@ def status_text(s: Status) -> str:
         pace,
         f"v_d = {s.v_d:.2f} m/s: {s.v_d_meaning}",
     ]
+    if s.limits:
+        lines.append(f"**Not possible for this robot:** {'; '.join(s.limits)}.")
     if s.engine is not None:
         lines.append(s.engine)
     if s.terrain is not None:

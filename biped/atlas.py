@@ -9,6 +9,8 @@ from typing import Any
 import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
+from . import reach
+from .params import PARAM_SPECS, Params, resolve
 from .sweep import FROM_STEP, Axes, Row, grid_points
 
 PANELS = (("steps", "Viridis", None), ("velocity_error_pct", "RdBu_r", (-30.0, 30.0)))
@@ -22,12 +24,19 @@ def plane_axes(axes: Axes) -> tuple[tuple[str, list[Any]], tuple[str, list[Any]]
 
 
 class Cells:
-    """A sweep's rows by grid point: `get(point, key)` reads one column of one walk."""
+    """A sweep's rows by grid point: `get(point, key)` reads one column of one walk, `impossible(point)`
+    says why the robot cannot do a cell (`biped.reach`), on `base` (default: the defaults)."""
 
-    def __init__(self, rows: Sequence[Row], axes: Axes) -> None:
+    def __init__(self, rows: Sequence[Row], axes: Axes, base: Params | None = None) -> None:
         self.names = [name for name, _ in axes]
         self.fixed = {name: values[0] for name, values in axes}  # fills in the axes a point leaves out
         self.rows = {tuple(row[name] for name in self.names): row for row in rows}
+        self.base = base or Params()
+
+    def impossible(self, point: dict[str, Any]) -> str | None:
+        """Why the robot cannot walk the cell at `point` (`reach.limits`, joined), or None if it can."""
+        values = {name: value for name, value in {**self.fixed, **point}.items() if name in PARAM_SPECS}
+        return "; ".join(reach.limits(resolve(values, self.base))) or None
 
     def row(self, point: dict[str, Any]) -> Row | None:
         """The row at `point` (axes it leaves out at their first value), or None."""
@@ -56,6 +65,7 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int) -> go.Figure:
 
     A single varying axis gives line charts. Further varying axes (a third
     parameter, the law) get a slider: one pair of heatmaps per combination of their values.
+    Cells the robot cannot do (`Cells.impossible`) are crossed, the reason in their hover.
     """
     (x_name, x_values), y_axis, rest = plane_axes(axes)
     slices = grid_points(rest) or [{}]
@@ -85,11 +95,33 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int) -> go.Figure:
                     row=1,
                     col=col,
                 )
+                crossed = [
+                    (fmt(x), fmt(y), reason)
+                    for y in y_values
+                    for x in x_values
+                    if (reason := cells.impossible({**fixed, x_name: x, y_name: y}))
+                ]
+                fig.add_scatter(
+                    x=[c[0] for c in crossed],
+                    y=[c[1] for c in crossed],
+                    customdata=[c[2] for c in crossed],
+                    mode="markers",
+                    marker={"symbol": "x-thin", "size": 18, "line": {"width": 2, "color": "white"}},
+                    hovertemplate="impossible for the robot: %{customdata}<extra></extra>",
+                    visible=number == 0,
+                    name=f"impossible {slice_label(fixed)}",
+                    row=1,
+                    col=col,
+                )
                 fig.update_yaxes(title_text=y_name, row=1, col=col)
             fig.update_xaxes(title_text=x_name, row=1, col=col)
     if len(slices) > 1:
-        fig.update_layout(sliders=[_slider(slices, len(PANELS))], margin={"b": 140})
-    fig.update_layout(title=f"Stability atlas: {len(rows)} walks of up to {steps} steps", height=520, showlegend=False)
+        per_slice = len(PANELS) * (1 if y_axis is None else 2)
+        fig.update_layout(sliders=[_slider(slices, per_slice)], margin={"b": 140})
+    title = f"Stability atlas: {len(rows)} walks of up to {steps} steps"
+    if y_axis is not None:
+        title += " (x: impossible for the robot, hover for why)"
+    fig.update_layout(title=title, height=520, showlegend=False)
     return fig
 
 

@@ -71,17 +71,32 @@ def test_nearest_snaps_numbers_and_matches_choices_exactly() -> None:
 
 
 def test_the_image_colours_steps_walked_and_frames_the_mark() -> None:
-    axes = [("v_d", [0.4, 0.8]), ("T_step", [0.3, 0.4])]
+    axes = [("v_d", [0.4, 0.8]), ("T_step", [0.35, 0.4])]
     rows = [
         {"v_d": v, "T_step": t, **dict.fromkeys(RESULT_FIELDS), "steps": steps}
-        for (v, t), steps in zip([(0.4, 0.3), (0.4, 0.4), (0.8, 0.3), (0.8, 0.4)], [0, 10, 10, None])
+        for (v, t), steps in zip([(0.4, 0.35), (0.4, 0.4), (0.8, 0.35), (0.8, 0.4)], [0, 10, 10, None])
     ]
-    image = atlas.atlas_image(Cells(rows, axes), axes[0], axes[1], {}, 10, (0.4, 0.3))
+    image = atlas.atlas_image(Cells(rows, axes), axes[0], axes[1], {}, 10, (0.4, 0.35))
     px = atlas.CELL_PX
     assert image.shape == (2 * px, 2 * px, 3)
     centre = px // 2
     top_left, bottom_left = image[centre, centre], image[px + centre, centre]  # T_step 0.4 on top
     assert tuple(top_left) == atlas._viridis(1.0) and tuple(bottom_left) == atlas._viridis(0.0)
     assert tuple(image[centre, px + centre]) == atlas.MISSING_RGB
-    assert tuple(image[px + 2, 2]) == atlas.MARK_RGB  # the frame of (v_d 0.4, T_step 0.3), bottom left
+    assert tuple(image[px + 2, 2]) == atlas.MARK_RGB  # the frame of (v_d 0.4, T_step 0.35), bottom left
     assert not np.any(np.all(image[:px, :] == atlas.MARK_RGB, axis=2))
+
+
+def test_a_cell_the_robot_cannot_do_is_hatched_whatever_its_walk_did() -> None:
+    axes = [("v_d", [0.6]), ("h_c", [1.11, 1.3])]  # h_c 1.3: above the leg's reach with a bent knee
+    rows = [{"v_d": 0.6, "h_c": h, **dict.fromkeys(RESULT_FIELDS), "steps": 10} for h in (1.11, 1.3)]
+    cells = Cells(rows, axes)
+    reason = cells.impossible({"h_c": 1.3})
+    assert reason is not None and "bent knee" in reason
+    assert cells.impossible({"h_c": 1.11}) is None
+    image = atlas.atlas_image(cells, axes[0], axes[1], {}, 10, None)
+    px = atlas.CELL_PX
+    top, bottom = image[:px, :px], image[px:, :px]  # h_c 1.3 on top
+    colours = {tuple(int(v) for v in c) for c in top[1:, 1:].reshape(-1, 3)}
+    assert colours == {atlas.IMPOSSIBLE_RGB, atlas.HATCH_RGB}
+    assert tuple(bottom[px // 2, px // 2]) == atlas._viridis(1.0)
