@@ -1,4 +1,4 @@
-"""Command line: `python -m biped walk | bench | track | pushes | sweep`.
+"""Command line: `python -m biped walk | bench | track | pushes | sweep | envelope`.
 
 Every bad input exits with status 2 and one line naming the valid choices.
 """
@@ -17,6 +17,7 @@ from typing import Any, NoReturn, TextIO, TypeVar
 from .atlas import atlas_html
 from .bench import bench
 from .engines import EngineMissingError, simulation_class
+from .envelope import QUICK, SECTIONS, Grids, envelope, envelope_html, parse_sections, text_table
 from .files import write_atomic
 from .parallel import CLUSTER_EXTRA, ClusterError, TaskError
 from .params import (
@@ -137,6 +138,13 @@ def _speeds(text: str) -> tuple[float, ...]:
     if not values or not all(abs(v) < 100 for v in values):
         raise argparse.ArgumentTypeError(f"expected comma-separated numbers in m/s, got {text!r}")
     return values
+
+
+def _sections(text: str) -> tuple[str, ...]:
+    try:
+        return parse_sections(text)
+    except ParamError as error:
+        raise argparse.ArgumentTypeError(str(error)) from None
 
 
 def _scheduler(text: str) -> str:
@@ -265,6 +273,20 @@ def build_parser() -> argparse.ArgumentParser:
         metavar="FILE",
         help="skip the walks already in this sweep's CSV and add the rest to it (or --csv)",
     )
+    e = sub.add_parser("envelope", help="walking envelope at the base law: every figure against its target")
+    _add_params(e, terrain=False)
+    e.add_argument(
+        "--only",
+        type=_sections,
+        default=SECTIONS,
+        metavar="NAME[,NAME]",
+        help=f"sections to run, of {', '.join(SECTIONS)} (default all); each sets its own ground",
+    )
+    e.add_argument("--quick", action="store_true", help="a few cells of every grid and short walks (for tests)")
+    e.add_argument("--jobs", type=positive_int, default=os.cpu_count(), help="worker processes (default: every core)")
+    _add_scheduler(e)
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.add_argument("--html", type=_path, metavar="FILE.html", help="write a self-contained plotly page")
     return parser
 
 
@@ -439,6 +461,24 @@ def _run_sweep(args: argparse.Namespace) -> None:
             sys.stderr.write(f"failed: {', '.join(f'{n}={row[n]}' for n in names)}: {row['error']}\n")
 
 
+def _run_envelope(args: argparse.Namespace) -> None:
+    params = params_from_args(args)
+    _check_writable(args.html)
+    grids = QUICK if args.quick else Grids()
+    try:
+        result = _on_cluster(lambda: envelope(params, grids, args.only, args.jobs, sys.stderr, args.scheduler))
+    except ParamError as error:
+        _fail(str(error))
+    if args.html:
+        _write(args.html, envelope_html(result))
+    if args.json:
+        print(json.dumps(result, indent=2, sort_keys=True))
+        return
+    print(text_table(result))
+    if args.html:
+        print(f"wrote {args.html}")
+
+
 def _read(path: str) -> str:
     try:
         with open(path, encoding="utf-8") as f:
@@ -460,7 +500,14 @@ def _appender(log: TextIO, axes: list[tuple[str, list[Any]]]) -> Callable[[Row],
     return append
 
 
-_COMMANDS = {"walk": _run_walk, "bench": _run_bench, "track": _run_track, "pushes": _run_pushes, "sweep": _run_sweep}
+_COMMANDS = {
+    "walk": _run_walk,
+    "bench": _run_bench,
+    "track": _run_track,
+    "pushes": _run_pushes,
+    "sweep": _run_sweep,
+    "envelope": _run_envelope,
+}
 
 
 def joined_lists(argv: Sequence[str]) -> list[str]:
