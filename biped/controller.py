@@ -24,17 +24,18 @@ from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
 from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach
-from .swing import pta_x, pta_z
+from .swing import cubic_blend, pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
 _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
-_RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is not the map)
+_RLS_CLIP = 0.3  # m/s, largest residual one step may feed the RLS (a push is not the map)
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _BISECTIONS = 20  # bisection steps of the stair step's duration
+_HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
 
 
 @dataclass(frozen=True, slots=True)
@@ -75,6 +76,13 @@ class StepPlan:
     z_peak: float = 0.0  # world height of the swing sole's PTA peak (m): z_fm above the highest ground it passes
     tilt_s: float = 0.0  # ground angle under the stance foot (rad, counter-clockwise): the foot lies flat on it
     tilt_e: float = 0.0  # ground angle under the swing target (rad)
+    z_off: float = 0.0  # hip height measured at the step's start above the constraint line there (m)
+
+
+def eased_offset(z_off: float, t: float, T_ease: float) -> float:
+    """z_off (1 - b(t / T_ease)), b the PTA's cubic blend (`swing.cubic_blend`): the hip's height error at the
+    leg exchange, taken out smoothly instead of at once (docs/design.md, "The hip's height at the leg exchange")."""
+    return z_off * (1.0 - cubic_blend(t / T_ease)[0])
 
 
 class Controller:
@@ -153,11 +161,20 @@ class Controller:
         return lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
 
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
-        """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points."""
+        """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points (`height_offset` included)."""
         plan = self.plan_
         T = plan.gait.T_step
-        xs = (lipm_state_cop(plan.x0, plan.xdot0, T * i / n, plan.Tc, plan.u)[0] for i in range(n + 1))
-        return [(plan.stance_x + x, self.line_height(x)) for x in xs]
+        ts = [T * i / n for i in range(n + 1)]
+        xs = (lipm_state_cop(plan.x0, plan.xdot0, t, plan.Tc, plan.u)[0] for t in ts)
+        return [(plan.stance_x + x, self.line_height(x) + self.height_offset(t)) for x, t in zip(xs, ts)]
+
+    def height_offset(self, t: float) -> float:
+        """How far (m) the hip's height reference lies above the constraint line at phase time t (`eased_offset`).
+
+        0 under a law that does not ease (the thesis's: its hip is at h_c from the leg exchange on).
+        """
+        plan = self.plan_
+        return eased_offset(plan.z_off, t, _HEIGHT_EASE * plan.gait.T_step) if plan.law.eases_height else 0.0
 
     def line_height(self, x: float) -> float:
         """Height (m) of the constraint line z = k x + z_c at x from the stance ankle (thesis, "Extension
@@ -187,10 +204,11 @@ class Controller:
         lie flat on their ground (ankle angle plus the ground's angle).
         """
         plan, r = self.plan_, self.params.robot
-        h = plan.gait.h_c + plan.k * x_ref - self._ankle_height(plan.tilt_s)
+        dz = self.height_offset(t)
+        h = plan.gait.h_c + plan.k * x_ref - self._ankle_height(plan.tilt_s) + dz
         stance = leg_ik(-x_ref, -h, r.thigh_l, r.shin_l)
         swing_x, swing_z = self.swing_target(t)
-        hip_z = self.line_height(x_ref)
+        hip_z = self.line_height(x_ref) + dz
         swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - hip_z, r.thigh_l, r.shin_l)
         self.ik_reachable = stance.reachable and swing.reachable
         hip_s, knee_s, ankle_s = joint_angles(stance, 0.0)
@@ -253,7 +271,8 @@ class Controller:
             ground_s=ground_s,
             tilt_s=math.atan(slope_s),
         )
-        return self._aim(plan)
+        plan = self._aim(plan)
+        return replace(plan, z_off=obs.hip[1] - (ground_s + gait.h_c + plan.k * x0))
 
     def _aim(self, plan: StepPlan) -> StepPlan:
         """The plan with its swing target: the law's p ahead of the predicted end of the step.

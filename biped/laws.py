@@ -65,6 +65,7 @@ class Law:
     clamped: bool = True  # |p| held to p_max, a step the legs can make
     uses_ankle: bool = False  # the stance reference moves its CoP (`ANKLE`) on every ground
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
+    eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
@@ -149,6 +150,7 @@ LAWS: dict[str, Law] = {
             clamped=False,
             swing_ik="upright",
             posture_reset="never",
+            eases_height=False,
         ),
         Closed(name="deadbeat", formula=placement.deadbeat),
         Raibert(name="raibert"),
