@@ -15,6 +15,7 @@ Decisions where the thesis is silent or can be read two ways: docs/design.md,
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from . import placement
@@ -28,7 +29,8 @@ from .swing import cubic_blend, pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
 _RLS_PRIOR = (1e-3, 1e-3, 1.0)  # initial covariance: LIPM slopes trusted, intercepts free
-_RLS_CLIP = 0.3  # m/s, largest residual one step may feed the RLS (a push is not the map)
+_RLS_CLIP = 0.1  # m/s, largest residual one step may feed the RLS (a push is not the map)
+_RLS_PERSIST = 3  # steps in a row of outliers of one sign after which the RLS learns them: a bias, not a push
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
@@ -85,6 +87,15 @@ def eased_offset(z_off: float, t: float, T_ease: float) -> float:
     return z_off * (1.0 - cubic_blend(t / T_ease)[0])
 
 
+def persistent_outliers(count: int, error: Sequence[float], bound: float) -> int:
+    """Steps in a row whose residual passed `bound`, all of one sign (negative: below), with this step's."""
+    worst = float(max(error, key=abs))
+    if abs(worst) <= bound:
+        return 0
+    sign = 1 if worst > 0 else -1
+    return count + sign if count * sign >= 0 else sign
+
+
 class Controller:
     """Maps observations and parameters to joint targets (each control tick) and motor commands.
 
@@ -106,6 +117,7 @@ class Controller:
         self.phase = 0.0
         self.torso_angle = obs.torso_angle
         self.model = self._lipm_model(params.gait)
+        self.outliers = 0  # steps in a row whose RLS residual was an outlier of one sign (negative: below)
         self.plan_ = self._first_plan(obs)
 
     # -- planning, once a control tick -------------------------------------------------
@@ -404,7 +416,9 @@ class Controller:
 
         Regressor: (v_s, p) of the command that placed this step's stance foot;
         outputs: this step's own v_s (the law's next input) and its measured mean
-        hip speed. A change of T_step or h_c restarts the model from the LIPM.
+        hip speed. A change of T_step or h_c restarts the model from the LIPM. An
+        outlier (a residual beyond twice `_RLS_CLIP`) is skipped, as a push is, unless
+        `_RLS_PERSIST` steps in a row had one of the same sign: a bias the map must learn.
         """
         old, gait = self.plan_, self.params.gait
         if (gait.T_step, gait.h_c) != self._model_basis:
@@ -412,8 +426,12 @@ class Controller:
         elif not math.isnan(old.placed[0]):
             v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)
             v, p = old.placed
+            self.outliers = persistent_outliers(
+                self.outliers, placement.rls_residual(self.model, v, p, old.v_s, v_mean), 2.0 * _RLS_CLIP
+            )
+            keep = abs(self.outliers) >= _RLS_PERSIST
             self.model = placement.rls_update(
-                self.model, v, p, old.v_s, v_mean, gait.rls_forgetting, _RLS_CLIP, _RLS_TRACE_MAX
+                self.model, v, p, old.v_s, v_mean, gait.rls_forgetting, _RLS_CLIP, _RLS_TRACE_MAX, keep
             )
 
     @property

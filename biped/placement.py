@@ -117,6 +117,7 @@ def rls_update(
     forgetting: float,
     clip: float,
     trace_max: float,
+    keep_outlier: bool = False,
 ) -> StepModel:
     """One recursive-least-squares step with exponential forgetting (Ljung 1987).
 
@@ -124,12 +125,13 @@ def rls_update(
     e = y - theta phi clipped to +-`clip`; P = (P - K phi' P) / lambda, scaled down
     if its trace exceeds `trace_max` (bounds covariance wind-up while the gait
     repeats and excites nothing new). A step whose residual exceeds 2 `clip` is
-    skipped: a push and the steps that take it out are disturbances, not the map,
-    and learning from them shifts the gait the law aims at for many steps after.
+    skipped unless `keep_outlier`: a push and the steps that take it out are
+    disturbances, not the map, and learning from them shifts the gait the law aims
+    at for many steps after; the caller keeps an outlier that persists (a bias).
     """
     phi = np.array([v, p, 1.0])
-    error = np.array([v_next, v_mean]) - model.theta @ phi
-    if np.abs(error).max() > 2.0 * clip:
+    error = rls_residual(model, v, p, v_next, v_mean)
+    if np.abs(error).max() > 2.0 * clip and not keep_outlier:
         return model
     Pphi = model.P @ phi
     gain = Pphi / (forgetting + phi @ Pphi)
@@ -139,6 +141,11 @@ def rls_update(
     if trace > trace_max:
         P *= trace_max / trace
     return StepModel(theta=theta, P=P)
+
+
+def rls_residual(model: StepModel, v: float, p: float, v_next: float, v_mean: float) -> np.ndarray:
+    """e = y - theta phi, y = (v_next, v_mean), phi = (v, p, 1): what the model got wrong of one step."""
+    return np.array([v_next, v_mean]) - model.theta @ np.array([v, p, 1.0])
 
 
 def periodic_speed(model: StepModel, v_d: float, b_max: float) -> float:

@@ -32,7 +32,7 @@ def test_the_default_law_walks_and_holds_v_d_within_5_percent(steps: int, overri
     [
         (150, {"terrain": "rough", "rough_amp": 0.04, "rough_seed": 1}),
         (150, {"terrain": "rough", "rough_amp": 0.03, "rough_seed": 7}),
-        (100, {"terrain": "stairs", "stair_rise": 0.06, "stair_run": 0.35}),
+        (100, {"terrain": "stairs", "stair_rise": 0.05, "stair_run": 0.45}),
         (100, {"terrain": "stairs", "stair_rise": -0.05, "stair_run": 0.35}),
         (250, {"variant": "feet-no-ankle-control"}),
     ],

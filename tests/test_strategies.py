@@ -133,8 +133,8 @@ def test_lipm_path_starts_at_the_step_start_and_spans_the_step() -> None:
     plan = sim.controller.plan_
     path = sim.controller.lipm_path(8)
     assert len(path) == 9
-    assert path[0] == pytest.approx((plan.stance_x + plan.x0, plan.gait.h_c))
-    assert path[-1][0] > path[0][0]
+    assert path[0] == pytest.approx((plan.stance_x + plan.x0, plan.gait.h_c + plan.z_off))  # where the hip was
+    assert path[-1][0] > path[0][0] and path[-1][1] == pytest.approx(plan.gait.h_c)  # eased onto the line
 
 
 def test_regression_model_learns_the_robot() -> None:

@@ -77,19 +77,15 @@ def test_a_stair_foothold_is_the_next_tread_and_clear_of_a_higher_riser() -> Non
 @pytest.mark.parametrize("ankle_at", [0.0, 0.5, 1.0])
 def test_a_stair_foothold_keeps_the_whole_sole_on_its_tread_wherever_the_ankle_joins_the_foot(ankle_at: float) -> None:
     params = with_overrides(ground("stairs:0.04:0.45"), {"ankle_at": ankle_at})
-    sim = Simulation(params)
+    terrain = terrain_profile(params.ground)
     back, front = ankle_at * params.robot.foot_l, (1.0 - ankle_at) * params.robot.foot_l
-    overhang = 0.5 * params.robot.foot_l / 2  # the heel may hang this far over the lower tread behind
-    risers = sim.terrain.risers
-    targets = set()
-    while sim.step_count < 10 and sim.fall is None:
-        plan = sim.controller.plan_
-        x = plan.stance_x + plan.x_fe
-        if x + front > risers[0]:
-            targets.add(x)
-            assert all(r - (x - back) <= overhang + 1e-9 for r in risers if x - back < r < x + front), x
-        sim.step()
-    assert len(targets) >= 3
+    half, centre = params.robot.foot_l / 2, (front - back) / 2  # the sole's half length, its centre from the ankle
+    overhang = 0.5 * half  # the heel may hang this far over the lower tread behind (`controller._OVERHANG`)
+    risers = terrain.risers
+    for stance in (risers[0] - 0.3, risers[0] + 0.1, risers[1] + 0.2):  # ankles on the run-up and two treads
+        for aim in (stance + 0.05 * i for i in range(1, 16)):  # where a law sends the swing ankle
+            ankle = aim + terrain.foothold(aim + centre, half, overhang, stance + centre)
+            assert all(r - (ankle - back) <= overhang + 1e-9 for r in risers if ankle - back < r < ankle + front)
 
 
 @pytest.mark.parametrize("spec", ["slope:5", "slope:-5"])
@@ -107,10 +103,12 @@ def test_the_ground_a_plan_stands_on_is_the_ground_under_the_ankle_wherever_it_j
 
 
 def test_flat_ground_walks_bit_for_bit_as_before_terrain() -> None:
-    """Figures of `walk --steps 200 --seed 3 --param init_noise=0.05` on main before terrain existed (21b432a)."""
+    """Figures of `walk --steps 200 --seed 3 --param init_noise=0.05`: those of main before terrain existed
+    (21b432a), 47.80389060348239 m and 0.5992182075099881 m/s, until the hip's height eased at each leg
+    exchange (issue 24), and these since; terrain code leaves flat ground's walk as it was."""
     summary = walk(with_overrides(Params(), {"init_noise": 0.05}), seed=3, steps=200).summary
-    assert summary["distance_m"] == 47.80389060348239
-    assert summary["mean_velocity_mps"] == 0.5992182075099881
+    assert summary["distance_m"] == 47.804920678486084
+    assert summary["mean_velocity_mps"] == 0.5991091142214241
     assert summary["terrain"] == "flat" and summary["climb_m"] == 0.0
 
 
