@@ -10,7 +10,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from . import reach
-from .params import PARAM_SPECS, Params, resolve
+from .params import PARAM_SPECS, resolve
 from .sweep import FROM_STEP, Axes, Row, grid_points
 
 PANELS = (("steps", "Viridis", None), ("velocity_error_pct", "RdBu_r", (-30.0, 30.0)))
@@ -25,18 +25,17 @@ def plane_axes(axes: Axes) -> tuple[tuple[str, list[Any]], tuple[str, list[Any]]
 
 class Cells:
     """A sweep's rows by grid point: `get(point, key)` reads one column of one walk, `impossible(point)`
-    says why the robot cannot do a cell (`biped.reach`), on `base` (default: the defaults)."""
+    says why the thesis's robot cannot do a cell (`biped.reach`)."""
 
-    def __init__(self, rows: Sequence[Row], axes: Axes, base: Params | None = None) -> None:
+    def __init__(self, rows: Sequence[Row], axes: Axes) -> None:
         self.names = [name for name, _ in axes]
         self.fixed = {name: values[0] for name, values in axes}  # fills in the axes a point leaves out
         self.rows = {tuple(row[name] for name in self.names): row for row in rows}
-        self.base = base or Params()
 
     def impossible(self, point: dict[str, Any]) -> str | None:
         """Why the robot cannot walk the cell at `point` (`reach.limits`, joined), or None if it can."""
         values = {name: value for name, value in {**self.fixed, **point}.items() if name in PARAM_SPECS}
-        return "; ".join(reach.limits(resolve(values, self.base))) or None
+        return "; ".join(reach.limits(resolve(values))) or None
 
     def row(self, point: dict[str, Any]) -> Row | None:
         """The row at `point` (axes it leaves out at their first value), or None."""

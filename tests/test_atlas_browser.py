@@ -43,7 +43,7 @@ def test_the_third_parameter_slider_changes_the_heatmap(browser: sync_api.Browse
     page.wait_for_function("document.getElementById('atlas')._fullLayout.sliders[0].active === 2")
     page.get_by_text("showing h_c=1.3").wait_for()
     visible = page.evaluate("document.getElementById('atlas').data.map(t => t.visible)")
-    assert visible == [False] * 4 + [True] * 2
+    assert visible == [False] * 8 + [True] * 4  # each slice: two heatmaps and their impossible cells' crosses
     after = pixels(heatmap.screenshot())
     assert before.shape == after.shape and (np.abs(before - after).max(axis=2) > 30).mean() > 0.02
     page.close()

@@ -156,5 +156,6 @@ def test_a_third_axis_gets_a_slider_over_its_values() -> None:
     figure = atlas_figure(rows, axes, 3)
     (slider,) = figure.layout.sliders
     assert [step.label for step in slider.steps] == ["strategy=thesis", "strategy=regression", "strategy=raibert"]
-    assert [trace.visible for trace in figure.data] == [True, True] + [False] * 4
-    assert slider.steps[2].args[0]["visible"] == [False] * 4 + [True] * 2
+    # each slice: a heatmap and its impossible cells' crosses in each panel
+    assert [trace.visible for trace in figure.data] == [True] * 4 + [False] * 8
+    assert slider.steps[2].args[0]["visible"] == [False] * 8 + [True] * 4
