@@ -372,7 +372,7 @@ PRESETS: dict[str, dict[str, Any]] = {
     "ramp up 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": 5.0},
     "ramp down 5°": {"variant": "feet-ankle-control", "terrain": "slope", "slope_deg": -5.0},
     "stairs up 4 cm": {**_STAIRS, "stair_rise": 0.04},
-    "stairs down 4 cm": {**_STAIRS, "stair_rise": -0.04},
+    "stairs down 4 cm": {**_STAIRS, "stair_rise": -0.04, "stair_run": 0.35},  # 0.45 m treads fall going down
     "rough 2 cm": {"variant": "feet-ankle-control", "terrain": "rough", "rough_amp": 0.02, "rough_seed": 1},
 }
 """Named runs: the thesis's final robot from its two starts, and the default robot on each terrain."""
