@@ -21,7 +21,7 @@ import viser
 from plotly.colors import sample_colorscale, unlabel_rgb
 
 from biped.atlas import Cells, fmt, plane_axes, slice_label
-from biped.params import PARAM_SPECS, ParamError
+from biped.params import PARAM_SPECS, ParamError, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
 from .controls import FOLDER_OF, PARAMS, Value
@@ -145,6 +145,11 @@ def atlas_image(
     return image
 
 
+def _cells(atlas: Atlas) -> Cells:
+    """The atlas's cells, judged possible or not on the engine its walks ran on (pymunk's where unknown)."""
+    return Cells(atlas.rows, atlas.axes, resolve({"engine": atlas.engine or "pymunk"}))
+
+
 def _viridis(fraction: float) -> tuple[int, ...]:
     return tuple(round(c) for c in unlabel_rgb(sample_colorscale("Viridis", [min(max(fraction, 0.0), 1.0)])[0]))
 
@@ -165,7 +170,7 @@ class AtlasPanel:
         self.x, y, rest = plane_axes(self.atlas.axes)
         assert y is not None  # load_atlas checked it
         self.y = y
-        self.cells = Cells(self.atlas.rows, self.atlas.axes)
+        self.cells = _cells(self.atlas)
         self.slices = {slice_label(point): point for point in grid_points(rest)} or {"": {}}
         self.header = gui.add_markdown(self._header())
         near = {name: nearest(values, inputs[name].value) for name, values in rest}  # the slice of the setup
@@ -204,7 +209,7 @@ class AtlasPanel:
         except ParamError:  # A broken shipped file: keep the atlas shown rather than stop the tab.
             return
         if atlas is not self.atlas and atlas.axes == self.atlas.axes:
-            self.atlas, self.cells = atlas, Cells(atlas.rows, atlas.axes)
+            self.atlas, self.cells = atlas, _cells(atlas)
             self.header.content = self._header()
             self._shown = None
 

@@ -10,7 +10,7 @@ import plotly.graph_objects as go
 from plotly.subplots import make_subplots
 
 from . import reach
-from .params import PARAM_SPECS, resolve
+from .params import PARAM_SPECS, Params, resolve
 from .sweep import FROM_STEP, Axes, Row, grid_points
 
 PANELS = (("steps", "Viridis", None), ("velocity_error_pct", "RdBu_r", (-30.0, 30.0)))
@@ -25,17 +25,19 @@ def plane_axes(axes: Axes) -> tuple[tuple[str, list[Any]], tuple[str, list[Any]]
 
 class Cells:
     """A sweep's rows by grid point: `get(point, key)` reads one column of one walk, `impossible(point)`
-    says why the thesis's robot cannot do a cell (`biped.reach`)."""
+    says why the robot cannot do a cell (`biped.reach`) with the values of `base` (default: the defaults)
+    beyond the grid's."""
 
-    def __init__(self, rows: Sequence[Row], axes: Axes) -> None:
+    def __init__(self, rows: Sequence[Row], axes: Axes, base: Params | None = None) -> None:
         self.names = [name for name, _ in axes]
         self.fixed = {name: values[0] for name, values in axes}  # fills in the axes a point leaves out
         self.rows = {tuple(row[name] for name in self.names): row for row in rows}
+        self.base = base or Params()
 
     def impossible(self, point: dict[str, Any]) -> str | None:
         """Why the robot cannot walk the cell at `point` (`reach.limits`, joined), or None if it can."""
         values = {name: value for name, value in {**self.fixed, **point}.items() if name in PARAM_SPECS}
-        return "; ".join(reach.limits(resolve(values))) or None
+        return "; ".join(reach.limits(resolve(values, self.base))) or None
 
     def row(self, point: dict[str, Any]) -> Row | None:
         """The row at `point` (axes it leaves out at their first value), or None."""
@@ -59,7 +61,7 @@ def slice_label(point: dict[str, Any]) -> str:
     return ", ".join(f"{name}={fmt(value)}" for name, value in point.items())
 
 
-def atlas_figure(rows: list[Row], axes: Axes, steps: int) -> go.Figure:
+def atlas_figure(rows: list[Row], axes: Axes, steps: int, base: Params | None = None) -> go.Figure:
     """Heatmaps of steps walked and velocity error over the first two varying axes.
 
     A single varying axis gives line charts. Further varying axes (a third
@@ -68,7 +70,7 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int) -> go.Figure:
     """
     (x_name, x_values), y_axis, rest = plane_axes(axes)
     slices = grid_points(rest) or [{}]
-    cells = Cells(rows, axes)
+    cells = Cells(rows, axes, base)
     titles = (f"steps walked (of {steps})", f"velocity error from step {FROM_STEP} (%)")
     fig = make_subplots(rows=1, cols=2, subplot_titles=titles, horizontal_spacing=0.16)
     for number, fixed in enumerate(slices):
@@ -133,6 +135,6 @@ def _slider(slices: list[dict[str, Any]], per_slice: int) -> dict[str, Any]:
     return {"active": 0, "currentvalue": {"prefix": "showing "}, "pad": {"t": 60}, "steps": steps}
 
 
-def atlas_html(rows: list[Row], axes: Axes, steps: int) -> str:
-    """A self-contained HTML page with the atlas figure (plotly.js inlined)."""
-    return atlas_figure(rows, axes, steps).to_html(full_html=True, include_plotlyjs=True, div_id="atlas")
+def atlas_html(rows: list[Row], axes: Axes, steps: int, base: Params | None = None) -> str:
+    """A self-contained HTML page with the atlas figure (plotly.js inlined); `base`: the sweep's own values."""
+    return atlas_figure(rows, axes, steps, base).to_html(full_html=True, include_plotlyjs=True, div_id="atlas")

@@ -447,7 +447,7 @@ def _run_sweep(args: argparse.Namespace) -> None:
             )
     except ParamError as error:
         _fail(str(error))
-    _write(args.html, atlas_html(rows, axes, args.steps))
+    _write(args.html, atlas_html(rows, axes, args.steps, base))
     if table:
         _write(table, rows_csv(rows, csv_fields(axes)))  # the same rows, now in grid order
     walked = sum(row["fell"] is False for row in rows)

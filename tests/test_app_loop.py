@@ -187,6 +187,17 @@ def test_a_slider_change_reaches_the_simulation_at_the_next_tick(session: Sessio
     assert "raibert law aims v_d at the mean speed" in session.status_text()
 
 
+def test_the_status_says_in_one_line_what_the_robot_cannot_do(session: Session) -> None:
+    frames = Frames(session)
+    frames.run(0.5)
+    assert "Not possible" not in session.status_text()
+    session.set_param("h_c", 1.3)  # above the leg's reach with a bent knee: it applies at the next step
+    frames.run(1.0)
+    assert session.sim.params.gait.h_c == 1.3
+    (line,) = [line for line in session.status_text().split("\n\n") if "Not possible" in line]
+    assert line.startswith("**Not possible for this robot:** h_c 1.30 m is above what the leg reaches")
+
+
 def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) -> None:
     frames = Frames(session)
     frames.run(1.0)

@@ -45,7 +45,9 @@ def test_the_third_parameter_slider_changes_the_heatmap(browser: sync_api.Browse
     visible = page.evaluate("document.getElementById('atlas').data.map(t => t.visible)")
     assert visible == [False] * 8 + [True] * 4  # each slice: two heatmaps and their impossible cells' crosses
     after = pixels(heatmap.screenshot())
-    assert before.shape == after.shape and (np.abs(before - after).max(axis=2) > 30).mean() > 0.02
+    h, w = min(before.shape[0], after.shape[0]), min(before.shape[1], after.shape[1])  # a cross may widen the layer
+    assert abs(before.shape[1] - after.shape[1]) < 10 and before.shape[0] == after.shape[0]
+    assert (np.abs(before[:h, :w] - after[:h, :w]).max(axis=2) > 30).mean() > 0.02
     page.close()
 
 

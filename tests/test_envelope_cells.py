@@ -1,5 +1,7 @@
 """A few cells of each kind of the walking envelope under the default law (the whole envelope: `biped envelope`)."""
 
+from itertools import pairwise
+
 import pytest
 
 from biped.controller import eased_offset
@@ -52,7 +54,7 @@ def test_the_height_error_at_a_leg_exchange_is_taken_out_smoothly_over_the_ease(
     assert eased_offset(0.1, 0.2, 0.4) == pytest.approx(0.05)  # the cubic blend's midpoint
     assert eased_offset(0.1, 0.4, 0.4) == eased_offset(0.1, 1.0, 0.4) == 0.0
     values = [eased_offset(0.1, 0.01 * i, 0.4) for i in range(41)]
-    assert all(a >= b for a, b in zip(values, values[1:]))
+    assert all(a >= b for a, b in pairwise(values))
 
 
 def test_the_hip_height_reference_starts_where_the_hip_is_but_not_under_the_thesis_law() -> None:

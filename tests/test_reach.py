@@ -25,13 +25,14 @@ def test_the_step_the_leg_allows_shrinks_to_nothing_at_the_top_height() -> None:
     p = Params()
     assert reach.half_step_max(p, reach.hip_height_max(p)) == pytest.approx(0.0, abs=1e-6)
     assert reach.half_step_max(p, 1.2) < reach.half_step_max(p, 1.0)
-    (line,) = reach.limits(resolve({"h_c": 1.2, "T_step": 0.55, "v_d": 1.0, "omega_knee": 20.0}))
+    (line,) = reach.limits(resolve({"h_c": 1.2, "T_step": 0.55, "v_d": 1.0}))
     assert line.startswith("v_d 1.00 m/s needs steps of 0.55 m") and "at most" in line
 
 
-def test_a_short_step_asks_more_of_the_knee_than_its_motor_gives() -> None:
+def test_a_short_step_asks_more_of_the_knee_than_a_speed_capped_motor_gives() -> None:
     slow, fast = (reach.swing_joint_rates(resolve({"T_step": T})) for T in (0.5, 0.3))
     assert fast[0] > slow[0] and fast[1] > slow[1]  # the same swing in less time
-    (line,) = reach.limits(resolve({"T_step": 0.3}))
+    (line,) = reach.limits(resolve({"T_step": 0.3, "motor": "box2d-speed"}))
     assert line.startswith("T_step 0.30 s is too short for the swing: the knee")
-    assert reach.limits(resolve({"T_step": 0.3, "omega_knee": 10.0})) == ()  # a faster motor makes it possible
+    assert reach.limits(resolve({"T_step": 0.3, "motor": "box2d-speed", "omega_knee": 10.0})) == ()  # a faster one
+    assert reach.limits(resolve({"T_step": 0.3})) == ()  # the torque motor caps no joint's speed
