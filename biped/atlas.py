@@ -74,6 +74,7 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int, base: Params | None = 
     titles = (f"steps walked (of {steps})", f"velocity error from step {FROM_STEP} (%)")
     fig = make_subplots(rows=1, cols=2, subplot_titles=titles, horizontal_spacing=0.16)
     for number, fixed in enumerate(slices):
+        crossed = [] if y_axis is None else _crossed(cells, fixed, x_name, x_values, *y_axis)
         for col, (key, scale, limits) in enumerate(PANELS, start=1):
             lo, hi = limits or (0, steps)
             if y_axis is None:
@@ -96,12 +97,6 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int, base: Params | None = 
                     row=1,
                     col=col,
                 )
-                crossed = [
-                    (fmt(x), fmt(y), reason)
-                    for y in y_values
-                    for x in x_values
-                    if (reason := cells.impossible({**fixed, x_name: x, y_name: y}))
-                ]
                 fig.add_scatter(
                     x=[c[0] for c in crossed],
                     y=[c[1] for c in crossed],
@@ -124,6 +119,18 @@ def atlas_figure(rows: list[Row], axes: Axes, steps: int, base: Params | None = 
         title += " (x: impossible for the robot, hover for why)"
     fig.update_layout(title=title, height=520, showlegend=False)
     return fig
+
+
+def _crossed(
+    cells: Cells, fixed: dict[str, Any], x_name: str, x_values: list[Any], y_name: str, y_values: list[Any]
+) -> list[tuple[str, str, str]]:
+    """(x label, y label, reason) of every cell of one slice that the robot cannot do (`Cells.impossible`)."""
+    return [
+        (fmt(x), fmt(y), reason)
+        for y in y_values
+        for x in x_values
+        if (reason := cells.impossible({**fixed, x_name: x, y_name: y}))
+    ]
 
 
 def _slider(slices: list[dict[str, Any]], per_slice: int) -> dict[str, Any]:

@@ -13,11 +13,11 @@ from functools import lru_cache
 
 from .kinematics import leg_ik
 from .params import Params
+from .pd import SPEED_MOTORS
 from .robot import sole_height
 from .swing import pta_x, pta_z
 
 KNEE_BEND_MIN = 0.3  # rad, the least knee bend a stance leg keeps, so that the IK and the knee can still act
-SPEED_CAPPED_MOTORS = ("box2d", "box2d-speed")  # the motor models that hold a joint within omega (`biped.pd`)
 SWING_SAMPLES = 60  # samples of the nominal swing whose joint rates are checked
 
 
@@ -72,7 +72,7 @@ def limits(params: Params) -> tuple[str, ...]:
     """One line for each thing the gait asks of the robot that its legs or motors cannot do; () if none.
 
     The swing's joint rates are checked against omega on the motors that cap a joint's
-    speed (BipedalWalker's, `SPEED_CAPPED_MOTORS`); the torque motor has no such cap.
+    speed (BipedalWalker's, `pd.SPEED_MOTORS`); the torque motor has no such cap.
     Remembered by parameters: the app asks it for every status update.
     """
     g, r = params.gait, params.robot
@@ -87,7 +87,7 @@ def limits(params: Params) -> tuple[str, ...]:
             f"v_d {abs(g.v_d):.2f} m/s needs steps of {2 * half:.2f} m; at h_c {g.h_c:.2f} m the leg reaches"
             f" {2 * reach:.2f} m in T_step {g.T_step:.2f} s (at most {v_max:.2f} m/s)"
         )
-    if params.sim.motor not in SPEED_CAPPED_MOTORS:  # the torque motor turns a joint as fast as its torque can
+    if params.sim.motor not in SPEED_MOTORS:  # the torque motor turns a joint as fast as its torque can
         return tuple(out)
     rates = zip(("hip", "knee"), swing_joint_rates(params), (r.omega_hip, r.omega_knee))
     name, rate, limit = max(rates, key=lambda joint: joint[1] / joint[2])
