@@ -307,11 +307,21 @@ class Controller:
         u = 0.0
         if law.uses_ankle or self._fixed_footholds():
             v_star = law.touchdown_speed(v_d, T, Tc, self.model)
-            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
+            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, self.cop_range(law))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
         if law.clamped:
             p = min(max(p, -gait.p_max), gait.p_max)
         return x_end, v_end, p, u
+
+    def cop_range(self, law: Law) -> tuple[float, float]:
+        """How far behind and ahead of the stance ankle the CoP offset u may go (m): the sole's reach, or none.
+
+        The ankle strategy is a torque the ankle's servo puts on the ground (Stephens 2007,
+        "Humanoid push recovery"); where no servo drives the ankle (point feet, and the held
+        feet of the version without ankle control) the plan keeps its CoP at the ankle, under
+        every law that says so (`Law.cop_needs_ankle`; the thesis's keeps the sole's reach).
+        """
+        return sole_reach(self.params) if self.ankles or not law.cop_needs_ankle else (0.0, 0.0)
 
     def _fixed_footholds(self) -> bool:
         """True on stairs with treads shorter than two feet: the next foothold is a tread's, not the law's.

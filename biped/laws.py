@@ -66,6 +66,7 @@ class Law:
     uses_ankle: bool = False  # the stance reference moves its CoP (`ANKLE`) on every ground
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
+    cop_needs_ankle: bool = True  # the CoP offset stays at an ankle no servo drives (`Controller.cop_range`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
@@ -151,6 +152,7 @@ LAWS: dict[str, Law] = {
             swing_ik="upright",
             posture_reset="never",
             eases_height=False,
+            cop_needs_ankle=False,
         ),
         Closed(name="deadbeat", formula=placement.deadbeat),
         Raibert(name="raibert"),

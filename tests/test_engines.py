@@ -58,6 +58,13 @@ def test_point_feet_on_box2d_defaults_take_a_few_steps_then_fall_as_in_the_thesi
 
 
 @needs_box2d
+def test_held_feet_walk_250_steps_on_box2d_under_the_default_law() -> None:
+    result = walk(resolve({"variant": "feet-no-ankle-control", "engine": "box2d"}), steps=250)
+    assert result.summary["steps"] == 250 and not result.summary["fell"]
+    assert abs(result.summary["velocity_error_pct"]) < 15.0  # fell at step 190, 34 % fast, on a CoP it had not
+
+
+@needs_box2d
 def test_held_feet_walk_on_box2d_with_the_ankle_at_the_heel_and_fall_with_it_under_the_foot_centre() -> None:
     for x0 in (0.25, 0.173):  # the version's own start and the final robot's
         p = resolve({"variant": "feet-no-ankle-control", "engine": "box2d", "strategy": "thesis", "x0": x0})

@@ -11,7 +11,8 @@ from biped import placement
 from biped.controller import Controller, Observation
 from biped.laws import ANKLE, LAWS, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
-from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
+from biped.params import STRATEGIES, Params, params_for_preset, resolve, with_overrides
+from biped.robot import sole_reach
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
 
@@ -24,7 +25,7 @@ def test_every_strategy_has_one_law_object_that_says_what_v_d_means() -> None:
     assert set(LAWS) == set(STRATEGIES)
     thesis_law = law_for("thesis")
     assert thesis_law.v_d_is_touchdown and not thesis_law.clamped  # the thesis's law, as written
-    assert (thesis_law.swing_ik, thesis_law.posture_reset) == ("upright", "never")
+    assert (thesis_law.swing_ik, thesis_law.posture_reset) == ("upright", "never") and not thesis_law.cop_needs_ankle
     for name in set(STRATEGIES) - {"thesis"}:
         law = law_for(name)
         assert not law.v_d_is_touchdown and law.clamped
@@ -193,6 +194,17 @@ def test_the_ankle_strategy_keeps_the_centre_of_pressure_on_the_sole() -> None:
     assert offset(v, variant="point-feet") == 0.0
     # far too slow: the CoP goes back, and with the ankle at the heel it cannot
     assert offset(0.0, ankle_at=0.0) == 0.0 and offset(0.0) == -ANKLE.u_max
+
+
+def test_the_ankle_strategy_keeps_the_centre_of_pressure_at_an_ankle_no_servo_drives() -> None:
+    x0, v = -0.3, 1.5  # far too fast: on a driven ankle the CoP would go forward, as far as the sole allows
+    obs = Observation(t=0.0, hip=(x0, 1.11), hip_velocity=(v, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1)))
+    held = Controller(resolve({"variant": "feet-no-ankle-control", "x0": x0, "xdot0": v}), obs)
+    assert sole_reach(held.params) == (0.0, held.params.robot.foot_l)  # the ankle at the heel, the sole ahead
+    assert held.plan_.u == 0.0 and held.cop_range(REGRESSION) == (0.0, 0.0)
+    assert held.cop_range(law_for("thesis")) == sole_reach(held.params)  # the thesis's law as it was
+    final = Controller(with_overrides(Params(), {"x0": x0, "xdot0": v}), obs)
+    assert final.cop_range(REGRESSION) == sole_reach(final.params) and final.plan_.u == ANKLE.u_max
 
 
 def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for() -> None:
