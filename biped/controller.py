@@ -19,11 +19,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from . import placement
-from .kinematics import joint_angles, leg_ik
+from .kinematics import extension_rate, joint_angles, leg_ik
 from .laws import ANKLE, Aim, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
 from .pd import low_pass, pd_output, posture_rate
+from .reach import half_step_max
 from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach
 from .swing import cubic_blend, pta_x, pta_z
 from .terrain import Terrain, terrain_profile
@@ -36,8 +37,9 @@ _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from t
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
-_BISECTIONS = 20  # bisection steps of the stair step's duration
+_BISECTIONS = 20  # bisection steps of a step's duration (on stairs, and within the reach)
 _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
+_REACH_TIME_MIN = 0.5  # shortest step the stance leg's reach may ask for, as a share of T_step
 
 
 @dataclass(frozen=True, slots=True)
@@ -87,6 +89,23 @@ def eased_offset(z_off: float, t: float, T_ease: float) -> float:
     return z_off * (1.0 - cubic_blend(t / T_ease)[0])
 
 
+def axial_gain_scale(bend: float, bend_tuned: float, l_thigh: float, l_shin: float) -> float:
+    """min(1, (J(bend) / J(bend_tuned))^2), J = `kinematics.extension_rate`: the knee gain's share that keeps
+    the leg's axial stiffness at most what it was where the gains were tuned.
+
+    A joint stiffness k_q gives the leg the axial stiffness k_q / J^2 (the Cartesian stiffness
+    K_q = J' K_x J, Salisbury 1980, "Active stiffness control of a manipulator in Cartesian
+    coordinates"), which grows without bound as the knee straightens: at h_c = 1.2 the knee's
+    K_p = 200 N m/rad makes the 0.68 kg robot's leg a spring of 15-20 kN/m at the step's
+    ends, against 2.9 kN/m at the tuned height, and a centimetre of touchdown error throws it
+    off the ground. Scaling the knee's K_p and K_d by this share holds K_x (impedance
+    control, Hogan 1985); a bend at or above the tuned one keeps the thesis's gains.
+    """
+    if bend >= bend_tuned:
+        return 1.0
+    return (extension_rate(l_thigh, l_shin, bend) / extension_rate(l_thigh, l_shin, bend_tuned)) ** 2
+
+
 def persistent_outliers(count: int, error: Sequence[float], bound: float) -> int:
     """Steps in a row whose residual passed `bound`, all of one sign (negative: below), with this step's."""
     worst = float(max(error, key=abs))
@@ -118,6 +137,7 @@ class Controller:
         self.torso_angle = obs.torso_angle
         self.model = self._lipm_model(params.gait)
         self.outliers = 0  # steps in a row whose RLS residual was an outlier of one sign (negative: below)
+        self.bend_tuned = self._tuned_bend()
         self.plan_ = self._first_plan(obs)
 
     # -- planning, once a control tick -------------------------------------------------
@@ -143,6 +163,8 @@ class Controller:
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
         self._set_targets(x_ref, self.phase)
+        if plan.law.axial_knee:
+            self._hold_axial_stiffness()
         self.phase += dt
         return exchanged
 
@@ -230,6 +252,22 @@ class Controller:
         self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s]
         self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w + plan.tilt_e]
 
+    def _tuned_bend(self) -> float:
+        """The stance knee's bend (rad) at which the thesis tuned its gains: its h_c (GaitParams' default) with the
+        ankle under the hip."""
+        r = self.params.robot
+        leg = leg_ik(0.0, sole_height(self.params) - GaitParams().h_c, r.thigh_l, r.shin_l)
+        return leg.thigh - leg.shin
+
+    def _hold_axial_stiffness(self) -> None:
+        """The stance knee's K_p and K_d times `axial_gain_scale` at its target bend."""
+        r, s = self.params.robot, 3 * self.plan_.stance + 1
+        scale = axial_gain_scale(max(-self.q_des[s], 0.0), self.bend_tuned, r.thigh_l, r.shin_l)
+        kp, kd = list(self.kp), list(self.kd)
+        kp[s] *= scale
+        kd[s] *= scale
+        self.kp, self.kd = tuple(kp), tuple(kd)
+
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
         mode = self.params.gait.swing_ik
@@ -292,11 +330,41 @@ class Controller:
         The prediction is the LIPM's from the law's start speed (`Law.start_speed`);
         a law with the ankle strategy (and every law on stairs) moves the stance CoP
         by u to take the predicted error of the touchdown speed out within the step
-        (`laws.ANKLE`); the law's placement answers the rest (`biped.laws`).
+        (`laws.ANKLE`); the law's placement answers the rest (`biped.laws`). The step
+        lasts T_step, or less where the hip would pass the stance leg's reach
+        (`_reach_time`), or as the tread's fixed foothold asks (`_time_step`).
         """
-        x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
+        fixed = self._fixed_footholds()
+        T = plan.gait.T_step if fixed else self._reach_time(plan)
+        x_end, v_end, p, u = self._law(plan, T)
         aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
-        return self._time_step(aimed, foothold) if self._fixed_footholds() else aimed
+        return self._time_step(aimed, foothold) if fixed else replace(aimed, gait=replace(aimed.gait, T_step=T))
+
+    def _reach_time(self, plan: StepPlan) -> float:
+        """The step's duration (s): T_step, or shorter where the predicted hip would pass the stance leg's reach.
+
+        Step timing adaptation (Khadiv et al. 2016) bounded by the leg's kinematics: the
+        predicted hip x_end(T) stays within the reach r = `reach.half_step_max` of the stance
+        ankle at h_c, so that the stance knee keeps its bend to the step's end and the
+        trailing leg can lift at the next. T solves |x_end(T)| = r by bisection, held at
+        least `_REACH_TIME_MIN` T_step; always T_step under a law that does not (`Law.reach_timed`).
+        A start from rest at x0 reaches the gait's touchdown speed v* only at
+        |x| = sqrt(x0^2 + Tc^2 v*^2) (orbital energy), beyond r at a high hip.
+        """
+        r, T0 = half_step_max(self.params, plan.gait.h_c), plan.gait.T_step
+
+        def beyond(T: float) -> bool:
+            return abs(self._law(plan, T)[0]) > r
+
+        if not plan.law.reach_timed or not beyond(T0):
+            return T0
+        lo, hi = _REACH_TIME_MIN * T0, T0
+        if beyond(lo):
+            return lo
+        for _ in range(_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (lo, mid) if beyond(mid) else (mid, hi)
+        return lo
 
     def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
         """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
@@ -310,7 +378,8 @@ class Controller:
             u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
         if law.clamped:
-            p = min(max(p, -gait.p_max), gait.p_max)
+            p_max = min(gait.p_max, half_step_max(self.params, gait.h_c)) if law.reach_timed else gait.p_max
+            p = min(max(p, -p_max), p_max)
         return x_end, v_end, p, u
 
     def _fixed_footholds(self) -> bool:

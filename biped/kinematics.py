@@ -51,6 +51,16 @@ def leg_ik(dx: float, dz: float, l_thigh: float, l_shin: float) -> LegAngles:
     return LegAngles(thigh=thigh, shin=thigh - (math.pi - interior), reachable=reachable)
 
 
+def extension_rate(l_thigh: float, l_shin: float, knee_bend: float) -> float:
+    """|dd/dq| (m/rad): how fast the hip-to-ankle distance d changes with the knee's bend q.
+
+    From the cosine rule d^2 = l1^2 + l2^2 + 2 l1 l2 cos q: |dd/dq| = l1 l2 sin q / d, the
+    leg's Jacobian along its own axis; it vanishes as the knee straightens (q -> 0).
+    """
+    d = math.sqrt(l_thigh**2 + l_shin**2 + 2.0 * l_thigh * l_shin * math.cos(knee_bend))
+    return l_thigh * l_shin * math.sin(knee_bend) / d
+
+
 def segment_end(x: float, z: float, phi: float, length: float) -> tuple[float, float]:
     """The point `length` along a segment that hangs from (x, z) at angle phi (the convention above)."""
     return x + length * math.sin(phi), z - length * math.cos(phi)

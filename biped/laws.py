@@ -66,6 +66,8 @@ class Law:
     uses_ankle: bool = False  # the stance reference moves its CoP (`ANKLE`) on every ground
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
+    reach_timed: bool = True  # steps end, and |p| stays, within the stance leg's reach (`Controller._reach_time`)
+    axial_knee: bool = True  # the stance knee's K_p holds the leg's axial stiffness (`controller.axial_gain_scale`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
@@ -151,6 +153,8 @@ LAWS: dict[str, Law] = {
             swing_ik="upright",
             posture_reset="never",
             eases_height=False,
+            reach_timed=False,
+            axial_knee=False,
         ),
         Closed(name="deadbeat", formula=placement.deadbeat),
         Raibert(name="raibert"),

@@ -122,7 +122,7 @@ def test_a_strong_push_must_be_survived() -> None:
     base = params_for_variant(Params().variant)
     assert check_push(run_log(base, 18, push=0.45)).passed
     assert not check_push(run_log(base, 18, push=0.2)).passed  # Too weak.
-    assert not check_push(run_log(base, 18, push=1.0)).passed  # Falls.
+    assert not check_push(run_log(base, 18, push=1.5)).passed  # Falls (a push of 1.0 N s, 1.48 m/s, is survived).
 
 
 @pytest.mark.parametrize("variant, passed", [("point-feet", True), ("feet-ankle-control", False)])

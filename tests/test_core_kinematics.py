@@ -4,7 +4,7 @@ import math
 
 import pytest
 
-from biped.kinematics import joint_angles, leg_ik, segment_end
+from biped.kinematics import extension_rate, joint_angles, leg_ik, segment_end
 
 
 def leg_fk(thigh: float, shin: float, l_thigh: float, l_shin: float) -> tuple[float, float]:
@@ -51,3 +51,13 @@ def test_level_foot_ankle() -> None:
     legs = leg_ik(0.1, -1.0, L, L)
     _, _, ankle = joint_angles(legs, 0.0)
     assert legs.shin + ankle == pytest.approx(0.0)
+
+
+@pytest.mark.parametrize("bend", [0.05, 0.3, 0.5, 0.964, 1.5, 2.5])
+def test_extension_rate_is_the_leg_lengths_derivative_by_the_knee(bend: float) -> None:
+    def length(q: float) -> float:
+        return math.sqrt(2.0 * L * L * (1.0 + math.cos(q)))
+
+    h = 1e-6
+    assert extension_rate(L, L, bend) == pytest.approx(-(length(bend + h) - length(bend - h)) / (2 * h), rel=1e-6)
+    assert extension_rate(L, L, bend) == pytest.approx(L * math.sin(bend / 2.0), rel=1e-12)  # equal segments

@@ -8,7 +8,7 @@ from dataclasses import replace
 import pytest
 
 from biped import placement
-from biped.controller import Controller, Observation
+from biped.controller import Controller, Observation, axial_gain_scale
 from biped.laws import ANKLE, LAWS, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
@@ -207,3 +207,30 @@ def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for()
     assert len(plans) == 7
     for old, new in itertools.pairwise(plans):
         assert (new.x0, new.xdot0) == (-old.p, old.v_s)
+
+
+def test_the_stance_knee_holds_the_legs_axial_stiffness_near_a_straight_knee() -> None:
+    tuned = 0.964
+    assert axial_gain_scale(tuned, tuned, 0.57, 0.57) == pytest.approx(1.0)
+    assert axial_gain_scale(1.5, tuned, 0.57, 0.57) == 1.0  # a knee bent more keeps the thesis's gains
+    assert axial_gain_scale(0.4, tuned, 0.57, 0.57) == pytest.approx((math.sin(0.2) / math.sin(tuned / 2)) ** 2)
+    assert axial_gain_scale(0.0, tuned, 0.57, 0.57) == 0.0
+    for strategy, softened in (("regression", True), ("thesis", False)):
+        sim = Simulation(with_overrides(Params(), {"h_c": 1.2, "strategy": strategy}))
+        for _ in range(20):
+            sim.step()
+        c = sim.controller
+        knee = 3 * c.plan_.stance + 1
+        assert (c.kp[knee] < sim.params.gains.kp_knee) is softened
+        assert c.kp[knee + 3 - 6 * c.plan_.stance] == sim.params.gains.kp_knee  # the swing knee keeps its gain
+
+
+def test_a_step_ends_before_the_hip_passes_the_stance_legs_reach() -> None:
+    params = with_overrides(Params(), {"h_c": 1.2, "T_step": 0.45, "v_d": 0.72})
+    result = walk(params, steps=20)
+    assert not result.summary["fell"]
+    first = result.telemetry.steps[0]
+    assert first.t_end < 0.45 - 0.1  # from rest, the hip would reach v* only 0.33 m past the ankle
+    assert all(not t.ik_clamped for t in result.telemetry.ticks)
+    thesis = walk(with_overrides(params, {"strategy": "thesis"}), steps=1)
+    assert thesis.telemetry.steps[0].t_end == pytest.approx(0.45)
