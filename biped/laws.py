@@ -67,6 +67,8 @@ class Law:
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
     cop_needs_ankle: bool = True  # the CoP offset stays at an ankle no servo drives (`Controller.cop_range`)
+    reach_timed: bool = True  # steps end, and |p| stays, within the stance leg's reach (`Controller._reach_time`)
+    axial_knee: bool = True  # the stance knee's K_p holds the leg's axial stiffness (`controller.axial_gain_scale`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
@@ -153,6 +155,8 @@ LAWS: dict[str, Law] = {
             posture_reset="never",
             eases_height=False,
             cop_needs_ankle=False,
+            reach_timed=False,
+            axial_knee=False,
         ),
         Closed(name="deadbeat", formula=placement.deadbeat),
         Raibert(name="raibert"),
