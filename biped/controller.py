@@ -36,6 +36,7 @@ _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from t
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
+_PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
 _BISECTIONS = 20  # bisection steps of the stair step's duration
 _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
 
@@ -294,12 +295,42 @@ class Controller:
         by u to take the predicted error of the touchdown speed out within the step
         (`laws.ANKLE`); the law's placement answers the rest (`biped.laws`).
         """
-        x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
-        aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
+        T = self._capture_time(plan) if plan.law.times_steps and not self._fixed_footholds() else plan.gait.T_step
+        x_end, v_end, p, u = self._law(plan, T)
+        aimed = replace(plan, gait=replace(plan.gait, T_step=T), x_fe=x_end + p, p=p, v_s=v_end, u=u)
+        aimed, foothold = self._on_ground(aimed)
         return self._time_step(aimed, foothold) if self._fixed_footholds() else aimed
 
-    def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
-        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
+    def _capture_time(self, plan: StepPlan) -> float:
+        """The step's duration: T_step, or shorter where the law's placement for T_step would pass p_max.
+
+        Step timing adaptation (Khadiv et al. 2016, 2020): after a push the DCM runs
+        ahead of where the leg can reach by the end of a nominal step, and a clamped
+        placement leaves the next step faster than this one, since the hip passes
+        further beyond the stance ankle than the swing foot can land ahead of it.
+        Landing earlier keeps the DCM within reach: the step lasts the longest T in
+        [`_PUSH_STEP_MIN` T_step, T_step] whose unclamped placement |p(T)| is within
+        p_max (found by bisection), the shortest where none is. Shorter floors swing
+        the foot faster than its servo follows: it overshoots the target.
+        """
+        T0, p_max = plan.gait.T_step, plan.gait.p_max
+
+        def fits(T: float) -> bool:
+            return abs(self._law(plan, T, clamp=False)[2]) <= p_max
+
+        lo, hi = _PUSH_STEP_MIN * T0, T0
+        if fits(hi) or not fits(lo):
+            return hi if fits(hi) else lo
+        for _ in range(_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return lo
+
+    def _law(self, plan: StepPlan, T_now: float, clamp: bool = True) -> tuple[float, float, float, float]:
+        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it.
+
+        p is held to p_max under a clamped law unless `clamp` is False.
+        """
         law, gait, Tc, T = plan.law, plan.gait, plan.Tc, plan.gait.T_step
         xdot0 = law.start_speed(plan.x0, plan.xdot0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
@@ -309,7 +340,7 @@ class Controller:
             v_star = law.touchdown_speed(v_d, T, Tc, self.model)
             u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
-        if law.clamped:
+        if law.clamped and clamp:
             p = min(max(p, -gait.p_max), gait.p_max)
         return x_end, v_end, p, u
 

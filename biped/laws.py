@@ -67,6 +67,7 @@ class Law:
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
+    times_steps: bool = False  # a step is cut short to keep the placement within p_max (`Controller._capture_time`)
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
         """The hand-over speed the LIPM prediction starts from."""
@@ -142,7 +143,7 @@ def landing_speed_factor(x0: float, h_c: float) -> float:
 LAWS: dict[str, Law] = {
     law.name: law
     for law in (
-        Regression(name="regression", uses_ankle=True),
+        Regression(name="regression", uses_ankle=True, times_steps=True),
         Closed(
             name="thesis",
             formula=placement.thesis,

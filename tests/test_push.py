@@ -125,3 +125,21 @@ def test_cli_pushes_reports_the_largest_push(
     assert [row["falls"] for row in out["summary"]] == [0, 0]
     assert [row["direction"] for row in out["largest"]] == ["forward", "backward"]
     assert 0.575 <= out["largest"][0]["dv_mps"] <= 0.6
+
+
+def test_a_forward_push_cuts_the_next_step_short_and_the_gait_returns_to_t_step() -> None:
+    sim = Simulation()
+    while sim.step_count < track.PUSH_AFTER_STEPS:
+        sim.step()
+    T = sim.params.gait.T_step
+    while sim.controller.phase < 0.9 * T:
+        sim.step()
+    sim.push(0.9 * total_mass(sim.params))
+    durations = []
+    while len(durations) < 8:
+        before = sim.controller.plan_
+        sim.step()
+        if sim.controller.plan_ is not before:
+            durations.append(sim.controller.plan_.gait.T_step)
+    assert min(durations[:2]) < T
+    assert durations[-1] == T
