@@ -37,6 +37,7 @@ _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge wher
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
+_PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
 _BISECTIONS = 20  # bisection steps of the stair step's duration
 _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
 
@@ -120,6 +121,9 @@ class Controller:
         self.model = self._lipm_model(params.gait)
         self.outliers = 0  # steps in a row whose RLS residual was an outlier of one sign (negative: below)
         self.plan_ = self._first_plan(obs)
+        self.replanned = False  # the current step was planned again after a push (`_push_caught`)
+        self.speed_error = 0.0  # the hip's measured speed less its reference's, at the last tick (m/s)
+        self.steady = False  # the last step's RLS residual was within the outlier bound (`_learn`)
 
     # -- planning, once a control tick -------------------------------------------------
     def update(self, obs: Observation, params: Params, dt: float) -> bool:
@@ -138,14 +142,53 @@ class Controller:
             if self._posture_resets():
                 self.posture = 0.0
             exchanged = True
+            self.replanned = False
+        elif self._push_caught(obs):
+            self.plan_ = self._replan(obs)
+            self.phase = 0.0
+            self.replanned = True
         plan = self.plan_
-        x_ref, _ = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        x_ref, v_ref = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        self.speed_error = obs.hip_velocity[0] - v_ref
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
         self._set_targets(x_ref, self.phase)
         self.phase += dt
         return exchanged
+
+    def _push_caught(self, obs: Observation) -> bool:
+        """True when a push in the swing's rise leaves the current plan unable to catch the robot.
+
+        A push is an impulse: the hip's speed error to its reference jumps by more
+        than `_PUSH_DV` within one control tick while the stance foot is on the
+        ground (a slow drift, as a start from rest has, is the law's to correct). It
+        counts on a steady step (the last step's RLS residual within the outlier
+        bound, its nominal duration, not planned again yet), before the swing's peak T_m,
+        when from the measured state the law's unclamped placement for the rest of the
+        step passes p_max: the capture bound the step's timing answers
+        (`_capture_time`). Later in the step the next leg exchange answers it.
+        """
+        plan = self.plan_
+        steady = self.steady and not self.replanned and plan.gait.T_step == self.params.gait.T_step
+        if not (steady and plan.law.times_steps and self.phase < plan.gait.T_m) or self._fixed_footholds():
+            return False
+        jump = obs.hip_velocity[0] - self.reference()[1] - self.speed_error
+        if not obs.contacts[plan.stance] or abs(jump) <= _PUSH_DV:
+            return False
+        now = replace(plan, x0=obs.hip[0] - plan.stance_x, xdot0=obs.hip_velocity[0])
+        return abs(self._law(now, plan.gait.T_step - self.phase, clamp=False)[2]) > plan.gait.p_max
+
+    def _replan(self, obs: Observation) -> StepPlan:
+        """The current step planned again from the measured state, as a new step on the same stance leg.
+
+        The swing starts over from where the foot is and the stance reference from where
+        the hip is (no jump); the step's start time and hip position stay the old plan's,
+        so its mean speed is the whole step's (`_learn`).
+        """
+        old = self.plan_
+        new = self._plan(obs, old.stance, obs.hip[0] - old.stance_x, obs.hip_velocity[0], old.placed)
+        return replace(new, t_start=old.t_start, hip_x=old.hip_x)
 
     def _exchange_due(self, obs: Observation) -> bool:
         """True when the legs are to be exchanged now (`exchange`).
@@ -452,14 +495,15 @@ class Controller:
         `_RLS_PERSIST` steps in a row had one of the same sign: a bias the map must learn.
         """
         old, gait = self.plan_, self.params.gait
+        self.steady = False
         if (gait.T_step, gait.h_c) != self._model_basis:
             self.model = self._lipm_model(gait)
         elif not math.isnan(old.placed[0]):
             v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)
             v, p = old.placed
-            self.outliers = persistent_outliers(
-                self.outliers, placement.rls_residual(self.model, v, p, old.v_s, v_mean), 2.0 * _RLS_CLIP
-            )
+            residual = placement.rls_residual(self.model, v, p, old.v_s, v_mean)
+            self.outliers = persistent_outliers(self.outliers, residual, 2.0 * _RLS_CLIP)
+            self.steady = float(abs(residual).max()) <= 2.0 * _RLS_CLIP
             keep = abs(self.outliers) >= _RLS_PERSIST
             self.model = placement.rls_update(
                 self.model, v, p, old.v_s, v_mean, gait.rls_forgetting, _RLS_CLIP, _RLS_TRACE_MAX, keep

@@ -67,7 +67,7 @@ class Law:
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
-    times_steps: bool = False  # a step is cut short to keep the placement within p_max (`Controller._capture_time`)
+    times_steps: bool = False  # a step is cut short, and planned again after a push, to keep p within p_max
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
         """The hand-over speed the LIPM prediction starts from."""

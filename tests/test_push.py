@@ -127,6 +127,13 @@ def test_cli_pushes_reports_the_largest_push(
     assert 0.575 <= out["largest"][0]["dv_mps"] <= 0.6
 
 
+@pytest.mark.parametrize("phase", [0.0, 0.3, 0.9])
+def test_a_forward_push_of_0_9_mps_is_caught_early_mid_and_late_in_a_step(phase: float) -> None:
+    """Early: the step is planned again (`Controller._push_caught`); late: the next one is cut short."""
+    row = push_trial(PushTrial(Params(), 0.9, phase))
+    assert row["fell"] is False
+
+
 def test_a_forward_push_cuts_the_next_step_short_and_the_gait_returns_to_t_step() -> None:
     sim = Simulation()
     while sim.step_count < track.PUSH_AFTER_STEPS:
