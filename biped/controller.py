@@ -37,6 +37,8 @@ _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from t
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
+_PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
+_PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
 _BISECTIONS = 20  # bisection steps of a step's duration (on stairs, and within the reach)
 _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
 _REACH_TIME_MIN = 0.5  # shortest step the stance leg's reach may ask for, as a share of T_step
@@ -139,6 +141,9 @@ class Controller:
         self.outliers = 0  # steps in a row whose RLS residual was an outlier of one sign (negative: below)
         self.bend_tuned = self._tuned_bend()
         self.plan_ = self._first_plan(obs)
+        self.replanned = False  # the current step was planned again after a push (`_push_caught`)
+        self.speed_error = 0.0  # the hip's measured speed less its reference's, at the last tick (m/s)
+        self.steady = False  # the last step's RLS residual was within the outlier bound (`_learn`)
 
     # -- planning, once a control tick -------------------------------------------------
     def update(self, obs: Observation, params: Params, dt: float) -> bool:
@@ -157,8 +162,14 @@ class Controller:
             if self._posture_resets():
                 self.posture = 0.0
             exchanged = True
+            self.replanned = False
+        elif self._push_caught(obs):
+            self.plan_ = self._replan(obs)
+            self.phase = 0.0
+            self.replanned = True
         plan = self.plan_
-        x_ref, _ = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        x_ref, v_ref = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        self.speed_error = obs.hip_velocity[0] - v_ref
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
@@ -167,6 +178,39 @@ class Controller:
             self._hold_axial_stiffness()
         self.phase += dt
         return exchanged
+
+    def _push_caught(self, obs: Observation) -> bool:
+        """True when a push in the swing's rise leaves the current plan unable to catch the robot.
+
+        A push is an impulse: the hip's speed error to its reference jumps by more
+        than `_PUSH_DV` within one control tick while the stance foot is on the
+        ground (a slow drift, as a start from rest has, is the law's to correct). It
+        counts on a steady step (the last step's RLS residual within the outlier
+        bound, its nominal duration, not planned again yet), before the swing's peak T_m,
+        when from the measured state the law's unclamped placement for the rest of the
+        step passes p_max: the capture bound the step's timing answers
+        (`_capture_time`). Later in the step the next leg exchange answers it.
+        """
+        plan = self.plan_
+        steady = self.steady and not self.replanned and plan.gait.T_step == self.params.gait.T_step
+        if not (steady and plan.law.capture_timed and self.phase < plan.gait.T_m) or self._fixed_footholds():
+            return False
+        jump = obs.hip_velocity[0] - self.reference()[1] - self.speed_error
+        if not obs.contacts[plan.stance] or abs(jump) <= _PUSH_DV:
+            return False
+        now = replace(plan, x0=obs.hip[0] - plan.stance_x, xdot0=obs.hip_velocity[0])
+        return abs(self._law(now, plan.gait.T_step - self.phase, clamp=False)[2]) > self._p_limit(plan)
+
+    def _replan(self, obs: Observation) -> StepPlan:
+        """The current step planned again from the measured state, as a new step on the same stance leg.
+
+        The swing starts over from where the foot is and the stance reference from where
+        the hip is (no jump); the step's start time and hip position stay the old plan's,
+        so its mean speed is the whole step's (`_learn`).
+        """
+        old = self.plan_
+        new = self._plan(obs, old.stance, obs.hip[0] - old.stance_x, obs.hip_velocity[0], old.placed)
+        return replace(new, t_start=old.t_start, hip_x=old.hip_x)
 
     def _exchange_due(self, obs: Observation) -> bool:
         """True when the legs are to be exchanged now (`exchange`).
@@ -335,7 +379,7 @@ class Controller:
         (`_reach_time`), or as the tread's fixed foothold asks (`_time_step`).
         """
         fixed = self._fixed_footholds()
-        T = plan.gait.T_step if fixed else self._reach_time(plan)
+        T = plan.gait.T_step if fixed else min(self._reach_time(plan), self._capture_time(plan))
         x_end, v_end, p, u = self._law(plan, T)
         aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
         return self._time_step(aimed, foothold) if fixed else replace(aimed, gait=replace(aimed.gait, T_step=T))
@@ -366,8 +410,38 @@ class Controller:
             lo, hi = (lo, mid) if beyond(mid) else (mid, hi)
         return lo
 
-    def _law(self, plan: StepPlan, T_now: float) -> tuple[float, float, float, float]:
-        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it."""
+    def _capture_time(self, plan: StepPlan) -> float:
+        """The step's duration: T_step, or shorter where the law's placement for T_step would pass p_max.
+
+        Step timing adaptation (Khadiv et al. 2016, 2020): after a push the DCM runs
+        ahead of where the leg can reach by the end of a nominal step, and a clamped
+        placement leaves the next step faster than this one, since the hip passes
+        further beyond the stance ankle than the swing foot can land ahead of it.
+        Landing earlier keeps the DCM within reach: the step lasts the longest T in
+        [`_PUSH_STEP_MIN` T_step, T_step] whose unclamped placement |p(T)| is within
+        p_max (found by bisection), the shortest where none is. Shorter floors swing
+        the foot faster than its servo follows: it overshoots the target.
+        """
+        T0, p_max = plan.gait.T_step, self._p_limit(plan)
+        if not plan.law.capture_timed:
+            return T0
+
+        def fits(T: float) -> bool:
+            return abs(self._law(plan, T, clamp=False)[2]) <= p_max
+
+        lo, hi = _PUSH_STEP_MIN * T0, T0
+        if fits(hi) or not fits(lo):
+            return hi if fits(hi) else lo
+        for _ in range(_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
+        return lo
+
+    def _law(self, plan: StepPlan, T_now: float, clamp: bool = True) -> tuple[float, float, float, float]:
+        """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it.
+
+        p is held to `_p_limit` under a clamped law unless `clamp` is False.
+        """
         law, gait, Tc, T = plan.law, plan.gait, plan.Tc, plan.gait.T_step
         xdot0 = law.start_speed(plan.x0, plan.xdot0, gait.h_c)
         x_end, v_end = lipm_state(plan.x0, xdot0, T_now, Tc)
@@ -377,10 +451,16 @@ class Controller:
             v_star = law.touchdown_speed(v_d, T, Tc, self.model)
             u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, self.cop_range(law))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
-        if law.clamped:
-            p_max = min(gait.p_max, half_step_max(self.params, gait.h_c)) if law.reach_timed else gait.p_max
-            p = min(max(p, -p_max), p_max)
+        if law.clamped and clamp:
+            p_lim = self._p_limit(plan)
+            p = min(max(p, -p_lim), p_lim)
         return x_end, v_end, p, u
+
+    def _p_limit(self, plan: StepPlan) -> float:
+        """The largest |p| (m) a clamped law may command: p_max, and within the stance leg's reach
+        (`reach.half_step_max`) under a law that times its steps by it (`Law.reach_timed`)."""
+        p_max = plan.gait.p_max
+        return min(p_max, half_step_max(self.params, plan.gait.h_c)) if plan.law.reach_timed else p_max
 
     def cop_range(self, law: Law) -> tuple[float, float]:
         """How far behind and ahead of the stance ankle the CoP offset u may go (m): the sole's reach, or none.
@@ -500,14 +580,15 @@ class Controller:
         `_RLS_PERSIST` steps in a row had one of the same sign: a bias the map must learn.
         """
         old, gait = self.plan_, self.params.gait
+        self.steady = False
         if (gait.T_step, gait.h_c) != self._model_basis:
             self.model = self._lipm_model(gait)
         elif not math.isnan(old.placed[0]):
             v_mean = (obs.hip[0] - old.hip_x) / max(obs.t - old.t_start, 1e-9)
             v, p = old.placed
-            self.outliers = persistent_outliers(
-                self.outliers, placement.rls_residual(self.model, v, p, old.v_s, v_mean), 2.0 * _RLS_CLIP
-            )
+            residual = placement.rls_residual(self.model, v, p, old.v_s, v_mean)
+            self.outliers = persistent_outliers(self.outliers, residual, 2.0 * _RLS_CLIP)
+            self.steady = float(abs(residual).max()) <= 2.0 * _RLS_CLIP
             keep = abs(self.outliers) >= _RLS_PERSIST
             self.model = placement.rls_update(
                 self.model, v, p, old.v_s, v_mean, gait.rls_forgetting, _RLS_CLIP, _RLS_TRACE_MAX, keep

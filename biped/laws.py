@@ -70,6 +70,7 @@ class Law:
     reach_timed: bool = True  # steps end, and |p| stays, within the stance leg's reach (`Controller._reach_time`)
     axial_knee: bool = True  # the stance knee's K_p holds the leg's axial stiffness (`controller.axial_gain_scale`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
+    capture_timed: bool = False  # a step is cut short, and planned again after a push, to keep p within p_max
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:
         """The hand-over speed the LIPM prediction starts from."""
@@ -145,7 +146,7 @@ def landing_speed_factor(x0: float, h_c: float) -> float:
 LAWS: dict[str, Law] = {
     law.name: law
     for law in (
-        Regression(name="regression", uses_ankle=True),
+        Regression(name="regression", uses_ankle=True, capture_timed=True),
         Closed(
             name="thesis",
             formula=placement.thesis,
