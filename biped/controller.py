@@ -20,11 +20,11 @@ from dataclasses import dataclass, replace
 
 from . import placement
 from .kinematics import joint_angles, leg_ik
-from .laws import ANKLE, Aim, Law, law_for
+from .laws import ANKLE, PRELOADED_ANKLE, Aim, AnkleStrategy, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
-from .pd import low_pass, pd_output, posture_rate
-from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach
+from .pd import SPEED_MOTORS, low_pass, pd_output, posture_rate, preload
+from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach, total_mass
 from .swing import cubic_blend, pta_x, pta_z
 from .terrain import Terrain, terrain_profile
 
@@ -227,8 +227,34 @@ class Controller:
         hip_w, knee_w, ankle_w = joint_angles(swing, self.torso_angle if self._swing_ik_measured() else 0.0)
         s = 3 * plan.stance
         w = 3 * (1 - plan.stance)
-        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s]
+        self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s + self._ankle_preload()]
         self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w + plan.tilt_e]
+
+    def _preloads_ankle(self, law: Law) -> bool:
+        """True when the stance ankle's reference carries the CoP's torque under `law` (`Law.preloads_ankle`).
+
+        Only where the PD's output is the joint's torque, not on BipedalWalker's motors
+        (`pd.SPEED_MOTORS`), which drive a joint at a target speed up to a torque cap and so
+        carry a load without a lasting deflection; and on a robot whose ankles are controlled.
+        """
+        return law.preloads_ankle and self.ankles and self.params.sim.motor not in SPEED_MOTORS
+
+    def _ankle(self, law: Law) -> AnkleStrategy:
+        """The ankle strategy a CoP offset follows under `law`: preloaded (`PRELOADED_ANKLE`) or compliant (`ANKLE`)."""
+        return PRELOADED_ANKLE if self._preloads_ankle(law) else ANKLE
+
+    def _ankle_preload(self) -> float:
+        """The stance ankle's reference offset (rad) that carries the CoP offset u's torque (`pd.preload`).
+
+        The CoP u ahead of the ankle needs the ankle torque -W u (`AnkleStrategy.torque`), W the
+        weight above the stance foot; the PD alone gave it by letting the hip lag its reference,
+        and a CoP offset delivered only part of its speed change (docs/design.md).
+        """
+        if not self._preloads_ankle(self.plan_.law):
+            return 0.0
+        r = self.params.robot
+        weight = (total_mass(self.params) - r.foot_m) * r.g
+        return preload(PRELOADED_ANKLE.torque(self.plan_.u, weight), self.kp[2])
 
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
@@ -292,7 +318,8 @@ class Controller:
         The prediction is the LIPM's from the law's start speed (`Law.start_speed`);
         a law with the ankle strategy (and every law on stairs) moves the stance CoP
         by u to take the predicted error of the touchdown speed out within the step
-        (`laws.ANKLE`); the law's placement answers the rest (`biped.laws`).
+        (`laws.ANKLE`, preloaded under the regression law: `_ankle_preload`); the law's
+        placement answers the rest (`biped.laws`).
         """
         x_end, v_end, p, u = self._law(plan, plan.gait.T_step)
         aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
@@ -307,7 +334,8 @@ class Controller:
         u = 0.0
         if law.uses_ankle or self._fixed_footholds():
             v_star = law.touchdown_speed(v_d, T, Tc, self.model)
-            u, x_end, v_end = ANKLE.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
+            ankle = self._ankle(law)
+            u, x_end, v_end = ankle.shift(plan.x0, xdot0, v_end, v_star, T_now, Tc, sole_reach(self.params))
         p = law.place(Aim(plan.x0, x_end, v_end, v_d, T, T_now, Tc), gait.k_raibert, self.model)
         if law.clamped:
             p = min(max(p, -gait.p_max), gait.p_max)

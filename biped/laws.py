@@ -26,6 +26,15 @@ class AnkleStrategy:
     edge: float = 0.07  # m, how far inside the sole's ends the offset stays
     efficiency: float = 0.75  # share of the offset's ideal LIPM speed change the robot delivers
 
+    def torque(self, u: float, weight: float) -> float:
+        """The stance ankle's torque (N m, the joint's sign) that puts the CoP u ahead of the ankle.
+
+        The ground carries the robot's weight W (N) at the CoP, so the ankle holds the foot
+        against W u: tau = -W u (the ZMP's definition, Vukobratovic and Borovac 2004). Measured
+        on pymunk at T_step = 0.55 s: -6.5 u against W = 6.3 N (docs/design.md).
+        """
+        return -weight * u
+
     def shift(
         self, x0: float, xdot0: float, v_end: float, v_target: float, T: float, Tc: float, sole: tuple[float, float]
     ) -> tuple[float, float, float]:
@@ -41,6 +50,9 @@ class AnkleStrategy:
 
 
 ANKLE = AnkleStrategy()
+PRELOADED_ANKLE = AnkleStrategy(efficiency=1.0)
+"""The ankle strategy with the stance ankle preloaded by its torque (`Law.preloads_ankle`): the PD no longer
+deflects under the CoP's load, and the offset delivers the LIPM's whole speed change (docs/design.md)."""
 
 
 @dataclass(frozen=True)
@@ -64,6 +76,7 @@ class Law:
     v_d_is_touchdown: bool = False  # v_d is the touchdown (peak) speed, not the mean speed
     clamped: bool = True  # |p| held to p_max, a step the legs can make
     uses_ankle: bool = False  # the stance reference moves its CoP (`ANKLE`) on every ground
+    preloads_ankle: bool = False  # the stance ankle's reference carries the CoP's torque (`PRELOADED_ANKLE`)
     swing_ik: str = "measured"  # what swing_ik = "auto" means under this law
     eases_height: bool = True  # the hip's height reference starts a step where the hip is (`eased_offset`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
@@ -142,7 +155,7 @@ def landing_speed_factor(x0: float, h_c: float) -> float:
 LAWS: dict[str, Law] = {
     law.name: law
     for law in (
-        Regression(name="regression", uses_ankle=True),
+        Regression(name="regression", uses_ankle=True, preloads_ankle=True),
         Closed(
             name="thesis",
             formula=placement.thesis,

@@ -22,6 +22,16 @@ def pd_output(kp: float, kd: float, q_d: float, q: float, qdot_filtered: float) 
     return kp * (q_d - q) - kd * qdot_filtered
 
 
+def preload(torque: float, kp: float) -> float:
+    """Delta q = tau / K_p: the reference offset whose steady PD output is the torque tau the joint carries.
+
+    A PD alone carries a load only by deflecting from its reference by tau / K_p; the
+    offset is the load's feed-forward, PD control with gravity compensation (Takegaki and
+    Arimoto 1981, "A new feedback method for dynamic control of manipulators"). 0 when K_p is 0.
+    """
+    return torque / kp if kp > 0.0 else 0.0
+
+
 def torque_motor(u: float, tau_max: float) -> float:
     """Direct joint torque: tau = clip(u, -tau_max, tau_max) (N m)."""
     if u > tau_max:

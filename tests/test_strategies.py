@@ -7,11 +7,12 @@ from dataclasses import replace
 
 import pytest
 
-from biped import placement
+from biped import pd, placement
 from biped.controller import Controller, Observation
-from biped.laws import ANKLE, LAWS, Regression, law_for
+from biped.laws import ANKLE, LAWS, PRELOADED_ANKLE, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, with_overrides
+from biped.robot import total_mass
 from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
 
@@ -169,8 +170,12 @@ def test_regression_predicts_from_the_hand_over_speed_times_cos_of_the_leg_angle
     regression = Controller(with_overrides(params, {"x0": x0, "xdot0": v}), obs)
     plan = regression.plan_
     assert plan.xdot0 == v and plan.u == ANKLE.u_max  # far too fast: the CoP goes forward on the foot as far as allowed
-    assert plan.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, ANKLE.u_max, ANKLE.efficiency)[1])
+    # its ankle is preloaded (pymunk's torque motor): the offset delivers the LIPM's whole change
+    assert PRELOADED_ANKLE.efficiency == 1.0
+    assert plan.v_s == pytest.approx(lipm_state_cop(x0, speed, T, Tc, ANKLE.u_max)[1])
     assert plan.v_s < lipm_state(x0, speed, T, Tc)[1]
+    box2d = Controller(with_overrides(params, {"x0": x0, "xdot0": v, "motor": "box2d-speed"}), obs).plan_
+    assert box2d.v_s == pytest.approx(placement.cop_end_state(x0, speed, T, Tc, ANKLE.u_max, ANKLE.efficiency)[1])
     assert regression.reference() == pytest.approx(lipm_state_cop(x0, v, 0.0, Tc, ANKLE.u_max))
     plan = Controller(with_overrides(params, {"strategy": "deadbeat", "x0": x0, "xdot0": v}), obs).plan_
     assert plan.u == 0.0 and plan.v_s == pytest.approx(lipm_state(x0, v, T, Tc)[1])
@@ -193,6 +198,27 @@ def test_the_ankle_strategy_keeps_the_centre_of_pressure_on_the_sole() -> None:
     assert offset(v, variant="point-feet") == 0.0
     # far too slow: the CoP goes back, and with the ankle at the heel it cannot
     assert offset(0.0, ankle_at=0.0) == 0.0 and offset(0.0) == -ANKLE.u_max
+
+
+def test_the_regression_law_preloads_the_stance_ankle_with_the_cop_offsets_torque() -> None:
+    obs = Observation(
+        t=0.0, hip=(-0.3, 1.2), hip_velocity=(1.5, 0.0), torso_angle=0.0, ankles=((0.0, 0.1), (-0.5, 0.1))
+    )
+
+    def stance_ankle(**overrides: float | str) -> tuple[float, float]:
+        controller = Controller(with_overrides(Params(), {"x0": -0.3, "xdot0": 1.5, **overrides}), obs)
+        controller.update(obs, controller.params, 0.01)
+        return controller.q_des[2], controller.plan_.u
+
+    params = Params()
+    preloaded, u = stance_ankle()
+    weight = (total_mass(params) - params.robot.foot_m) * params.robot.g
+    assert u == ANKLE.u_max
+    assert PRELOADED_ANKLE.torque(u, weight) == pytest.approx(-weight * u)
+    assert pd.preload(-weight * u, 0.0) == 0.0
+    for motor in ("box2d", "box2d-speed"):  # a speed motor carries the load without a deflection
+        unloaded, _ = stance_ankle(motor=motor)
+        assert preloaded - unloaded == pytest.approx(-weight * u / params.gains.kp_ankle)
 
 
 def test_the_ideal_hand_over_starts_each_step_at_the_speed_its_law_planned_for() -> None:

@@ -105,10 +105,11 @@ def test_the_ground_a_plan_stands_on_is_the_ground_under_the_ankle_wherever_it_j
 def test_flat_ground_walks_bit_for_bit_as_before_terrain() -> None:
     """Figures of `walk --steps 200 --seed 3 --param init_noise=0.05`: those of main before terrain existed
     (21b432a), 47.80389060348239 m and 0.5992182075099881 m/s, until the hip's height eased at each leg
-    exchange (issue 24), and these since; terrain code leaves flat ground's walk as it was."""
+    exchange (issue 24), then 47.804920678486084 m and 0.5991091142214241 m/s until the stance ankle was
+    preloaded with the CoP's torque, and these since; terrain code leaves flat ground's walk as it was."""
     summary = walk(with_overrides(Params(), {"init_noise": 0.05}), seed=3, steps=200).summary
-    assert summary["distance_m"] == 47.804920678486084
-    assert summary["mean_velocity_mps"] == 0.5991091142214241
+    assert summary["distance_m"] == 47.828221011795236
+    assert summary["mean_velocity_mps"] == 0.5994101637380682
     assert summary["terrain"] == "flat" and summary["climb_m"] == 0.0
 
 
