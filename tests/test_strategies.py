@@ -89,8 +89,8 @@ def test_thesis_overshoot_comes_from_the_held_lean_and_the_upright_torso_ik() ->
 
 
 def test_contact_exchange_ends_each_step_at_the_swing_foots_touchdown() -> None:
-    result = walk(with_overrides(Params(), {"exchange": "contact"}), steps=40)
-    assert result.summary["fell"] is False
+    result = walk(with_overrides(Params(), {"exchange": "contact", "T_step": 0.3}), steps=40)
+    assert result.summary["fell"] is False  # at T_step 0.4 the swing now lands on the clock's time
     steps = list(result.telemetry.steps)[1:]
     assert all(s.t_end == s.t_touchdown for s in steps)
     assert len({round(s.t_end - s.t_start, 3) for s in steps}) > 1  # not the clock's T_step every time
