@@ -408,6 +408,23 @@ BOX2D_SPEED_GAINS_HELD_FEET: dict[str, float] = {
     "kd_posture": 0.064,
 }
 
+# The same for point feet under every law but the thesis's: searched with CMA-ES (as the script, in
+# log space, seed 1, two significant figures) under the default law from the scaled gains, the worst
+# of five walks counting (x0 0.25 and 0.173, 0.05 m/s of noise, every K_p 20 % down and up), for 250
+# steps at the mean speed v_d (docs/experiments.md, "The robot versions without a driven ankle").
+# The scaled gains' knee (11) lifts and reaches too slowly for the swing to land where it is sent.
+# The thesis's law keeps the scaled gains: with them its point feet fall within a few steps, as in
+# the thesis, and with these at once.
+BOX2D_SPEED_GAINS_POINT_FEET: dict[str, float] = {
+    "kp_hip": 15.0,
+    "kd_hip": 0.033,
+    "kp_knee": 49.0,
+    "kd_knee": 0.078,
+    "a": 0.39,
+    "kp_posture": 0.04,
+    "kd_posture": 0.29,
+}
+
 _JOINT_GAINS = ("hip", "knee", "ankle")
 MOTOR_GAIN_UNITS: dict[str, dict[str, str]] = {
     "box2d-speed": {**{f"kp_{j}": "(rad/s)/rad" for j in _JOINT_GAINS}, **{f"kd_{j}": "-" for j in _JOINT_GAINS}},
@@ -422,6 +439,10 @@ VERSION_MOTOR_GAINS: dict[tuple[str, str], dict[str, float]] = {
     ("feet-no-ankle-control", "box2d-speed"): BOX2D_SPEED_GAINS_HELD_FEET
 }
 """A robot version's own gains for a motor (by version and motor), where the scaled ones do not walk it."""
+LAW_VERSION_MOTOR_GAINS: dict[tuple[str, str], dict[str, float]] = {
+    ("point-feet", "box2d-speed"): BOX2D_SPEED_GAINS_POINT_FEET
+}
+"""The same under every law but the thesis's (`motor_gains`), which keeps the thesis's version as it was."""
 
 ENGINE_DEFAULTS: dict[str, dict[str, Any]] = {
     "pymunk": {name: PARAM_SPECS[name].default for name in ("dt", "substeps", "motor")},
@@ -443,14 +464,17 @@ def thesis_gains(variant: str) -> dict[str, float]:
     return {name: version.get(name) for name in _GAIN_NAMES}
 
 
-def motor_gains(variant: str, motor: str) -> dict[str, float]:
-    """The gains tuned for `motor` for one robot version: its own (`VERSION_MOTOR_GAINS`), else the final robot's.
+def motor_gains(variant: str, motor: str, strategy: str = PARAM_SPECS["strategy"].default) -> dict[str, float]:
+    """The gains tuned for `motor` for one robot version: its own (`VERSION_MOTOR_GAINS`, and under a law
+    other than `thesis` `LAW_VERSION_MOTOR_GAINS`), else the final robot's.
 
     The final robot's (`MOTOR_GAINS`) are each scaled by the version's thesis gain over the
     final robot's, as the thesis retuned its hip K_p per version (100.5 with point feet,
     45.5 without ankle control, 48.5 on the final robot), to three significant figures; a
     gain the version does not use (0 in the thesis) stays 0.
     """
+    if strategy != "thesis" and (variant, motor) in LAW_VERSION_MOTOR_GAINS:
+        return dict(LAW_VERSION_MOTOR_GAINS[variant, motor])
     if (variant, motor) in VERSION_MOTOR_GAINS:
         return dict(VERSION_MOTOR_GAINS[variant, motor])
     own, final = thesis_gains(variant), thesis_gains("feet-ankle-control")
@@ -458,7 +482,9 @@ def motor_gains(variant: str, motor: str) -> dict[str, float]:
     return {name: float(f"{value * own[name] / final[name]:.3g}") for name, value in tuned.items()}
 
 
-def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dict[str, Any]:
+def profile_defaults(
+    variant: str, engine: str, motor: str | None = None, strategy: str = PARAM_SPECS["strategy"].default
+) -> dict[str, Any]:
     """Every value a run's robot version, engine and motor choose, by flat name.
 
     The version's thesis numbers (its start x0, theta_d and gains); the engine's time step,
@@ -472,7 +498,7 @@ def profile_defaults(variant: str, engine: str, motor: str | None = None) -> dic
         sim["motor"] = parse_value("motor", motor)
     version = params_for_variant(variant)
     own = {name: version.get(name) for name in ("variant", *_VARIED, *_GAIN_NAMES)}
-    return {**own, **sim, **motor_gains(variant, sim["motor"])}
+    return {**own, **sim, **motor_gains(variant, sim["motor"], strategy)}
 
 
 def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
@@ -482,18 +508,31 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
     (`profile_defaults`, with `base`'s version and engine, and its motor unless the engine
     is named) come first, so that `engine=box2d` brings Box2D's step rate and `motor=box2d`
     the thesis's gains back. The step rate is the engine's: without `engine` named, `base`'s
-    time step and sub-steps stay.
+    time step and sub-steps stay. A law named alone brings the gains that depend on it (`law_gains`).
     """
     base = base or Params()
     if not overrides.keys() & set(PROFILES):
-        return with_overrides(base, overrides)
+        return with_overrides(base, {**law_gains(base, overrides), **overrides})
     variant = parse_value("variant", overrides.get("variant", base.variant))
     engine = parse_value("engine", overrides.get("engine", base.sim.engine))
     motor = overrides.get("motor", None if "engine" in overrides else base.sim.motor)
-    defaults = profile_defaults(variant, engine, motor)
+    strategy = parse_value("strategy", overrides.get("strategy", base.gait.strategy))
+    defaults = profile_defaults(variant, engine, motor, strategy)
     if "engine" not in overrides:
         defaults.update(dt=base.sim.dt, substeps=base.sim.substeps)
     return with_overrides(base, {**defaults, **overrides})
+
+
+def law_gains(base: Params, overrides: dict[str, Any]) -> dict[str, float]:
+    """The gains a change of law in `overrides` brings where the version's gains depend on the law
+    (`LAW_VERSION_MOTOR_GAINS`: to or from `thesis`); {} otherwise."""
+    key = (base.variant, base.sim.motor)
+    if "strategy" not in overrides or key not in LAW_VERSION_MOTOR_GAINS:
+        return {}
+    new = parse_value("strategy", overrides["strategy"])
+    if (new == "thesis") == (base.gait.strategy == "thesis"):
+        return {}
+    return motor_gains(*key, new)
 
 
 @cache

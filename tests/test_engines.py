@@ -12,7 +12,14 @@ from helpers import needs_box2d
 
 from biped.engines import BOX2D_MISSING, make_simulation
 from biped.kinematics import segment_end
-from biped.params import BOX2D_SPEED_GAINS, BOX2D_SPEED_GAINS_HELD_FEET, Params, resolve, thesis_gains
+from biped.params import (
+    BOX2D_SPEED_GAINS,
+    BOX2D_SPEED_GAINS_HELD_FEET,
+    BOX2D_SPEED_GAINS_POINT_FEET,
+    Params,
+    resolve,
+    thesis_gains,
+)
 from biped.robot import initial_pose, total_mass
 from biped.sweep import WalkTask, run_walk
 from biped.walk import WALL_CLOCK_FIELDS, walk
@@ -58,6 +65,13 @@ def test_point_feet_on_box2d_defaults_take_a_few_steps_then_fall_as_in_the_thesi
 
 
 @needs_box2d
+def test_point_feet_walk_250_steps_on_box2d_under_the_default_law() -> None:
+    result = walk(resolve({"variant": "point-feet", "engine": "box2d"}), steps=250)
+    assert result.summary["steps"] == 250 and not result.summary["fell"]
+    assert abs(result.summary["velocity_error_pct"]) < 15.0  # fell at step 25, near 2 m/s, on the scaled gains
+
+
+@needs_box2d
 def test_held_feet_walk_250_steps_on_box2d_under_the_default_law() -> None:
     result = walk(resolve({"variant": "feet-no-ankle-control", "engine": "box2d"}), steps=250)
     assert result.summary["steps"] == 250 and not result.summary["fell"]
@@ -100,8 +114,11 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
         assert gains(other) == thesis_gains(FINAL) and (other.sim.dt, other.sim.motor) == (0.02, motor)
     point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor
     own, final = thesis_gains("point-feet"), thesis_gains(FINAL)
-    assert gains(point) == pytest.approx({k: v * own[k] / final[k] for k, v in BOX2D_SPEED_GAINS.items()}, rel=5e-3)
-    assert gains(point)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(point)["kp_ankle"] == 0.0
+    assert gains(point) == {**own, **BOX2D_SPEED_GAINS_POINT_FEET}  # the default law's own (not the thesis's)
+    for thesis in (resolve({"strategy": "thesis"}, point), resolve({"variant": "point-feet", "strategy": "thesis"}, box2d)):
+        assert gains(thesis) == pytest.approx({k: v * own[k] / final[k] for k, v in BOX2D_SPEED_GAINS.items()}, rel=5e-3)
+        assert gains(thesis)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(thesis)["kp_ankle"] == 0.0
+        assert resolve({"strategy": "regression"}, thesis) == point
     assert (point.gains.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
     assert resolve({"variant": FINAL}, point) == box2d
     assert resolve({"kp_hip": 3.0}, box2d).gains.kd_knee == BOX2D_SPEED_GAINS["kd_knee"]
