@@ -31,7 +31,15 @@ STEPS = 250
 KEYS = ("kp_hip", "kd_hip", "kp_knee", "kd_knee", "a", "kp_posture", "kd_posture")
 # The scaled gains (`params.motor_gains`), with the hip's damping and the rate filter raised from
 # 0.00062 and 1.0 so that the search's log-space steps reach them.
-START = {"kp_hip": 10.4, "kd_hip": 0.02, "kp_knee": 11.0, "kd_knee": 0.055, "a": 0.5, "kp_posture": 0.03, "kd_posture": 0.2}
+START = {
+    "kp_hip": 10.4,
+    "kd_hip": 0.02,
+    "kp_knee": 11.0,
+    "kd_knee": 0.055,
+    "a": 0.5,
+    "kp_posture": 0.03,
+    "kd_posture": 0.2,
+}
 # (x0, noise, seed, every K_p scaled by)
 STARTS = ((0.25, 0.0, 0, 1.0), (0.173, 0.0, 0, 1.0), (0.25, 0.05, 1, 1.0), (0.25, 0.0, 0, 0.8), (0.25, 0.0, 0, 1.2))
 

@@ -115,8 +115,13 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
     point = resolve({"variant": "point-feet"}, box2d)  # a swept version keeps the engine's motor
     own, final = thesis_gains("point-feet"), thesis_gains(FINAL)
     assert gains(point) == {**own, **BOX2D_SPEED_GAINS_POINT_FEET}  # the default law's own (not the thesis's)
-    for thesis in (resolve({"strategy": "thesis"}, point), resolve({"variant": "point-feet", "strategy": "thesis"}, box2d)):
-        assert gains(thesis) == pytest.approx({k: v * own[k] / final[k] for k, v in BOX2D_SPEED_GAINS.items()}, rel=5e-3)
+    for thesis in (
+        resolve({"strategy": "thesis"}, point),
+        resolve({"variant": "point-feet", "strategy": "thesis"}, box2d),
+    ):
+        assert gains(thesis) == pytest.approx(
+            {k: v * own[k] / final[k] for k, v in BOX2D_SPEED_GAINS.items()}, rel=5e-3
+        )
         assert gains(thesis)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(thesis)["kp_ankle"] == 0.0
         assert resolve({"strategy": "regression"}, thesis) == point
     assert (point.gains.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
