@@ -11,12 +11,12 @@ import viser
 from biped.params import (
     ENGINES,
     MOTOR_GAIN_UNITS,
-    MOTOR_GAINS,
     PARAM_SPECS,
     PRESETS,
     VARIANTS,
     Params,
     ParamSpec,
+    motor_gains,
     resolve,
 )
 
@@ -101,10 +101,11 @@ def slider_label(spec: ParamSpec, motor: str) -> str:
 
 def default_mark(name: str, defaults: Params) -> tuple[tuple[float, str], ...]:
     """A slider's mark: the value ``defaults`` (a robot version's on its engine) give it, "tuned" where that
-    engine's motor brings gains tuned for it (`MOTOR_GAINS`), else "thesis"."""
+    engine's motor brings gains tuned for it under that law (`motor_gains`), else "thesis"."""
     spec = PARAM_SPECS[name]
     value = min(max(float(defaults.get(name)), float(spec.lo)), float(spec.hi))
-    return ((value, "tuned" if name in MOTOR_GAINS.get(defaults.sim.motor, {}) else "thesis"),)
+    tuned = motor_gains(defaults.variant, defaults.sim.motor, defaults.gait.strategy)
+    return ((value, "tuned" if name in tuned else "thesis"),)
 
 
 def hint(spec: ParamSpec) -> str:
@@ -303,7 +304,14 @@ class Controls:
         self.variant.value = base.variant
         self.preset.value = preset or CHOOSE
         self.engine.value = base.sim.engine
-        defaults = resolve({"variant": base.variant, "engine": base.sim.engine, "motor": base.sim.motor})
+        defaults = resolve(
+            {
+                "variant": base.variant,
+                "engine": base.sim.engine,
+                "motor": base.sim.motor,
+                "strategy": base.gait.strategy,
+            }
+        )
         for name, handle in self.inputs.items():
             if isinstance(handle, viser.GuiSliderHandle):
                 spec = PARAM_SPECS[name]

@@ -408,11 +408,12 @@ BOX2D_SPEED_GAINS_HELD_FEET: dict[str, float] = {
     "kd_posture": 0.064,
 }
 
-# The same for point feet under every law but the thesis's: searched with CMA-ES (as the script, in
-# log space, seed 1, two significant figures) under the default law from the scaled gains, the worst
-# of five walks counting (x0 0.25 and 0.173, 0.05 m/s of noise, every K_p 20 % down and up), for 250
-# steps at the mean speed v_d (docs/experiments.md, "The robot versions without a driven ankle").
-# The scaled gains' knee (11) lifts and reaches too slowly for the swing to land where it is sent.
+# The same for point feet under every law but the thesis's: searched with CMA-ES (`python
+# scripts/tune_point_feet.py`: in log space, seed 1, two significant figures) under the default law
+# from the scaled gains, the worst of five walks counting (x0 0.25 and 0.173, 0.05 m/s of noise,
+# every K_p 20 % down and up), for 250 steps at the mean speed v_d (docs/experiments.md, "The robot
+# versions without a driven ankle").
+# The search raised the knee's K_p most (from 11).
 # The thesis's law keeps the scaled gains: with them its point feet fall within a few steps, as in
 # the thesis, and with these at once.
 BOX2D_SPEED_GAINS_POINT_FEET: dict[str, float] = {
@@ -423,6 +424,19 @@ BOX2D_SPEED_GAINS_POINT_FEET: dict[str, float] = {
     "a": 0.39,
     "kp_posture": 0.04,
     "kd_posture": 0.29,
+}
+
+# The same for point feet on pymunk's torque motor, where the thesis's gains throw them over at step 0
+# (the swing knee's K_p 200 rings the light shin and kicks the point off the ground, docs/experiments.md):
+# `python scripts/tune_point_feet.py --engine pymunk --generations 12`, five walks of 60 steps.
+TORQUE_GAINS_POINT_FEET: dict[str, float] = {
+    "kp_hip": 21.0,
+    "kd_hip": 1.4,
+    "kp_knee": 88.0,
+    "kd_knee": 2.4,
+    "a": 0.098,
+    "kp_posture": 0.8,
+    "kd_posture": 0.11,
 }
 
 _JOINT_GAINS = ("hip", "knee", "ankle")
@@ -440,7 +454,8 @@ VERSION_MOTOR_GAINS: dict[tuple[str, str], dict[str, float]] = {
 }
 """A robot version's own gains for a motor (by version and motor), where the scaled ones do not walk it."""
 LAW_VERSION_MOTOR_GAINS: dict[tuple[str, str], dict[str, float]] = {
-    ("point-feet", "box2d-speed"): BOX2D_SPEED_GAINS_POINT_FEET
+    ("point-feet", "box2d-speed"): BOX2D_SPEED_GAINS_POINT_FEET,
+    ("point-feet", "torque"): TORQUE_GAINS_POINT_FEET,
 }
 """The same under every law but the thesis's (`motor_gains`), which keeps the thesis's version as it was."""
 
@@ -525,14 +540,14 @@ def resolve(overrides: dict[str, Any], base: Params | None = None) -> Params:
 
 def law_gains(base: Params, overrides: dict[str, Any]) -> dict[str, float]:
     """The gains a change of law in `overrides` brings where the version's gains depend on the law
-    (`LAW_VERSION_MOTOR_GAINS`: to or from `thesis`); {} otherwise."""
+    (`LAW_VERSION_MOTOR_GAINS`: to or from `thesis`), as `profile_defaults` gives them; {} otherwise."""
     key = (base.variant, base.sim.motor)
     if "strategy" not in overrides or key not in LAW_VERSION_MOTOR_GAINS:
         return {}
     new = parse_value("strategy", overrides["strategy"])
     if (new == "thesis") == (base.gait.strategy == "thesis"):
         return {}
-    return motor_gains(*key, new)
+    return {**thesis_gains(base.variant), **motor_gains(*key, new)}
 
 
 @cache

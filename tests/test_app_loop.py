@@ -268,7 +268,7 @@ def test_a_sliders_thesis_mark_is_the_robot_versions_value(session: Session) -> 
     assert mark("x0") == (0.173, "thesis") and mark("kp_hip") == (48.5, "thesis")
     session.choose(variant="point-feet")
     Frames(session).run(FRAME)
-    assert mark("x0") == (0.25, "thesis") and mark("kp_hip") == (100.5, "thesis")
+    assert mark("x0") == (0.25, "thesis") and mark("kp_hip") == (21.0, "tuned")  # point feet's own, default law
 
 
 def test_a_setup_carries_what_a_link_set_off_the_panel(make_session: Callable[[], Session]) -> None:

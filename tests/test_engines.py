@@ -16,6 +16,7 @@ from biped.params import (
     BOX2D_SPEED_GAINS,
     BOX2D_SPEED_GAINS_HELD_FEET,
     BOX2D_SPEED_GAINS_POINT_FEET,
+    TORQUE_GAINS_POINT_FEET,
     Params,
     resolve,
     thesis_gains,
@@ -62,6 +63,16 @@ def test_point_feet_on_box2d_defaults_take_a_few_steps_then_fall_as_in_the_thesi
     assert result.summary["fell"] and 3 <= result.summary["steps"] <= 8
     speeds = [s.v_mean for s in result.telemetry.steps]
     assert speeds[-1] > speeds[0]  # its speed rises until the fall
+
+
+def test_point_feet_walk_250_steps_on_pymunk_under_the_default_law_and_fall_at_once_under_the_thesis() -> None:
+    point = resolve({"variant": "point-feet"})
+    assert gains(point) == {**thesis_gains("point-feet"), **TORQUE_GAINS_POINT_FEET}
+    result = walk(point, steps=250)
+    assert result.summary["steps"] == 250 and not result.summary["fell"]
+    assert abs(result.summary["velocity_error_pct"]) < 5.0  # fell at step 0 on the thesis's gains
+    thesis = resolve({"strategy": "thesis"}, point)
+    assert gains(thesis) == thesis_gains("point-feet") and walk(thesis, steps=10).summary["steps"] == 0
 
 
 @needs_box2d
