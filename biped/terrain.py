@@ -118,7 +118,7 @@ class Terrain:
         """True when the treads are stair treads for a foot `half` long each way: shorter than two feet."""
         return self.tread is not None and _is_stair(0.0, self.tread, half)
 
-    def foothold(self, x: float, half: float, overhang: float, stance_x: float) -> float:
+    def foothold(self, x: float, half: float, overhang: float, stance_x: float, clearance: float = 0.0) -> float:
         """Shift (m) that puts a foot centred at x, `half` long each way, on one tread; 0 without risers.
 
         The tread is the stance foot's or a neighbour, the one nearest x; a stair
@@ -126,7 +126,9 @@ class Terrain:
         foot's own. The foot may reach `overhang` past a tread's edge where the next
         tread is lower (never into a higher riser). On a stair tread the shift goes
         to the middle of the ankle's window, which leaves the most room for a landing
-        error either way; on longer ground, to the window's nearest point.
+        error either way; on longer ground, to the window's nearest point. On a stair
+        tread that holds the whole sole, the heel keeps `clearance` off a higher riser
+        behind (`_ankle_window`).
         """
         risers = self.risers
         if not risers:
@@ -138,16 +140,24 @@ class Terrain:
         for j in near:
             if 0 <= j < len(edges) - 1:
                 a, b = edges[j], edges[j + 1]
-                lo, hi = self._ankle_window(a, b, half, overhang)
+                lo, hi = self._ankle_window(a, b, half, overhang, clearance)
                 c = min(max(x, lo), hi)
                 if abs(c - x) < abs(best):
                     best, aim = c - x, (lo + hi) / 2 if _is_stair(a, b, half) else c
         return aim - x
 
-    def _ankle_window(self, a: float, b: float, half: float, overhang: float) -> tuple[float, float]:
-        """(lo, hi): where the centre of a foot may go on the tread from a to b (m); its middle if nowhere."""
-        z = self.height((a + b) / 2)
-        lo = a + half - (overhang if self.height(a - 1e-9) < z else 0.0)
+    def _ankle_window(
+        self, a: float, b: float, half: float, overhang: float, clearance: float = 0.0
+    ) -> tuple[float, float]:
+        """(lo, hi): where the centre of a foot may go on the tread from a to b (m); its middle if nowhere.
+
+        A stair tread that holds the whole sole (`_holds_sole`) keeps the heel `clearance` off
+        the riser behind where it rises: a landing short of the window's middle by the swing
+        servo's lag then leaves the heel on the tread, not on the edge above it.
+        """
+        z, behind = self.height((a + b) / 2), self.height(a - 1e-9)
+        heel = clearance if behind > z and _holds_sole(a, b, half) else 0.0
+        lo = a + half - (overhang if behind < z else 0.0) + heel
         hi = b - half + (overhang if self.height(b) < z else 0.0)
         return (lo, hi) if lo <= hi else ((a + b) / 2, (a + b) / 2)
 
@@ -160,6 +170,11 @@ class Terrain:
 def _is_stair(a: float, b: float, half: float) -> bool:
     """True for a tread from a to b shorter than two feet `half` long each way."""
     return b - a < 4.0 * half
+
+
+def _holds_sole(a: float, b: float, half: float) -> bool:
+    """True for a stair tread from a to b (`_is_stair`) on which a whole sole `half` long each way lies."""
+    return 2.0 * half <= b - a < 4.0 * half
 
 
 def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float]) -> float:

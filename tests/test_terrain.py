@@ -74,6 +74,16 @@ def test_a_stair_foothold_is_the_next_tread_and_clear_of_a_higher_riser() -> Non
         assert t.risers[3] < x - 0.19 + 0.095 + 1e-9 and x + 0.19 < t.risers[4]
 
 
+def test_a_descending_stair_foothold_keeps_its_heel_clear_of_the_riser_above_where_the_tread_holds_the_sole() -> None:
+    for spec, clear in (("stairs:-0.04:0.5", True), ("stairs:-0.04:0.35", False), ("stairs:0.04:0.5", False)):
+        t = terrain_profile(ground(spec).ground)
+        stance = t.risers[2] + 0.2
+        aim = t.risers[3] + 0.19  # the heel at the riser: the window's back end without clearance
+        plain = aim + t.foothold(aim, 0.19, 0.095, stance)
+        cleared = aim + t.foothold(aim, 0.19, 0.095, stance, clearance=0.05)
+        assert cleared - plain == pytest.approx(0.025 if clear else 0.0)  # the window's middle moves by half
+
+
 @pytest.mark.parametrize("ankle_at", [0.0, 0.5, 1.0])
 def test_a_stair_foothold_keeps_the_whole_sole_on_its_tread_wherever_the_ankle_joins_the_foot(ankle_at: float) -> None:
     params = with_overrides(ground("stairs:0.04:0.45"), {"ankle_at": ankle_at})
