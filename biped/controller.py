@@ -35,7 +35,8 @@ _RLS_PERSIST = 3  # steps in a row of outliers of one sign after which the RLS l
 _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
-_EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge, and its heel off it
+_EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
+_LANDING_LAG = 0.125  # m, how far short of a fixed foothold the swing lands at most (8.5-11 cm on average, up to 13.7)
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
 _PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
 _PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
@@ -567,9 +568,9 @@ class Controller:
         """The plan fitted to the ground: the target on a foothold, its ground, the constraint line, the PTA peak.
 
         The target moves to the nearest place where the whole foot rests on one
-        tread (`Terrain.foothold`; the law's p moves with it), the heel `_EDGE_MARGIN`
+        tread (`Terrain.foothold`; the law's p moves with it), the heel `_LANDING_LAG`
         clear of a riser behind that rises where the tread holds the whole sole, under a law
-        that says so (`Law.clears_risers`). The constraint
+        that says so (`Law.clears_risers`): landing that far short, it rests on the tread. The constraint
         line's slope k joins the stance ground to the target's ground, so on a
         uniform slope or stair the hip ends a step where the next one starts. The
         swing sole peaks z_fm above the highest ground between its start and its
@@ -577,7 +578,7 @@ class Controller:
         """
         ground = self.terrain
         half = self._half_sole()
-        clearance = _EDGE_MARGIN if plan.law.clears_risers else 0.0
+        clearance = _LANDING_LAG if plan.law.clears_risers else 0.0
         shift = ground.foothold(
             self._sole_x(plan.stance_x + plan.x_fe), half, _OVERHANG * half, self._sole_x(plan.stance_x), clearance
         )

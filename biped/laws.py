@@ -83,7 +83,7 @@ class Law:
     reach_timed: bool = True  # steps end, and |p| stays, within the stance leg's reach (`Controller._reach_time`)
     axial_knee: bool = True  # the stance knee's K_p holds the leg's axial stiffness (`controller.axial_gain_scale`)
     posture_reset: str = "exchange"  # what posture_reset = "auto" means under this law
-    clears_risers: bool = True  # a foothold's heel keeps clear of a riser behind (`Terrain.foothold`'s clearance)
+    clears_risers: bool = True  # a stair foothold keeps its heel `_LANDING_LAG` off a riser behind (`Terrain.foothold`)
     capture_timed: bool = False  # a step is cut short, and planned again after a push, to keep p within p_max
 
     def start_speed(self, x0: float, xdot0: float, h_c: float) -> float:

@@ -36,6 +36,7 @@ def test_the_default_law_walks_and_holds_v_d_within_5_percent(steps: int, overri
         (150, {"terrain": "rough", "rough_amp": 0.03, "rough_seed": 7}),
         (100, {"terrain": "stairs", "stair_rise": 0.05, "stair_run": 0.45}),
         (100, {"terrain": "stairs", "stair_rise": -0.05, "stair_run": 0.35}),
+        (100, {"terrain": "stairs", "stair_rise": -0.05, "stair_run": 0.5}),  # the heel clear of the riser above
         (250, {"variant": "feet-no-ankle-control"}),
     ],
 )
