@@ -104,9 +104,9 @@ def check_push(run: RunLog, strongest: float = 0.6, after: int = 8) -> Verdict:
 
 
 def check_point_feet(run: RunLog) -> Verdict:
-    """A run of the point-feet robot that fell: the thesis's first result."""
-    if run.params.variant != "point-feet":
-        return Verdict(False, "choose the robot version point-feet, press Reset and let it go")
+    """A run of the point-feet robot under the thesis's law that fell: the thesis's first result."""
+    if run.params.variant != "point-feet" or run.params.gait.strategy != "thesis":
+        return Verdict(False, "choose the robot version point-feet and the law thesis, press Reset and let it go")
     if run.fall is None:
         return Verdict(False, f"still standing after {run.step_count} steps: wait for it")
     return Verdict(True, f"the point-feet robot fell at step {run.fall.steps}: {run.fall.reason}")
@@ -164,11 +164,13 @@ EXERCISES = (
     Exercise(
         "point_feet",
         "6. Why point feet fall",
-        "Choose the robot version **point-feet**, press Reset and watch it.",
+        "Choose the robot version **point-feet** and the law **thesis** (Strategy), press Reset and watch it.",
         "How many steps will it take before it falls? (The thesis: 4.)",
         check_point_feet,
         "A point foot cannot push on the ground with an ankle torque, so nothing holds the torso's pitch or "
-        "trims the speed within a step: every error grows as the pendulum's exp(t/T_c) until the robot tips over.",
+        "trims the speed within a step: every error grows as the pendulum's exp(t/T_c) until the robot tips over. "
+        "Only the next foothold can take an error out: switch back to the regression law, whose point feet have "
+        "gains of their own, and they walk.",
     ),
 )
 

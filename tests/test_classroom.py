@@ -16,7 +16,7 @@ from app.runs import RunLog
 from app.scenario import Scenario, parse_scenario, scenario_link, scenario_query
 from app.teacher import class_figure, qr_image, table_html
 from app.viser_internals import websocket_path
-from biped.params import Params, params_for_preset, params_for_variant, with_overrides
+from biped.params import Params, params_for_preset, params_for_variant, resolve, with_overrides
 from biped.robot import total_mass
 from biped.simulation import Simulation
 
@@ -125,9 +125,13 @@ def test_a_strong_push_must_be_survived() -> None:
     assert not check_push(run_log(base, 18, push=1.5)).passed  # Falls (a push of 1.0 N s, 1.48 m/s, is survived).
 
 
-@pytest.mark.parametrize("variant, passed", [("point-feet", True), ("feet-ankle-control", False)])
-def test_point_feet_fall(variant: str, passed: bool) -> None:
-    assert check_point_feet(run_log(params_for_variant(variant), 6)).passed is passed
+@pytest.mark.parametrize(
+    "variant, strategy, passed",
+    [("point-feet", "thesis", True), ("point-feet", "regression", False), ("feet-ankle-control", "thesis", False)],
+)
+def test_point_feet_fall_under_the_thesis_law(variant: str, strategy: str, passed: bool) -> None:
+    params = resolve({"variant": variant, "strategy": strategy})
+    assert check_point_feet(run_log(params, 6)).passed is passed
 
 
 def test_the_qr_code_is_big_and_black_on_white() -> None:

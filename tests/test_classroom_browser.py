@@ -251,7 +251,7 @@ def test_each_exercise_passes_when_done_and_fails_when_not(app: App, open_page) 
     session.push(1.0)
     wait_until(lambda: session.runs.step_count >= 12, 60, "walking on after the push")
     check("push", True)
-    run("point-feet", fall=True)
+    run("point-feet", fall=True, strategy="thesis")
     check("point_feet", True)
     assert all(verdict.passed for _, verdict in me.results.values())
     page.get_by_text(EXERCISE_TITLES["speed"], exact=True).click()  # Fold the first: the last ones show.
