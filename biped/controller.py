@@ -38,6 +38,7 @@ _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge wher
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
 _LANDING_LAG = 0.125  # m, how far short of a fixed foothold the swing lands at most (8.5-11 cm on average, up to 13.7)
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
+_RATE_FEEDFORWARD_SHARE = 0.7  # share of the stance ankle's damping brake cancelled (1: atlas 140 but pushes +0.84 m/s)
 _PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
 _PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
 _BISECTIONS = 20  # bisection steps of a step's duration (on stairs, and within the reach)
@@ -174,7 +175,7 @@ class Controller:
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
-        self._set_targets(x_ref, self.phase)
+        self._set_targets(x_ref, self.phase, dt)
         if plan.law.axial_knee:
             self._hold_axial_stiffness()
         self.phase += dt
@@ -275,7 +276,7 @@ class Controller:
         """Height (m) of the ankle above the ground under it, the foot lying flat on ground at angle `tilt`."""
         return sole_height(self.params) / math.cos(tilt)
 
-    def _set_targets(self, x_ref: float, t: float) -> None:
+    def _set_targets(self, x_ref: float, t: float, dt: float) -> None:
         """Joint targets: the stance leg holds the hip on the constraint line, the swing leg follows the PTA.
 
         The IK takes both ground heights: the hip's reference is the line's height
@@ -294,6 +295,7 @@ class Controller:
         hip_w, knee_w, ankle_w = joint_angles(swing, self.torso_angle if self._swing_ik_measured() else 0.0)
         s = 3 * plan.stance
         w = 3 * (1 - plan.stance)
+        ankle_s += self._ankle_rate_feedforward(-stance.shin, t, dt)
         self.q_des[s : s + 3] = [hip_s + self.posture, knee_s, ankle_s + plan.tilt_s + self._ankle_preload()]
         self.q_des[w : w + 3] = [hip_w, knee_w, ankle_w + plan.tilt_e]
 
@@ -338,6 +340,27 @@ class Controller:
         r = self.params.robot
         weight = (total_mass(self.params) - r.foot_m) * r.g
         return preload(PRELOADED_ANKLE.torque(self.plan_.u, weight), self.kp[2])
+
+    def _ankle_rate_feedforward(self, ankle: float, t: float, dt: float) -> float:
+        """The stance ankle's reference offset (rad) a K_d qdot_d / K_p, a = `_RATE_FEEDFORWARD_SHARE`.
+
+        The servo damps the joint's own rate (u = K_p (q_d - q) - K_d qdot), so a stance ankle
+        turning with its reference at qdot_d lags it by K_d qdot_d / K_p (0.06 s of it at the
+        ankle), a brake the law's LIPM prediction does not know. The offset turns the damping
+        into K_d (a qdot_d - qdot), the PD tracking law with the reference's rate (Craig 2005,
+        ch. 10) for a = 1; a < 1 cancels most of the brake but keeps (1 - a) K_d qdot_d of it,
+        the within-step speed feedback that catches pushes and bumps (a = 1 lost them).
+        qdot_d from the reference one tick on. 0 where the ankle is not preloaded
+        (`_preloads_ankle`) and on a tread's fixed foothold, where the damping's brake is the
+        within-step speed feedback the fixed step length lacks.
+        """
+        plan, r = self.plan_, self.params.robot
+        if not self._preloads_ankle(plan.law) or self._fixed_footholds() or dt <= 0.0:
+            return 0.0
+        x_next, _ = lipm_state_cop(plan.x0, plan.xdot0, t + dt, plan.Tc, plan.u)
+        h = plan.gait.h_c + plan.k * x_next - self._ankle_height(plan.tilt_s) + self.height_offset(t + dt)
+        rate = (-leg_ik(-x_next, -h, r.thigh_l, r.shin_l).shin - ankle) / dt
+        return _RATE_FEEDFORWARD_SHARE * preload(self.kd[2] * rate, self.kp[2])
 
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""

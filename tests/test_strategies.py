@@ -217,7 +217,8 @@ def test_the_regression_law_preloads_the_stance_ankle_with_the_cop_offsets_torqu
     )
 
     def stance_ankle(**overrides: float | str) -> tuple[float, float]:
-        controller = Controller(with_overrides(Params(), {"x0": -0.3, "xdot0": 1.5, **overrides}), obs)
+        undamped = {"x0": -0.3, "xdot0": 1.5, "kd_ankle": 0.0, **overrides}  # no damping's rate feed-forward
+        controller = Controller(with_overrides(Params(), undamped), obs)
         controller.update(obs, controller.params, 0.01)
         return controller.q_des[2], controller.plan_.u
 

@@ -116,11 +116,12 @@ def test_flat_ground_walks_bit_for_bit_as_before_terrain() -> None:
     """Figures of `walk --steps 200 --seed 3 --param init_noise=0.05`: those of main before terrain existed
     (21b432a), 47.80389060348239 m and 0.5992182075099881 m/s, until the hip's height eased at each leg
     exchange (issue 24), then 47.804920678486084 m and 0.5991091142214241 m/s until the stance knee's gains held
-    the leg's axial stiffness and the stance ankle was preloaded with the CoP's torque (issue 24), and these
-    since; terrain code leaves flat ground's walk as it was."""
+    the leg's axial stiffness and the stance ankle was preloaded with the CoP's torque (issue 24), then
+    47.83750370255466 m and 0.5995166994830939 m/s until the stance ankle's damping brake was partly fed
+    forward (issue 24), and these since; terrain code leaves flat ground's walk as it was."""
     summary = walk(with_overrides(Params(), {"init_noise": 0.05}), seed=3, steps=200).summary
-    assert summary["distance_m"] == 47.83750370255466
-    assert summary["mean_velocity_mps"] == 0.5995166994830939
+    assert summary["distance_m"] == 48.057750672062554
+    assert summary["mean_velocity_mps"] == 0.6002597568171132
     assert summary["terrain"] == "flat" and summary["climb_m"] == 0.0
 
 
