@@ -36,9 +36,9 @@ _RLS_TRACE_MAX = 10.0  # cap on the trace of the RLS covariance
 _K_MIN_SPAN = 0.05  # m, a shorter step takes the constraint line's slope from the ground under the stance foot
 _OVERHANG = 0.5  # share of the half foot that may hang over a tread's edge where the ground drops away
 _EDGE_MARGIN = 0.05  # m, how far beyond the sole's ends the swing foot keeps above a stair's edge
-_LANDING_LAG = 0.125  # m, how far short of a fixed foothold the swing lands at most (8.5-11 cm on average, up to 13.7)
+_LANDING_LAG = 0.125  # m, how far short of a fixed foothold the swing lands at most (measured: docs/design.md)
 _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares of T_step
-_RATE_FEEDFORWARD_SHARE = 0.7  # share of the stance ankle's damping brake cancelled (1: atlas 140 but pushes +0.84 m/s)
+_RATE_FEEDFORWARD_SHARE = 0.7  # share of the stance ankle's damping brake cancelled (measured: docs/design.md)
 _PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
 _PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
 _BISECTIONS = 20  # bisection steps of a step's duration (on stairs, and within the reach)
@@ -99,11 +99,10 @@ def axial_gain_scale(bend: float, bend_tuned: float, l_thigh: float, l_shin: flo
 
     A joint stiffness k_q gives the leg the axial stiffness k_q / J^2 (the Cartesian stiffness
     K_q = J' K_x J, Salisbury 1980, "Active stiffness control of a manipulator in Cartesian
-    coordinates"), which grows without bound as the knee straightens: at h_c = 1.2 the knee's
-    K_p = 200 N m/rad makes the 0.68 kg robot's leg a spring of 15-20 kN/m at the step's
-    ends, against 2.9 kN/m at the tuned height, and a centimetre of touchdown error throws it
-    off the ground. Scaling the knee's K_p and K_d by this share holds K_x (impedance
-    control, Hogan 1985); a bend at or above the tuned one keeps the thesis's gains.
+    coordinates"), which grows without bound as the knee straightens, so that at a high hip a
+    touchdown error throws the light robot off the ground (docs/design.md, "The stance knee's
+    gains near a straight leg"). Scaling the knee's K_p and K_d by this share holds K_x
+    (impedance control, Hogan 1985); a bend at or above the tuned one keeps the thesis's gains.
     """
     if bend >= bend_tuned:
         return 1.0
