@@ -19,7 +19,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 from . import placement
-from .kinematics import extension_rate, joint_angles, leg_ik
+from .kinematics import LegAngles, extension_rate, joint_angles, leg_ik
 from .laws import ANKLE, PRELOADED_ANKLE, Aim, AnkleStrategy, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
@@ -141,6 +141,9 @@ class Controller:
         self.model = self._lipm_model(params.gait)
         self.outliers = 0  # steps in a row whose RLS residual was an outlier of one sign (negative: below)
         self.bend_tuned = self._tuned_bend()
+        self._weight: tuple[Params | None, float] = (None, 0.0)  # (params, W) of `_stance_weight`
+        self._stairs: tuple[Params | None, bool] = (None, False)  # (params, answer) of `_fixed_footholds`
+        self._last_stance: tuple[tuple, LegAngles | None] = ((), None)  # (key, answer) of `_stance_ik`
         self.plan_ = self._first_plan(obs)
         self.replanned = False  # the current step was planned again after a push (`_push_caught`)
         self.speed_error = 0.0  # the hip's measured speed less its reference's, at the last tick (m/s)
@@ -284,8 +287,7 @@ class Controller:
         """
         plan, r = self.plan_, self.params.robot
         dz = self.height_offset(t)
-        h = plan.gait.h_c + plan.k * x_ref - self._ankle_height(plan.tilt_s) + dz
-        stance = leg_ik(-x_ref, -h, r.thigh_l, r.shin_l)
+        stance = self._stance_ik(x_ref, t)
         swing_x, swing_z = self.swing_target(t)
         hip_z = self.line_height(x_ref) + dz
         swing = leg_ik(swing_x - plan.stance_x - x_ref, swing_z - hip_z, r.thigh_l, r.shin_l)
@@ -309,10 +311,9 @@ class Controller:
         """The stance knee's K_p and K_d times `axial_gain_scale` at its target bend."""
         r, s = self.params.robot, 3 * self.plan_.stance + 1
         scale = axial_gain_scale(max(-self.q_des[s], 0.0), self.bend_tuned, r.thigh_l, r.shin_l)
-        kp, kd = list(self.kp), list(self.kd)
-        kp[s] *= scale
-        kd[s] *= scale
-        self.kp, self.kd = tuple(kp), tuple(kd)
+        if scale != 1.0:
+            self.kp = (*self.kp[:s], self.kp[s] * scale, *self.kp[s + 1 :])
+            self.kd = (*self.kd[:s], self.kd[s] * scale, *self.kd[s + 1 :])
 
     def _preloads_ankle(self, law: Law) -> bool:
         """True when the stance ankle's reference carries the CoP's torque under `law` (`Law.preloads_ankle`).
@@ -336,9 +337,14 @@ class Controller:
         """
         if not self._preloads_ankle(self.plan_.law):
             return 0.0
-        r = self.params.robot
-        weight = (total_mass(self.params) - r.foot_m) * r.g
-        return preload(PRELOADED_ANKLE.torque(self.plan_.u, weight), self.kp[2])
+        return preload(PRELOADED_ANKLE.torque(self.plan_.u, self._stance_weight()), self.kp[2])
+
+    def _stance_weight(self) -> float:
+        """W (N): the weight above the stance foot, the robot's less one foot's, worked out once per parameter set."""
+        if self._weight[0] is not self.params:
+            r = self.params.robot
+            self._weight = (self.params, (total_mass(self.params) - r.foot_m) * r.g)
+        return self._weight[1]
 
     def _ankle_rate_feedforward(self, ankle: float, t: float, dt: float) -> float:
         """The stance ankle's reference offset (rad) a K_d qdot_d / K_p, a = `_RATE_FEEDFORWARD_SHARE`.
@@ -353,13 +359,23 @@ class Controller:
         (`_preloads_ankle`) and on a tread's fixed foothold, where the damping's brake is the
         within-step speed feedback the fixed step length lacks.
         """
-        plan, r = self.plan_, self.params.robot
+        plan = self.plan_
         if not self._preloads_ankle(plan.law) or self._fixed_footholds() or dt <= 0.0:
             return 0.0
         x_next, _ = lipm_state_cop(plan.x0, plan.xdot0, t + dt, plan.Tc, plan.u)
-        h = plan.gait.h_c + plan.k * x_next - self._ankle_height(plan.tilt_s) + self.height_offset(t + dt)
-        rate = (-leg_ik(-x_next, -h, r.thigh_l, r.shin_l).shin - ankle) / dt
+        rate = (-self._stance_ik(x_next, t + dt).shin - ankle) / dt
         return _RATE_FEEDFORWARD_SHARE * preload(self.kd[2] * rate, self.kp[2])
+
+    def _stance_ik(self, x: float, t: float) -> LegAngles:
+        """The stance leg's IK with the hip x ahead of the stance ankle at phase time t, on the constraint line
+        (`height_offset` included). The last answer is kept: the rate feed-forward's look one tick ahead is the
+        next tick's own stance leg."""
+        key = (self.plan_, self.params, x, t)
+        if self._last_stance[0] != key:
+            plan, r = self.plan_, self.params.robot
+            h = plan.gait.h_c + plan.k * x - self._ankle_height(plan.tilt_s) + self.height_offset(t)
+            self._last_stance = (key, leg_ik(-x, -h, r.thigh_l, r.shin_l))
+        return self._last_stance[1]
 
     def _swing_ik_measured(self) -> bool:
         """True when the swing leg's IK uses the measured torso angle (`swing_ik`)."""
@@ -480,8 +496,10 @@ class Controller:
             return abs(self._law(plan, T, clamp=False)[2]) <= p_max
 
         lo, hi = _PUSH_STEP_MIN * T0, T0
-        if fits(hi) or not fits(lo):
-            return hi if fits(hi) else lo
+        if fits(hi):
+            return hi
+        if not fits(lo):
+            return lo
         for _ in range(_BISECTIONS):
             mid = 0.5 * (lo + hi)
             lo, hi = (mid, hi) if fits(mid) else (lo, mid)
@@ -531,7 +549,9 @@ class Controller:
         at): with the foothold fixed, the step's timing alone cannot hold the speed
         (docs/experiments.md, "What the terrain demanded beyond the thesis").
         """
-        return self.terrain.stairs_for(self._half_sole())
+        if self._stairs[0] is not self.params:
+            self._stairs = (self.params, self.terrain.stairs_for(self._half_sole()))
+        return self._stairs[1]
 
     def _time_step(self, plan: StepPlan, foothold: float) -> StepPlan:
         """The plan with the step's duration chosen so that the fixed foothold is where the law would step.
