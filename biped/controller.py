@@ -15,7 +15,7 @@ Decisions where the thesis is silent or can be read two ways: docs/design.md,
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 from . import placement
@@ -41,7 +41,7 @@ _STEP_TIME_RANGE = (0.7, 2.0)  # shortest and longest step on stairs, as shares 
 _RATE_FEEDFORWARD_SHARE = 0.7  # share of the stance ankle's damping brake cancelled (measured: docs/design.md)
 _PUSH_STEP_MIN = 0.75  # shortest step the capture bound may cut a step to, a share of T_step
 _PUSH_DV = 0.4  # m/s, a jump of the hip's speed error within a tick that counts as a push: the regression law's dv_max
-_BISECTIONS = 20  # bisection steps of a step's duration (on stairs, and within the reach)
+_BISECTIONS = 20  # halvings of a step duration's bracket (`bisect`): on stairs, within the reach and the capture bound
 _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference returns from the measured to the line
 _REACH_TIME_MIN = 0.5  # shortest step the stance leg's reach may ask for, as a share of T_step
 
@@ -107,6 +107,14 @@ def axial_gain_scale(bend: float, bend_tuned: float, l_thigh: float, l_shin: flo
     if bend >= bend_tuned:
         return 1.0
     return (extension_rate(l_thigh, l_shin, bend) / extension_rate(l_thigh, l_shin, bend_tuned)) ** 2
+
+
+def bisect(holds: Callable[[float], bool], lo: float, hi: float) -> tuple[float, float]:
+    """(lo, hi) halved `_BISECTIONS` times about where `holds` stops being true: holds(lo), not holds(hi)."""
+    for _ in range(_BISECTIONS):
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if holds(mid) else (lo, mid)
+    return lo, hi
 
 
 def persistent_outliers(count: int, error: Sequence[float], bound: float) -> int:
@@ -468,13 +476,8 @@ class Controller:
 
         if not plan.law.reach_timed or not beyond(T0):
             return T0
-        lo, hi = _REACH_TIME_MIN * T0, T0
-        if beyond(lo):
-            return lo
-        for _ in range(_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (lo, mid) if beyond(mid) else (mid, hi)
-        return lo
+        lo = _REACH_TIME_MIN * T0
+        return lo if beyond(lo) else bisect(lambda T: not beyond(T), lo, T0)[0]
 
     def _capture_time(self, plan: StepPlan) -> float:
         """The step's duration: T_step, or shorter where the law's placement for T_step would pass p_max.
@@ -495,15 +498,10 @@ class Controller:
         def fits(T: float) -> bool:
             return abs(self._law(plan, T, clamp=False)[2]) <= p_max
 
-        lo, hi = _PUSH_STEP_MIN * T0, T0
-        if fits(hi):
-            return hi
-        if not fits(lo):
-            return lo
-        for _ in range(_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            lo, hi = (mid, hi) if fits(mid) else (lo, mid)
-        return lo
+        lo = _PUSH_STEP_MIN * T0
+        if fits(T0):
+            return T0
+        return bisect(fits, lo, T0)[0] if fits(lo) else lo
 
     def _law(self, plan: StepPlan, T_now: float, clamp: bool = True) -> tuple[float, float, float, float]:
         """(x_end, v_end, p, u): the predicted end of a step lasting `T_now` and the law's answer to it.
@@ -572,9 +570,7 @@ class Controller:
         lo, hi = (f * T0 for f in _STEP_TIME_RANGE)
         g_lo, g_hi = gap(lo), gap(hi)
         if g_lo > 0.0 > g_hi:
-            for _ in range(_BISECTIONS):
-                mid = 0.5 * (lo + hi)
-                lo, hi = (mid, hi) if gap(mid) > 0.0 else (lo, mid)
+            lo, hi = bisect(lambda T: gap(T) > 0.0, lo, hi)
             T = 0.5 * (lo + hi)
         else:
             T = lo if abs(g_lo) < abs(g_hi) else hi

@@ -30,8 +30,8 @@ class AnkleStrategy:
         """The stance ankle's torque (N m, the joint's sign) that puts the CoP u ahead of the ankle.
 
         The ground carries the robot's weight W (N) at the CoP, so the ankle holds the foot
-        against W u: tau = -W u (the ZMP's definition, Vukobratovic and Borovac 2004). Measured
-        on pymunk at T_step = 0.55 s: -6.5 u against W = 6.3 N (docs/design.md).
+        against W u: tau = -W u (the ZMP's definition, Vukobratovic and Borovac 2004; measured
+        against it in docs/design.md).
         """
         return -weight * u
 

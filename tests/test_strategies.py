@@ -8,7 +8,7 @@ from dataclasses import replace
 import pytest
 
 from biped import pd, placement
-from biped.controller import Controller, Observation, axial_gain_scale
+from biped.controller import Controller, Observation, axial_gain_scale, bisect
 from biped.laws import ANKLE, LAWS, PRELOADED_ANKLE, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, resolve, with_overrides
@@ -272,3 +272,9 @@ def test_a_step_ends_before_the_hip_passes_the_stance_legs_reach() -> None:
     assert all(not t.ik_clamped for t in result.telemetry.ticks)
     thesis = walk(with_overrides(params, {"strategy": "thesis"}), steps=1)
     assert thesis.telemetry.steps[0].t_end == pytest.approx(0.45)
+
+
+def test_bisect_narrows_the_bracket_about_where_the_condition_stops_holding() -> None:
+    lo, hi = bisect(lambda x: x * x <= 2.0, 1.0, 2.0)
+    assert lo * lo <= 2.0 < hi * hi and hi - lo == pytest.approx(2.0**-20)
+    assert lo == pytest.approx(math.sqrt(2.0), abs=1e-6)
