@@ -26,8 +26,10 @@ import json
 import math
 import sys
 
+from tune_box2d_gains import TUNE_EXTRA, from_log
+
 from biped.parallel import parallel_map
-from biped.params import PARAM_SPECS, resolve
+from biped.params import resolve
 from biped.walk import walk
 
 KEYS = ("kp_hip", "kd_hip", "kp_knee", "kd_knee", "a", "kp_posture", "kd_posture")
@@ -75,11 +77,6 @@ def cost(results: list[tuple[int, float]], v_d: float, n: int) -> float:
     return max((1.0 - steps / n) * 10.0 + 1.0 if steps < n else abs(v - v_d) for steps, v in results)
 
 
-def from_log(x: list[float]) -> dict[str, float]:
-    """Gains from the search's log-space point, to two significant figures, each within its parameter's range."""
-    return {k: min(max(float(f"{math.exp(v):.2g}"), PARAM_SPECS[k].lo), PARAM_SPECS[k].hi) for k, v in zip(KEYS, x)}
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--engine", choices=tuple(START), default="box2d", help="the engine (default box2d)")
@@ -89,7 +86,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         import cma
     except ModuleNotFoundError:
-        print("tuning needs the tune extra: pip install -e '.[tune]'", file=sys.stderr)
+        print(TUNE_EXTRA, file=sys.stderr)
         return 2
     engine, start = args.engine, START[args.engine]
     v_d = resolve({"variant": "point-feet", "engine": engine}).gait.v_d
@@ -97,7 +94,7 @@ def main(argv: list[str] | None = None) -> int:
     best: tuple[float, dict[str, float], list[tuple[int, float]]] = (math.inf, start, [])
     for _ in range(args.generations):
         points = es.ask()
-        candidates = [from_log(list(x)) for x in points]
+        candidates = [from_log(KEYS, list(x)) for x in points]
         results = parallel_map(run, [(engine, c, s) for c in candidates for s in STARTS], jobs=args.jobs)
         walks = [results[i * len(STARTS) : (i + 1) * len(STARTS)] for i in range(len(candidates))]
         costs = [cost(w, v_d, STEPS[engine]) for w in walks]
