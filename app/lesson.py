@@ -106,7 +106,9 @@ def check_push(run: RunLog, strongest: float = 0.6, after: int = 8) -> Verdict:
 def check_point_feet(run: RunLog) -> Verdict:
     """A run of the point-feet robot under the thesis's law that fell: the thesis's first result."""
     if run.params.variant != "point-feet" or run.params.gait.strategy != "thesis":
-        return Verdict(False, "choose the robot version point-feet and the law thesis, press Reset and let it go")
+        return Verdict(
+            False, "choose the robot version point-feet and Foot placement thesis, press Reset and let it go"
+        )
     if run.fall is None:
         return Verdict(False, f"still standing after {run.step_count} steps: wait for it")
     return Verdict(True, f"the point-feet robot fell at step {run.fall.steps}: {run.fall.reason}")
@@ -164,7 +166,7 @@ EXERCISES = (
     Exercise(
         "point_feet",
         "6. Why point feet fall",
-        "Choose the robot version **point-feet** and the law **thesis** (Strategy), press Reset and watch it.",
+        "Choose the robot version **point-feet** and **Foot placement** thesis, press Reset and watch it.",
         "How many steps will it take before it falls? (The thesis: 4.)",
         check_point_feet,
         "A point foot cannot push on the ground with an ankle torque, so nothing holds the torso's pitch or "
