@@ -22,6 +22,8 @@ from __future__ import annotations
 import math
 from typing import NamedTuple
 
+from .clamp import clamp
+
 
 class LegAngles(NamedTuple):
     """Absolute segment angles (rad) of one leg and whether the target was reachable."""
@@ -41,12 +43,12 @@ def leg_ik(dx: float, dz: float, l_thigh: float, l_shin: float) -> LegAngles:
     d = math.hypot(dx, dz)
     d_max, d_min = l_thigh + l_shin, abs(l_thigh - l_shin) + 1e-9
     reachable = d_min <= d <= d_max
-    d = min(max(d, d_min), d_max)
+    d = clamp(d, d_min, d_max)
     virtual = math.atan2(dx, -dz)
     cos_hip = (l_thigh**2 + d * d - l_shin**2) / (2.0 * l_thigh * d)
     cos_knee = (l_thigh**2 + l_shin**2 - d * d) / (2.0 * l_thigh * l_shin)
-    hip_offset = math.acos(min(max(cos_hip, -1.0), 1.0))
-    interior = math.acos(min(max(cos_knee, -1.0), 1.0))
+    hip_offset = math.acos(clamp(cos_hip, -1.0, 1.0))
+    interior = math.acos(clamp(cos_knee, -1.0, 1.0))
     thigh = virtual + hip_offset
     return LegAngles(thigh=thigh, shin=thigh - (math.pi - interior), reachable=reachable)
 

@@ -15,6 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from . import placement
+from .clamp import clamp
 from .placement import StepModel
 
 
@@ -45,7 +46,7 @@ class AnkleStrategy:
         """
         back, front = sole
         u = placement.cop_offset(v_end, v_target, T, Tc, self.u_max, self.efficiency)
-        u = min(max(u, min(0.0, self.edge - back)), max(0.0, front - self.edge))
+        u = clamp(u, min(0.0, self.edge - back), max(0.0, front - self.edge))
         return (u, *placement.cop_end_state(x0, xdot0, T, Tc, u, self.efficiency))
 
 

@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .clamp import clamp
 from .lipm import lipm_state, lipm_state_cop, thesis_foot_placement
 
 
@@ -170,7 +171,7 @@ def cop_offset(v_end: float, v_target: float, T: float, Tc: float, u_max: float,
     "Humanoid push recovery": ankle strategy before the stepping strategy).
     """
     u = (v_end - v_target) * Tc / (efficiency * math.sinh(T / Tc))
-    return min(max(u, -u_max), u_max)
+    return clamp(u, -u_max, u_max)
 
 
 def cop_end_state(x0: float, xdot0: float, T: float, Tc: float, u: float, efficiency: float) -> tuple[float, float]:
@@ -200,5 +201,5 @@ def regression(model: StepModel, v_s: float, v_d: float, b_max: float, dv_max: f
     (a, b, c), _ = model.theta
     b = min(b, b_max)
     v_star = periodic_speed(model, v_d, b_max)
-    v_next = min(max(v_star, v_s - dv_max), v_s + dv_max)
+    v_next = clamp(v_star, v_s - dv_max, v_s + dv_max)
     return float((v_next - a * v_s - c) / b)

@@ -7,13 +7,15 @@ segments with zero end velocities, one for x over the whole step and two for z
 
 from __future__ import annotations
 
+from .clamp import clamp
+
 
 def cubic_blend(s: float) -> tuple[float, float]:
     """(3 s^2 - 2 s^3, 6 s - 6 s^2): the cubic Hermite blend from 0 to 1 and its s-derivative.
 
     s is clamped to [0, 1], so the trajectory holds its end points outside the segment.
     """
-    s = min(max(s, 0.0), 1.0)
+    s = clamp(s, 0.0, 1.0)
     return s * s * (3.0 - 2.0 * s), 6.0 * s * (1.0 - s)
 
 

@@ -23,6 +23,7 @@ from itertools import pairwise
 
 import numpy as np
 
+from .clamp import clamp
 from .params import ParamError, TerrainParams, parse_value
 
 GROUND_EXTENT = (-100.0, 100_000.0)  # m, where the ground begins and ends
@@ -51,7 +52,7 @@ class Terrain:
 
     def _piece(self, x: float) -> int:
         """Index i of the piece (xs[i], xs[i + 1]) under x, the upper one at a riser."""
-        return min(max(bisect_right(self.xs, x) - 1, 0), len(self.xs) - 2)
+        return clamp(bisect_right(self.xs, x) - 1, 0, len(self.xs) - 2)
 
     def height(self, x: float) -> float:
         """Ground height h(x) (m)."""
@@ -59,7 +60,7 @@ class Terrain:
         x0, x1, z0, z1 = self.xs[i], self.xs[i + 1], self.zs[i], self.zs[i + 1]
         if x1 == x0:
             return z1
-        s = min(max((x - x0) / (x1 - x0), 0.0), 1.0)
+        s = clamp((x - x0) / (x1 - x0), 0.0, 1.0)
         return z0 + s * (z1 - z0)
 
     def slope(self, x: float) -> float:
