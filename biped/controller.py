@@ -46,9 +46,10 @@ _HEIGHT_EASE = 1.0  # share of the step over which the hip's height reference re
 _REACH_TIME_MIN = 0.5  # shortest step the stance leg's reach may ask for, as a share of T_step
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Observation:
-    """What the controller measures, in world coordinates (m, m/s, rad, rad/s)."""
+    """What the controller measures, in world coordinates (m, m/s, rad, rad/s). Not frozen: one is built every
+    tick (docs/design.md, "The control tick's cost")."""
 
     t: float
     hip: tuple[float, float]  # torso centre (x, z)
@@ -152,6 +153,7 @@ class Controller:
         self._weight: tuple[Params | None, float] = (None, 0.0)  # (params, W) of `_stance_weight`
         self._stairs: tuple[Params | None, bool] = (None, False)  # (params, answer) of `_fixed_footholds`
         self._last_stance: tuple[tuple, LegAngles | None] = ((), None)  # (key, answer) of `_stance_ik`
+        self._last_reference: tuple[tuple, tuple[float, float]] = ((), (0.0, 0.0))  # (key, answer) of `_reference_at`
         self.plan_ = self._first_plan(obs)
         self.replanned = False  # the current step was planned again after a push (`_push_caught`)
         self.speed_error = 0.0  # the hip's measured speed less its reference's, at the last tick (m/s)
@@ -180,7 +182,7 @@ class Controller:
             self.phase = 0.0
             self.replanned = True
         plan = self.plan_
-        x_ref, v_ref = lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        x_ref, v_ref = self.reference()
         self.speed_error = obs.hip_velocity[0] - v_ref
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
         self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
@@ -247,8 +249,16 @@ class Controller:
 
     def reference(self) -> tuple[float, float]:
         """LIPM reference (x, xdot) of the hip relative to the stance ankle, now."""
+        return self._reference_at(self.phase)
+
+    def _reference_at(self, t: float) -> tuple[float, float]:
+        """The plan's LIPM reference (x, xdot) at phase time t (`lipm.lipm_state_cop`). The last answer is kept:
+        the rate feed-forward's look one tick ahead is the telemetry's reference and the next tick's."""
         plan = self.plan_
-        return lipm_state_cop(plan.x0, plan.xdot0, self.phase, plan.Tc, plan.u)
+        key = (plan, t)
+        if self._last_reference[0] != key:
+            self._last_reference = (key, lipm_state_cop(plan.x0, plan.xdot0, t, plan.Tc, plan.u))
+        return self._last_reference[1]
 
     def lipm_path(self, n: int = 16) -> list[tuple[float, float]]:
         """The LIPM's predicted hip path over the current step, n + 1 world (x, z) points (`height_offset` included)."""
@@ -370,7 +380,7 @@ class Controller:
         plan = self.plan_
         if not self._preloads_ankle(plan.law) or self._fixed_footholds() or dt <= 0.0:
             return 0.0
-        x_next, _ = lipm_state_cop(plan.x0, plan.xdot0, t + dt, plan.Tc, plan.u)
+        x_next, _ = self._reference_at(t + dt)
         rate = (-self._stance_ik(x_next, t + dt).shin - ankle) / dt
         return _RATE_FEEDFORWARD_SHARE * preload(self.kd[2] * rate, self.kp[2])
 
@@ -670,7 +680,7 @@ class Controller:
         return LEGS[self.plan_.stance]
 
     # -- joint servo, once a physics step ----------------------------------------------
-    def servo(self, q: list[float], qdot: list[float], torso_rate: float) -> list[float]:
+    def servo(self, q: Sequence[float], qdot: Sequence[float], torso_rate: float) -> list[float]:
         """Motor commands u = K_p (q_d - q) - K_d qdot_f for the six joints (JOINTS order).
 
         Also filters the torso's rate for the posture PD. Joints the robot lacks or

@@ -248,10 +248,14 @@ class SimulationCore:
 
         All zero once the robot has fallen.
         """
-        chain = self._chain
-        q = [angles[child] - angles[parent] for parent, child in chain]
-        qdot = [rates[child] - rates[parent] for parent, child in chain]
-        return self.controller.servo(q, qdot, rates[0]) if self.fall is None else IDLE
+        if self.fall is not None:
+            return IDLE
+        return self.controller.servo(self._across_joints(angles), self._across_joints(rates), rates[0])
+
+    def _across_joints(self, values: list[float]) -> tuple[float, ...]:
+        """Child less parent of a per-body value (the ground's last) for each joint, JOINTS order: joint angles
+        from body angles, joint rates from body rates."""
+        return tuple(values[child] - values[parent] for parent, child in self._chain)
 
     def _observe(self) -> Observation:
         state = self._state
@@ -284,8 +288,8 @@ class SimulationCore:
         state = self._state
         x, z, vx = self._com(state)
         _, v_ref = c.reference()
-        angles = [s[0] for s in state] + [0.0]
-        q = tuple(angles[child] - angles[parent] for parent, child in self._chain)
+        angles = [s[0] for s in state]
+        angles.append(0.0)
         torso = state[0]
         return Tick(
             t=self.time,
@@ -301,7 +305,7 @@ class SimulationCore:
             step=c.steps,
             ik_clamped=not c.ik_reachable,
             q_des=tuple(c.q_des),
-            q=q,
+            q=self._across_joints(angles),
             tau=tuple(self._motor_torques()),
         )
 

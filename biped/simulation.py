@@ -116,6 +116,8 @@ class Simulation(SimulationCore):
         super()._index_bodies()
         if self.compiled:
             self._kernel_args = self._kernel_addresses()
+            # the kernel's inputs and outputs, filled and read each tick: kp, kd, q_des, rates, tau, state
+            self._kernel_io = (*(np.zeros(n) for n in (6, 6, 6, 7, 6)), np.zeros((len(self._body_list), 5)))
 
     def _kernel_addresses(self) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         """Chipmunk's function, space and body addresses and the joint chain, for the compiled servo."""
@@ -211,12 +213,13 @@ class Simulation(SimulationCore):
         Returns the bodies' states as `_read_bodies` reads them and whether they are finite.
         """
         c, on = self.controller, self.fall is None
-        rates, tau, state = np.array(c.rates), np.zeros(6), np.empty((len(self._body_list), 5))
+        kp, kd, q_des, rates, tau, state = self._kernel_io
+        kp[:], kd[:], q_des[:], rates[:] = c.kp, c.kd, c.q_des, c.rates
         finite = servo_kernel.servo_tick(
             *self._kernel_args,
-            np.array(c.kp),
-            np.array(c.kd),
-            np.array(c.q_des),
+            kp,
+            kd,
+            q_des,
             rates,
             c.params.gains.a,
             p.robot.tau_max,

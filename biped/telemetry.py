@@ -14,9 +14,10 @@ from .robot import JOINTS
 SUMMARY_FROM_STEP = 10  # the mean velocity is averaged from this step to the end
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True)
 class Tick:
-    """State at the end of one control tick (SI units, angles in rad)."""
+    """State at the end of one control tick (SI units, angles in rad). Not frozen: one is built every tick
+    (docs/design.md, "The control tick's cost")."""
 
     t: float  # s, simulated time
     x_com: float  # m, whole-body centre of mass
