@@ -139,7 +139,7 @@ class Controller:
         self.params = params
         self.terrain = terrain or terrain_profile(params.ground)
         self.ankles = ankles_controlled(params)
-        self.kp = self.kd = (0.0,) * 6  # joint PD gains of this tick (JOINTS order)
+        self.kp, self.kd = [0.0] * 6, [0.0] * 6  # joint PD gains of this tick (JOINTS order)
         self.q_des = [0.0] * 6
         self.rates = [0.0] * 7  # filtered joint rates (JOINTS order) and torso rate
         self.posture = 0.0  # accumulated stance-hip correction (rad)
@@ -165,8 +165,8 @@ class Controller:
         self.params = params
         g = params.gains
         ankle = (g.kp_ankle, g.kd_ankle) if self.ankles else (0.0, 0.0)
-        self.kp = (g.kp_hip, g.kp_knee, ankle[0]) * 2
-        self.kd = (g.kd_hip, g.kd_knee, ankle[1]) * 2
+        self.kp = [g.kp_hip, g.kp_knee, ankle[0]] * 2
+        self.kd = [g.kd_hip, g.kd_knee, ankle[1]] * 2
         exchanged = False
         if self._exchange_due(obs):
             self._learn(obs)
@@ -329,9 +329,8 @@ class Controller:
         """The stance knee's K_p and K_d times `axial_gain_scale` at its target bend."""
         r, s = self.params.robot, 3 * self.plan_.stance + 1
         scale = axial_gain_scale(max(-self.q_des[s], 0.0), self.bend_tuned, r.thigh_l, r.shin_l)
-        if scale != 1.0:
-            self.kp = (*self.kp[:s], self.kp[s] * scale, *self.kp[s + 1 :])
-            self.kd = (*self.kd[:s], self.kd[s] * scale, *self.kd[s + 1 :])
+        self.kp[s] *= scale
+        self.kd[s] *= scale
 
     def _preloads_ankle(self, law: Law) -> bool:
         """True when the stance ankle's reference carries the CoP's torque under `law` (`Law.preloads_ankle`).
@@ -465,8 +464,9 @@ class Controller:
         fixed = self._fixed_footholds()
         T = plan.gait.T_step if fixed else min(self._reach_time(plan), self._capture_time(plan))
         x_end, v_end, p, u = self._law(plan, T)
-        aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u))
-        return self._time_step(aimed, foothold) if fixed else replace(aimed, gait=replace(aimed.gait, T_step=T))
+        gait = plan.gait if T == plan.gait.T_step else replace(plan.gait, T_step=T)
+        aimed, foothold = self._on_ground(replace(plan, x_fe=x_end + p, p=p, v_s=v_end, u=u, gait=gait))
+        return self._time_step(aimed, foothold) if fixed else aimed
 
     def _reach_time(self, plan: StepPlan) -> float:
         """The step's duration (s): T_step, or shorter where the predicted hip would pass the stance leg's reach.

@@ -45,12 +45,13 @@ def leg_ik(dx: float, dz: float, l_thigh: float, l_shin: float) -> LegAngles:
     reachable = d_min <= d <= d_max
     d = clamp(d, d_min, d_max)
     virtual = math.atan2(dx, -dz)
-    cos_hip = (l_thigh**2 + d * d - l_shin**2) / (2.0 * l_thigh * d)
-    cos_knee = (l_thigh**2 + l_shin**2 - d * d) / (2.0 * l_thigh * l_shin)
+    thigh2, shin2, d2 = l_thigh**2, l_shin**2, d * d
+    cos_hip = (thigh2 + d2 - shin2) / (2.0 * l_thigh * d)
+    cos_knee = (thigh2 + shin2 - d2) / (2.0 * l_thigh * l_shin)
     hip_offset = math.acos(clamp(cos_hip, -1.0, 1.0))
     interior = math.acos(clamp(cos_knee, -1.0, 1.0))
     thigh = virtual + hip_offset
-    return LegAngles(thigh=thigh, shin=thigh - (math.pi - interior), reachable=reachable)
+    return LegAngles(thigh, thigh - (math.pi - interior), reachable)
 
 
 def extension_rate(l_thigh: float, l_shin: float, knee_bend: float) -> float:

@@ -155,9 +155,9 @@ def periodic_speed(model: StepModel, v_d: float, b_max: float) -> float:
     With v_next = a v + b p + c and v_mean = d v + e p + f (b held at or below
     `b_max`), (v*, p*) solves v* = a v* + b p* + c and v_d = d v* + e p* + f.
     """
-    (a, b, c), (d, e, f) = model.theta
+    (a, b, c), (d, e, f) = model.theta.tolist()
     b = min(b, b_max)
-    return float((c * e + b * (v_d - f)) / ((1.0 - a) * e + b * d))
+    return (c * e + b * (v_d - f)) / ((1.0 - a) * e + b * d)
 
 
 def cop_offset(v_end: float, v_target: float, T: float, Tc: float, u_max: float, efficiency: float) -> float:
@@ -198,8 +198,8 @@ def regression(model: StepModel, v_s: float, v_d: float, b_max: float, dv_max: f
     this exactly `deadbeat`. b is held at or below `b_max` (< 0) so that a poor
     fit cannot flip or null the law's sign.
     """
-    (a, b, c), _ = model.theta
+    (a, b, c), _ = model.theta.tolist()
     b = min(b, b_max)
     v_star = periodic_speed(model, v_d, b_max)
     v_next = clamp(v_star, v_s - dv_max, v_s + dv_max)
-    return float((v_next - a * v_s - c) / b)
+    return (v_next - a * v_s - c) / b
