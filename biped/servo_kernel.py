@@ -36,6 +36,9 @@ CHIPMUNK_FUNCTIONS = (
 )
 """The C functions the kernel calls, in the order `servo_tick` takes their addresses."""
 
+RATES_AT, SERVO_INPUTS = 18, 25
+"""`servo_tick`'s servo array: K_p, K_d and q_d of the six joints, then (from RATES_AT) the seven filtered rates."""
+
 if AVAILABLE:
     _PTR = ir.IntType(8).as_pointer()
 
@@ -93,10 +96,7 @@ if AVAILABLE:
         bodies: np.ndarray,
         parents: np.ndarray,
         children: np.ndarray,
-        kp: np.ndarray,
-        kd: np.ndarray,
-        q_des: np.ndarray,
-        rates: np.ndarray,
+        servo: np.ndarray,
         a: float,
         tau_max: float,
         dt: float,
@@ -110,11 +110,13 @@ if AVAILABLE:
 
         `bodies` holds the dynamic bodies' addresses in build order; body index
         len(bodies) is the static body (angle and rate 0). `parents[j]`, `children[j]`
-        are joint j's bodies. `rates` holds the six filtered joint rates and the
-        torso's (index 6). With `servo_on` False (a fallen robot) the motors are off.
-        Updated in place: `rates`, `tau` (the last step's torques) and `state` (angle,
-        x, z, vx, vz of every body). Returns `state_is_finite(state, max_speed)`.
+        are joint j's bodies. `servo` holds the six joints' K_p, K_d and q_d, then
+        the rates: the six filtered joint rates and the torso's. With `servo_on` False
+        (a fallen robot) the motors are off. Updated in place: the rates, `tau` (the
+        last step's torques) and `state` (angle, x, z, vx, vz of every body). Returns
+        `state_is_finite(state, max_speed)`.
         """
+        kp, kd, q_des, rates = servo[0:6], servo[6:12], servo[12:RATES_AT], servo[RATES_AT:SERVO_INPUTS]
         step, get_angle, get_rate, set_torque = functions[0], functions[1], functions[2], functions[3]
         n = bodies.shape[0]
         angles = np.zeros(n + 1)
@@ -159,6 +161,4 @@ def compile_now() -> None:
         none, six = np.zeros(0, dtype=np.intp), np.zeros(6)
         joints = np.zeros(6, dtype=np.intp)
         functions, state = np.zeros(len(CHIPMUNK_FUNCTIONS), dtype=np.intp), np.zeros((0, 5))
-        servo_tick(
-            functions, 0, none, joints, joints, six, six, six, np.zeros(7), 0.0, 0.0, 0.0, 0, False, 1.0, six, state
-        )
+        servo_tick(functions, 0, none, joints, joints, np.zeros(SERVO_INPUTS), 0.0, 0.0, 0.0, 0, False, 1.0, six, state)

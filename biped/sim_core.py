@@ -255,7 +255,7 @@ class SimulationCore:
     def _across_joints(self, values: list[float]) -> tuple[float, ...]:
         """Child less parent of a per-body value (the ground's last) for each joint, JOINTS order: joint angles
         from body angles, joint rates from body rates."""
-        return tuple(values[child] - values[parent] for parent, child in self._chain)
+        return tuple([values[child] - values[parent] for parent, child in self._chain])
 
     def _observe(self) -> Observation:
         state = self._state
@@ -341,10 +341,10 @@ class SimulationCore:
 
     def _check_fall(self) -> None:
         angle, x, z, _, _ = self._state[0]
-        reason = ""
+        reason, low = "", 0.5 * self.params.gait.h_c
         if self._part_contact:
             reason = "a part other than a foot touched the ground"
-        elif z - self.terrain.height(x) < 0.5 * self.params.gait.h_c:
+        elif z - self.terrain.top < low and z - self.terrain.height(x) < low:  # the top bounds the ground under x
             reason = "torso too low"
         elif abs(angle) > MAX_PITCH:
             reason = "torso tilted too far"

@@ -116,8 +116,8 @@ class Simulation(SimulationCore):
         super()._index_bodies()
         if self.compiled:
             self._kernel_args = self._kernel_addresses()
-            # the kernel's inputs and outputs, filled and read each tick: kp, kd, q_des, rates, tau, state
-            self._kernel_io = (*(np.zeros(n) for n in (6, 6, 6, 7, 6)), np.zeros((len(self._body_list), 5)))
+            # the kernel's servo array (`servo_kernel.servo_tick`), torques and body states, filled and read each tick
+            self._kernel_io = (np.zeros(servo_kernel.SERVO_INPUTS), np.zeros(6), np.zeros((len(self._body_list), 5)))
 
     def _kernel_addresses(self) -> tuple[np.ndarray, int, np.ndarray, np.ndarray, np.ndarray]:
         """Chipmunk's function, space and body addresses and the joint chain, for the compiled servo."""
@@ -213,14 +213,11 @@ class Simulation(SimulationCore):
         Returns the bodies' states as `_read_bodies` reads them and whether they are finite.
         """
         c, on = self.controller, self.fall is None
-        kp, kd, q_des, rates, tau, state = self._kernel_io
-        kp[:], kd[:], q_des[:], rates[:] = c.kp, c.kd, c.q_des, c.rates
+        servo, tau, state = self._kernel_io
+        servo[:] = c.kp + c.kd + c.q_des + c.rates
         finite = servo_kernel.servo_tick(
             *self._kernel_args,
-            kp,
-            kd,
-            q_des,
-            rates,
+            servo,
             c.params.gains.a,
             p.robot.tau_max,
             p.sim.dt,
@@ -231,7 +228,7 @@ class Simulation(SimulationCore):
             state,
         )
         if on:
-            c.rates[:] = rates.tolist()
+            c.rates[:] = servo[servo_kernel.RATES_AT :].tolist()
         self._tau = tau.tolist()
         return state.tolist(), finite
 

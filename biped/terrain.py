@@ -104,6 +104,11 @@ class Terrain:
         return self.height(x), self.slope(x)
 
     @cached_property
+    def top(self) -> float:
+        """The highest ground height anywhere (m)."""
+        return max(self.zs)
+
+    @cached_property
     def risers(self) -> tuple[float, ...]:
         """x of every vertical riser, in order."""
         pairs = zip(self.xs, self.xs[1:], self.zs, self.zs[1:])
