@@ -169,3 +169,19 @@ def test_the_same_terrain_and_seed_give_the_same_run() -> None:
 
     for spec in ("rough:0.02:3", "stairs:-0.04:0.45"):
         assert figures(spec) == figures(spec)
+
+
+@pytest.mark.parametrize("spec", ["flat", "stairs:0.05:0.45", "stairs:-0.04:0.45", "rough:0.03:2", "slope:-8"])
+def test_the_top_is_no_lower_than_the_ground_anywhere(spec: str) -> None:
+    t = terrain_profile(ground(spec).ground)
+    xs = [-5.0 + 0.01 * i for i in range(5001)]  # the first 45 m, past the run-up
+    assert t.top == max(t.zs) and all(t.height(x) <= t.top for x in xs)
+
+
+def test_a_robot_held_low_on_stairs_up_falls_as_too_low() -> None:
+    sim = Simulation(ground("stairs:0.06:0.45"))
+    sim.step()
+    angle, x, _, vx, vz = sim._state[0]
+    sim._state[0] = (angle, x, sim.terrain.height(x) + 0.4 * sim.params.gait.h_c, vx, vz)
+    sim._check_fall()
+    assert sim.fall is not None and sim.fall.reason == "torso too low"
