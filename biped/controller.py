@@ -354,7 +354,8 @@ class Controller:
         """
         if not self._preloads_ankle(self.plan_.law):
             return 0.0
-        return preload(PRELOADED_ANKLE.torque(self.plan_.u, self._stance_weight()), self.kp[2])
+        joint = 3 * self.plan_.stance + 2  # the stance ankle
+        return preload(PRELOADED_ANKLE.torque(self.plan_.u, self._stance_weight()), self.kp[joint])
 
     def _stance_weight(self) -> float:
         """W (N): the weight above the stance foot, the robot's less one foot's, worked out once per parameter set."""
@@ -381,7 +382,8 @@ class Controller:
             return 0.0
         x_next, _ = self._reference_at(t + dt)
         rate = (-self._stance_ik(x_next, t + dt).shin - ankle) / dt
-        return _RATE_FEEDFORWARD_SHARE * preload(self.kd[2] * rate, self.kp[2])
+        joint = 3 * plan.stance + 2
+        return _RATE_FEEDFORWARD_SHARE * preload(self.kd[joint] * rate, self.kp[joint])
 
     def _stance_ik(self, x: float, t: float) -> LegAngles:
         """The stance leg's IK with the hip x ahead of the stance ankle at phase time t, on the constraint line
