@@ -154,6 +154,40 @@ if AVAILABLE:
             state[i, 3], state[i, 4] = _call_pointer_vect(functions[5], bodies[i])
         return state_is_finite(state, max_speed)
 
+    @njit(cache=True)
+    def torque_tick(
+        functions: np.ndarray,
+        space: int,
+        bodies: np.ndarray,
+        parents: np.ndarray,
+        children: np.ndarray,
+        tau_max: float,
+        dt: float,
+        substeps: int,
+        on: bool,
+        max_speed: float,
+        tau: np.ndarray,
+        state: np.ndarray,
+    ) -> bool:
+        """Run `substeps` physics steps with the joints under the torques `tau` (N m, clipped to tau_max in
+        place; all 0 unless `on`), then read the bodies' states as `servo_tick` does."""
+        step, set_torque = functions[0], functions[3]
+        n = bodies.shape[0]
+        torques = np.zeros(n + 1)
+        for j in range(6):
+            tau[j] = min(max(tau[j], -tau_max), tau_max) if on else 0.0
+            torques[children[j]] += tau[j]
+            torques[parents[j]] -= tau[j]
+        for _ in range(substeps):
+            for i in range(n):
+                _call_pointer_double(set_torque, bodies[i], torques[i])
+            _call_pointer_double(step, space, dt)
+        for i in range(n):
+            state[i, 0] = _call_pointer(functions[1], bodies[i])
+            state[i, 1], state[i, 2] = _call_pointer_vect(functions[4], bodies[i])
+            state[i, 3], state[i, 4] = _call_pointer_vect(functions[5], bodies[i])
+        return state_is_finite(state, max_speed)
+
 
 def compile_now() -> None:
     """Compile the kernel (or load it from numba's cache) now, not at the first tick: a call with no steps."""
@@ -162,3 +196,4 @@ def compile_now() -> None:
         joints = np.zeros(6, dtype=np.intp)
         functions, state = np.zeros(len(CHIPMUNK_FUNCTIONS), dtype=np.intp), np.zeros((0, 5))
         servo_tick(functions, 0, none, joints, joints, np.zeros(SERVO_INPUTS), 0.0, 0.0, 0.0, 0, False, 1.0, six, state)
+        torque_tick(functions, 0, none, joints, joints, 0.0, 0.0, 0, False, 1.0, six, state)

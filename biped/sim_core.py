@@ -8,6 +8,11 @@ own way, `_physics_tick`): `_build` (filling `_bodies` in
 (one physics step under the controller's joint servo), `_read_bodies`,
 `_apply_push`, `_motor_torques` and `idle_physics`. The controller is the same
 object on every engine.
+
+The joints are reached only through a servo source (`_servo`): the walking
+controller under `step`, or a policy's `JointCommands` under `step_commanded`
+(Gymnasium's `biped.gym`), each with `servo()` and the gains, targets and
+filtered rates the compiled servo reads.
 """
 
 from __future__ import annotations
@@ -17,6 +22,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .commands import JointCommands
 from .controller import Controller, Observation, StepPlan
 from .kinematics import segment_end
 from .lipm import capture_point
@@ -104,6 +110,7 @@ class SimulationCore:
         self._tau = [0.0] * 6
         obs = self._observe()
         self.controller = Controller(self.params, obs, self.terrain)
+        self._servo: Controller | JointCommands = self.controller  # what the joint servo takes its commands from
         self._last_tick = self._tick()
         self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
         self._path: list[tuple[float, float]] = []
@@ -162,6 +169,64 @@ class SimulationCore:
             self._check_fall()
         return tick
 
+    def step_commanded(self, commands: JointCommands) -> Tick:
+        """Advance one control tick with the joints under a policy's `commands` instead of the walking controller.
+
+        The controller does not plan meanwhile: its plan, and so the telemetry's reference and the
+        overlay, stand still. Pushes, falls and blow-ups as under `step`.
+        """
+        if self.fall is not None and self.fall.blow_up:
+            return self._last_tick
+        p = self.params
+        if self._impulse:
+            self._apply_push(self._impulse)
+            self._impulse = 0.0
+        self._servo = commands
+        try:
+            state, is_finite = self._commanded_tick(p, commands)
+        finally:
+            self._servo = self.controller
+        self.ticks += 1
+        self.time = self.ticks * p.sim.control_dt
+        if not is_finite:
+            self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
+            return self._last_tick
+        self._state = state
+        tick = self._last_tick = self._tick()
+        self.telemetry.ticks.append(tick)
+        if self.fall is None:
+            self._check_fall()
+        return tick
+
+    @property
+    def last_tick(self) -> Tick:
+        """The telemetry record of the last finite tick (of time 0 after a reset)."""
+        return self._last_tick
+
+    def observation(self) -> Observation:
+        """What the walking controller measures now (world coordinates), as of the last finite tick."""
+        return self._observe()
+
+    def foot_contacts(self) -> tuple[bool, bool]:
+        """Whether each leg's foot (or point-foot tip) touches the ground, LEGS order."""
+        return self._contacts[0] > 0, self._contacts[1] > 0
+
+    def com_state(self) -> tuple[float, float, float, float]:
+        """Whole-body CoM x, z (m) and velocity vx, vz (m/s), as of the last finite tick."""
+        x = z = vx = vz = 0.0
+        for (_, bx, bz, bvx, bvz), m in zip(self._state, self._mass_list):
+            x, z, vx, vz = x + m * bx, z + m * bz, vx + m * bvx, vz + m * bvz
+        return x / self._mass, z / self._mass, vx / self._mass, vz / self._mass
+
+    def body_rates(self) -> list[float]:
+        """Every body's angular velocity now (rad/s, counter-clockwise, the torso first), unfiltered."""
+        return self._body_rates()
+
+    def joint_rates(self, body_rates: list[float] | None = None) -> tuple[float, ...]:
+        """Each joint's rate (rad/s, JOINTS order; 0 for a joint the robot lacks) from `body_rates` (default: now)."""
+        rates = [*(self._body_rates() if body_rates is None else body_rates), 0.0]
+        return self._across_joints(rates)
+
     def poses(self) -> dict[str, tuple[float, float, float]]:
         """World pose (x, z, angle) of every body by name, as of the last finite tick."""
         return {name: (x, z, angle) for name, (angle, x, z, _, _) in zip(self._bodies, self._state)}
@@ -208,6 +273,10 @@ class SimulationCore:
         state = self._read_bodies()
         return state, finite(state)
 
+    def _commanded_tick(self, p: Params, commands: JointCommands) -> tuple[list[BodyState], bool]:
+        """A tick's physics steps under a policy's `commands` (`_servo` is them): by default `_physics_tick`."""
+        return self._physics_tick(p)
+
     # -- what an engine supplies -------------------------------------------------------
     def idle_physics(self, n: int) -> None:
         """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
@@ -233,6 +302,10 @@ class SimulationCore:
         """The torque each joint applied in the last physics step (N m), JOINTS order."""
         raise NotImplementedError
 
+    def _body_rates(self) -> list[float]:
+        """The angular velocity (rad/s) of every body in build order, now."""
+        raise NotImplementedError
+
     # -- shared bookkeeping ------------------------------------------------------------
     def _index_bodies(self) -> None:
         """Joint chain, masses and shin indices of the bodies `_build` made."""
@@ -250,7 +323,7 @@ class SimulationCore:
         """
         if self.fall is not None:
             return IDLE
-        return self.controller.servo(self._across_joints(angles), self._across_joints(rates), rates[0])
+        return self._servo.servo(self._across_joints(angles), self._across_joints(rates), rates[0])
 
     def _across_joints(self, values: list[float]) -> tuple[float, ...]:
         """Child less parent of a per-body value (the ground's last) for each joint, JOINTS order: joint angles

@@ -19,6 +19,7 @@ import pymunk
 from pymunk import batch
 
 from . import servo_kernel
+from .commands import JointCommands
 from .params import Params
 from .pd import SPEED_MOTORS, torque_motor
 from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
@@ -62,6 +63,11 @@ class Simulation(SimulationCore):
         if self.compiled and p.sim.motor == "torque":
             return self._compiled_tick(p)
         return super()._physics_tick(p)
+
+    def _commanded_tick(self, p: Params, commands: JointCommands) -> tuple[list[BodyState], bool]:
+        if self.compiled and p.sim.motor == "torque":
+            return self._compiled_tick(p) if commands.torques is None else self._torque_tick(p, commands.torques)
+        return super()._commanded_tick(p, commands)
 
     def idle_physics(self, n: int) -> None:
         """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
@@ -212,7 +218,7 @@ class Simulation(SimulationCore):
 
         Returns the bodies' states as `_read_bodies` reads them and whether they are finite.
         """
-        c, on = self.controller, self.fall is None
+        c, on = self._servo, self.fall is None
         servo, tau, state = self._kernel_io
         servo[:] = c.kp + c.kd + c.q_des + c.rates
         finite = servo_kernel.servo_tick(
@@ -232,6 +238,16 @@ class Simulation(SimulationCore):
         self._tau = tau.tolist()
         return state.tolist(), finite
 
+    def _torque_tick(self, p: Params, torques: list[float]) -> tuple[list[list[float]], bool]:
+        """A control tick's physics steps with the joints under held torques (`step_commanded`), compiled."""
+        _, tau, state = self._kernel_io
+        tau[:] = torques
+        finite = servo_kernel.torque_tick(
+            *self._kernel_args, p.robot.tau_max, p.sim.dt, p.sim.substeps, self.fall is None, _MAX_SPEED, tau, state
+        )
+        self._tau = tau.tolist()
+        return state.tolist(), finite
+
     def _apply_push(self, impulse: float) -> None:
         self._torso.apply_impulse_at_world_point((impulse, 0.0), self._torso.position)
 
@@ -241,6 +257,9 @@ class Simulation(SimulationCore):
             return self._tau
         dt = self.params.sim.dt
         return [m.impulse / dt if m is not None else 0.0 for m in self._motors]
+
+    def _body_rates(self) -> list[float]:
+        return [body.angular_velocity for body in self._body_list]
 
     def _read_bodies(self) -> list[tuple[float, ...]]:
         """(angle, x, z, vx, vz) of every body in build order, in one batch read."""

@@ -179,6 +179,9 @@ class Simulation(SimulationCore):
         inv_dt = 1.0 / self.params.sim.dt
         return [j.GetMotorTorque(inv_dt) if j is not None else 0.0 for j in self._joints]
 
+    def _body_rates(self) -> list[float]:
+        return [body.angularVelocity for body in self._body_list]
+
     def _read_bodies(self) -> list[BodyState]:
         """(angle, x, z, vx, vz) of every body in build order."""
         out = []
