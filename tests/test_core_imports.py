@@ -1,4 +1,4 @@
-"""The library stays free of web code; only its simulation modules import a physics engine, each its own."""
+"""The library (its sub-packages too) stays free of web code; only its simulation modules import a physics engine."""
 
 import ast
 import subprocess
@@ -20,17 +20,17 @@ def imported_modules(path: Path) -> set[str]:
 
 
 def test_no_biped_module_imports_viser() -> None:
-    for path in BIPED.glob("*.py"):
+    for path in BIPED.rglob("*.py"):
         assert "viser" not in imported_modules(path), path.name
 
 
 def test_only_the_simulation_imports_pymunk() -> None:
-    users = {p.name for p in BIPED.glob("*.py") if "pymunk" in imported_modules(p)}
+    users = {p.name for p in BIPED.rglob("*.py") if "pymunk" in imported_modules(p)}
     assert users == {"simulation.py"}
 
 
 def test_only_the_box2d_simulation_imports_box2d() -> None:
-    users = {p.name for p in BIPED.glob("*.py") if "Box2D" in imported_modules(p)}
+    users = {p.name for p in BIPED.rglob("*.py") if "Box2D" in imported_modules(p)}
     assert users == {"simulation_box2d.py"}
 
 
