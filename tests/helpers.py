@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import io
 import os
 import sys
 import tempfile
@@ -9,6 +10,7 @@ import time
 from collections.abc import Callable
 from pathlib import Path
 
+import numpy as np
 import pytest
 from playwright import sync_api
 
@@ -35,6 +37,34 @@ needs_box2d = pytest.mark.skipif(
     sys.version_info >= (3, 14), reason="pybox2d has no wheel for this Python, so the test extra leaves Box2D out"
 )
 """Marks the tests that run Box2D: pybox2d 2.3.10 has wheels up to Python 3.13 and no source release."""
+
+
+NEAR_LEG_RGB = (235, 125, 40)
+
+
+def near_leg_pixels(png: bytes) -> int:
+    """How many pixels of a screenshot have the near leg's orange."""
+    from PIL import Image
+
+    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
+    return int((np.abs(rgb - np.array(NEAR_LEG_RGB)).max(axis=2) < 40).sum())
+
+
+CHART_PIXELS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).filter(
+  ({chart}) => chart.ctx.canvas.offsetParent !== null  // The charts on show (not another tab's, not a phone's).
+).map(({chart}) => {
+  const canvas = chart.ctx.canvas, x = chart.scales.x;
+  if (!canvas.width || !canvas.height || !Number.isFinite(x.min) || !Number.isFinite(x.max)) return 0;
+  const rgba = chart.ctx.getImageData(0, 0, canvas.width, canvas.height).data;
+  let coloured = 0;  // Series strokes are saturated colours; axes, grid and text are grey.
+  for (let i = 0; i < rgba.length; i += 4) {
+    const hi = Math.max(rgba[i], rgba[i + 1], rgba[i + 2]), lo = Math.min(rgba[i], rgba[i + 1], rgba[i + 2]);
+    if (rgba[i + 3] > 200 && hi - lo > 90) coloured++;
+  }
+  return coloured;
+})"""
+LINE_PIXELS = 100
+"""Coloured pixels a chart needs to count as drawing lines (a few points of curve)."""
 
 
 def wait_until(

@@ -15,9 +15,8 @@ from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import numpy as np
 import pytest
-from helpers import SMALL_VIEWPORT, keep_screenshot, wait_until
+from helpers import SMALL_VIEWPORT, keep_screenshot, near_leg_pixels, wait_until
 from playwright import sync_api
 
 from app.server import App
@@ -27,15 +26,6 @@ from biped.report import VELOCITY_TITLE
 from biped.terrain import terrain_spec
 
 VIEWPORT = {"width": 1280, "height": 800}
-NEAR_LEG_RGB = (235, 125, 40)
-
-
-def near_leg_pixels(png: bytes) -> int:
-    """How many pixels of a screenshot have the near leg's orange."""
-    from PIL import Image
-
-    rgb = np.asarray(Image.open(io.BytesIO(png)).convert("RGB"), dtype=np.int16)
-    return int((np.abs(rgb - np.array(NEAR_LEG_RGB)).max(axis=2) < 40).sum())
 
 
 @dataclass

@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 import time
 
-from helpers import SMALL_VIEWPORT
+from helpers import CHART_PIXELS, LINE_PIXELS, SMALL_VIEWPORT
 from playwright import sync_api
 
 from app.server import App
@@ -19,21 +19,6 @@ SERVERS = 3
 """Fresh servers started; each gets a first load and a second one (a reload)."""
 DRAWN_WITHIN = 5.0
 """Seconds from the page's first simulated frame until both charts show lines."""
-CHART_PIXELS = """() => Object.values((window.__viserTestpoints || {}).uplots || {}).filter(
-  ({chart}) => chart.ctx.canvas.offsetParent !== null  // The charts on show (not another tab's, not a phone's).
-).map(({chart}) => {
-  const canvas = chart.ctx.canvas, x = chart.scales.x;
-  if (!canvas.width || !canvas.height || !Number.isFinite(x.min) || !Number.isFinite(x.max)) return 0;
-  const rgba = chart.ctx.getImageData(0, 0, canvas.width, canvas.height).data;
-  let coloured = 0;  // Series strokes are saturated colours; axes, grid and text are grey.
-  for (let i = 0; i < rgba.length; i += 4) {
-    const hi = Math.max(rgba[i], rgba[i + 1], rgba[i + 2]), lo = Math.min(rgba[i], rgba[i + 1], rgba[i + 2]);
-    if (rgba[i + 3] > 200 && hi - lo > 90) coloured++;
-  }
-  return coloured;
-})"""
-LINE_PIXELS = 100
-"""Coloured pixels a chart needs to count as drawing lines (a few points of curve)."""
 
 
 def seconds_until_both_charts_draw(page: sync_api.Page) -> float:

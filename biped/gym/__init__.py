@@ -13,7 +13,7 @@ GYM_MISSING = "biped.gym needs the gym extra: pip install 'biped-lab[gym]'"
 try:
     import gymnasium
 except ModuleNotFoundError as error:
-    if error.name != "gymnasium":
+    if (error.name or "").split(".")[0] != "gymnasium":
         raise
     raise ModuleNotFoundError(GYM_MISSING, name="gymnasium") from None
 

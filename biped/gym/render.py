@@ -1,7 +1,7 @@
 """rgb_array frames of a simulation: a side view drawn with Pillow's ImageDraw (docs/design.md, why Pillow).
 
-The camera follows the hip; the ground is filled below its profile with a mark every
-metre, the robot's boxes are drawn at their poses, far leg first, in the app's colours.
+The camera follows the hip; the ground is filled below its profile (`Terrain`'s vertices) with a
+mark every metre, the robot's boxes are drawn at their poses, far leg first, in the app's colours.
 """
 
 from __future__ import annotations
@@ -40,10 +40,11 @@ def draw_frame(sim: SimulationCore, width: int = WIDTH, height: int = HEIGHT) ->
     def px(x: float, z: float) -> tuple[float, float]:
         return (x - x0) * SCALE, (z_top - z) * SCALE
 
-    xs = np.linspace(x0, x0 + width / SCALE, 61)
-    profile = [px(x, sim.terrain.height(x)) for x in xs]
+    x1, terrain = x0 + width / SCALE, sim.terrain
+    inside = [(x, z) for x, z in zip(terrain.xs, terrain.zs) if x0 < x < x1]  # its vertices: risers stay upright
+    profile = [px(x0, terrain.height(x0)), *(px(x, z) for x, z in inside), px(x1, terrain.height(x1))]
     draw.polygon([*profile, (width, height), (0, height)], fill=GROUND)
-    for metre in range(math.ceil(x0), math.floor(x0 + width / SCALE) + 1):
+    for metre in range(math.ceil(x0), math.floor(x1) + 1):
         u, v = px(metre, sim.terrain.height(metre))
         draw.line([(u, v), (u, v + 8)], fill=MARK, width=2)
     order = [name for name in poses if name.startswith(LEGS[1])] + ["torso"]
