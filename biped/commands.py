@@ -38,12 +38,12 @@ class JointCommands:
         """Drive the joints by these torques (N m) from the next tick on."""
         if self.params.sim.motor != "torque":
             raise ValueError(f"joint torques need motor=torque, not {self.params.sim.motor!r}")
-        self.torques = [float(t) for t in torques]
+        self.torques = list(torques)
 
     def set_targets(self, q_des: Sequence[float]) -> None:
         """Servo the joints to these angles (rad) from the next tick on."""
         self.torques = None
-        self.q_des[:] = [float(q) for q in q_des]
+        self.q_des[:] = q_des
 
     def servo(self, q: Sequence[float], qdot: Sequence[float], torso_rate: float) -> list[float]:
         """The motor commands of one physics step: the held torques, or the controller's servo on the targets."""

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 import urllib.request
 import warnings
+from pathlib import Path
 
 import gymnasium
 import numpy as np
@@ -145,3 +147,15 @@ def test_rgb_frames_load_no_web_code_and_a_missing_extra_says_how_to_install_it(
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60)
     assert out.returncode != 0
     assert out.stderr.strip().splitlines()[-1].endswith("biped.gym needs the gym extra: pip install 'biped-lab[gym]'")
+
+
+@needs_box2d
+def test_the_speed_benchmark_prints_both_envs_side_by_side() -> None:
+    script = Path(__file__).resolve().parent.parent / "benchmarks" / "gym_speed.py"
+    args = [sys.executable, str(script), "--seconds", "0.3", "--rounds", "1"]
+    out = subprocess.run(args, capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    figures = json.loads(out.stdout)
+    assert figures["walk_over_bipedal_walker"] > 0.0 and figures["target"] == 1.5
+    assert figures["bipedal_walker_random"]["sim_s_per_wall_s"] > 0.0
+    assert figures["biped_lab_pymunk_walk"]["episodes"] == 1

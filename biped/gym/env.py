@@ -9,7 +9,9 @@ it. Where it differs from BipedalWalker's: docs/design.md, "The Gymnasium enviro
 
 from __future__ import annotations
 
+import math
 import time
+from operator import itemgetter
 from typing import Any, ClassVar
 
 import gymnasium
@@ -25,6 +27,7 @@ from .layout import ACTIONS, EnvParams, driven_joints, observation_bounds, targe
 
 ENV_ID = "BipedLab-v0"
 BIPEDAL_WALKER_TICK = 1.0 / 50.0  # s, the tick BipedalWalker's torque cost is counted per
+TAU = 2.0 * math.pi
 
 
 class BipedLabEnv(gymnasium.Env):
@@ -60,6 +63,7 @@ class BipedLabEnv(gymnasium.Env):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "render_fps": round(1.0 / self.params.sim.control_dt)}
         self.joints = driven_joints(self.params)
+        self._pick = itemgetter(*self.joints)  # the driven joints' entries of a JOINTS-order sequence
         self._lo, self._hi = target_ranges(self.params)
         self._targets = list(zip(self.joints, self._lo.tolist(), (self._hi - self._lo).tolist()))
         n = len(self.joints)
@@ -102,26 +106,26 @@ class BipedLabEnv(gymnasium.Env):
         sim, commands = self.sim, self.commands
         if sim is None or commands is None:
             raise RuntimeError("call reset() before step()")
-        a = [min(max(float(v), -1.0), 1.0) for v in action]
+        a = action.tolist() if isinstance(action, np.ndarray) else [float(v) for v in action]
         if len(a) != len(self.joints):
             raise ValueError(f"the action has {len(a)} entries; this robot's has {len(self.joints)}")
         values = [0.0] * 6
         if self.config.action == "torque":
             scale = self.config.torque_scale
             for i, v in zip(self.joints, a):
-                values[i] = v * scale
+                values[i] = (1.0 if v > 1.0 else -1.0 if v < -1.0 else v) * scale
             commands.hold_torques(values)
         else:
             for (i, lo, span), v in zip(self._targets, a):
-                values[i] = lo + (v + 1.0) * 0.5 * span
+                values[i] = lo + ((1.0 if v > 1.0 else -1.0 if v < -1.0 else v) + 1.0) * 0.5 * span
             commands.set_targets(values)
         tick = sim.step_commanded(commands)
         com = sim.com_state()
         potential = self._potential_of(com[0], tick.torso_pitch)
         reward = potential - self._potential
         self._potential = potential
-        tau, scale = tick.tau, self._scale
-        reward -= self._cost * sum(min(abs(tau[i]) / scale, 1.0) for i in self.joints)
+        scale = self._scale
+        reward -= self._cost * sum([min(abs(t), scale) for t in self._pick(tick.tau)]) / scale
         terminated = sim.fall is not None
         if terminated:
             reward = self.config.fall
@@ -162,20 +166,17 @@ class BipedLabEnv(gymnasium.Env):
     def _observe(self, com: tuple[float, float, float, float]) -> np.ndarray:
         sim = self.sim
         assert sim is not None
-        tick = sim.last_tick
+        tick, pick = sim.last_tick, self._pick
         body_rates = sim.body_rates()
-        rates = sim.joint_rates(body_rates)
-        hip = tick.x_hip
         if self._flat is not None:
             ahead = self._flat
         else:
-            ground = sim.terrain.height
+            ground, hip = sim.terrain.height, tick.x_hip
             under = ground(hip)
             ahead = [ground(hip + d) - under for d in self._ahead]
         left, right = sim.foot_contacts()
-        q = tick.q
-        obs = [wrap(q[i]) for i in self.joints]
-        obs += [rates[i] for i in self.joints]
+        obs = [(q + math.pi) % TAU - math.pi for q in pick(tick.q)]  # `layout.wrap`
+        obs += pick(sim.joint_rates(body_rates))
         obs += [wrap(tick.torso_pitch), -body_rates[0], float(left), float(right), com[2], com[3], *ahead]
         values = np.array(obs, dtype=np.float32)
         if sim.fall is not None and sim.fall.blow_up:  # the bodies' rates may have diverged
