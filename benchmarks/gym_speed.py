@@ -7,7 +7,8 @@ drawn beforehand, so no policy's cost is counted). Workloads:
   same episode, bit for bit, every round: the robot walks the whole time);
 - random: uniform random actions, every env reset when its episode ends.
 BipedalWalker-v3 runs random actions, its usual benchmark (it has no walking policy).
-The envs take turns, `--rounds` times; each figure is the median of its rounds.
+The envs take turns, `--rounds` times; each figure is the median of its rounds. `reset_ms` is
+the median wall time of an env.reset.
 Prints JSON; `walk_over_bipedal_walker` is the tracked ratio (target >= 1.5).
 Usage: python benchmarks/gym_speed.py [--seconds 32] [--rounds 5]
 """
@@ -64,6 +65,16 @@ def timed(env: gymnasium.Env, actions: np.ndarray | list[np.ndarray], tick: floa
     return {"sim_s_per_wall_s": simulated / wall, "steps_per_s": len(actions) / wall, "episodes": episodes}
 
 
+def reset_ms(env: gymnasium.Env, resets: int = 50) -> float:
+    """Wall milliseconds of one env.reset, the median of `resets`."""
+    times = []
+    for seed in range(resets):
+        started = time.perf_counter()
+        env.reset(seed=seed)
+        times.append(time.perf_counter() - started)
+    return 1e3 * statistics.median(times)
+
+
 def median(rounds: list[dict[str, float]]) -> dict[str, float]:
     return {key: statistics.median(r[key] for r in rounds) for key in rounds[0]}
 
@@ -93,7 +104,7 @@ def main() -> None:
                 n = round(args.seconds / tick)
                 actions = rng.uniform(-1.0, 1.0, (n, *env.action_space.shape)).astype(np.float32)
             results[name].append(timed(env, actions, tick))
-    figures = {name: median(rounds) for name, rounds in results.items()}
+    figures = {name: {**median(rounds), "reset_ms": reset_ms(envs[name][0])} for name, rounds in results.items()}
     bw = figures["bipedal_walker_random"]["sim_s_per_wall_s"]
     out = {
         "seconds_per_round": args.seconds,

@@ -169,11 +169,12 @@ class SimulationCore:
             self._check_fall()
         return tick
 
-    def step_commanded(self, commands: JointCommands) -> Tick:
+    def step_commanded(self, commands: JointCommands, record: bool = True) -> Tick | None:
         """Advance one control tick with the joints under a policy's `commands` instead of the walking controller.
 
         The controller does not plan meanwhile: its plan, and so the telemetry's reference and the
-        overlay, stand still. Pushes, falls and blow-ups as under `step`.
+        overlay, stand still. Pushes, falls and blow-ups as under `step`. Without `record` no
+        telemetry record is made (None is returned; `last_tick` stays): the caller reads the state.
         """
         if self.fall is not None and self.fall.blow_up:
             return self._last_tick
@@ -192,8 +193,10 @@ class SimulationCore:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
             return self._last_tick
         self._state = state
-        tick = self._last_tick = self._tick()
-        self.telemetry.ticks.append(tick)
+        tick = None
+        if record:
+            tick = self._last_tick = self._tick()
+            self.telemetry.ticks.append(tick)
         if self.fall is None:
             self._check_fall()
         return tick
@@ -211,6 +214,14 @@ class SimulationCore:
         """Whether each leg's foot (or point-foot tip) touches the ground, LEGS order."""
         return self._contacts[0] > 0, self._contacts[1] > 0
 
+    def body_states(self) -> list[BodyState]:
+        """(angle, x, z, vx, vz) of every body, the torso first, as of the last finite tick (not a copy)."""
+        return self._state
+
+    def joint_torques(self) -> list[float]:
+        """The torque each joint applied in the last physics step (N m, JOINTS order)."""
+        return self._motor_torques()
+
     def com_state(self) -> tuple[float, float, float, float]:
         """Whole-body CoM x, z (m) and velocity vx, vz (m/s), as of the last finite tick."""
         x = z = vx = vz = 0.0
@@ -218,14 +229,17 @@ class SimulationCore:
             x, z, vx, vz = x + m * bx, z + m * bz, vx + m * bvx, vz + m * bvz
         return x / self._mass, z / self._mass, vx / self._mass, vz / self._mass
 
-    def body_rates(self) -> list[float]:
-        """Every body's angular velocity now (rad/s, counter-clockwise, the torso first), unfiltered."""
-        return self._body_rates()
+    def joint_state(self) -> tuple[tuple[float, ...], tuple[float, ...], float, float]:
+        """(joint angles (rad), joint rates (rad/s), torso angle (rad), torso rate (rad/s)), rates unfiltered.
 
-    def joint_rates(self, body_rates: list[float] | None = None) -> tuple[float, ...]:
-        """Each joint's rate (rad/s, JOINTS order; 0 for a joint the robot lacks) from `body_rates` (default: now)."""
-        rates = [*(self._body_rates() if body_rates is None else body_rates), 0.0]
-        return self._across_joints(rates)
+        Joints in JOINTS order (0 for a joint the robot lacks), the torso's angle counter-clockwise;
+        angles as of the last finite tick, rates now.
+        """
+        angles = [body[0] for body in self._state]
+        angles.append(0.0)
+        rates = self._body_rates()
+        rates.append(0.0)
+        return self._across_joints(angles), self._across_joints(rates), angles[0], rates[0]
 
     def poses(self) -> dict[str, tuple[float, float, float]]:
         """World pose (x, z, angle) of every body by name, as of the last finite tick."""
@@ -303,7 +317,7 @@ class SimulationCore:
         raise NotImplementedError
 
     def _body_rates(self) -> list[float]:
-        """The angular velocity (rad/s) of every body in build order, now."""
+        """The angular velocity (rad/s) of every body in build order, now (a new list)."""
         raise NotImplementedError
 
     # -- shared bookkeeping ------------------------------------------------------------

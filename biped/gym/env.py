@@ -95,7 +95,7 @@ class BipedLabEnv(gymnasium.Env):
         self.episode += 1
         self._flat = [0.0] * self.config.ahead if self.sim.terrain.flat else None
         com = self.sim.com_state()
-        self._potential = self._potential_of(com[0], self.sim.last_tick.torso_pitch)
+        self._potential = self._potential_of(com[0], -self.sim.body_states()[0][0])
         self._started = time.perf_counter()
         if self.render_mode == "human":
             self._show()
@@ -119,13 +119,14 @@ class BipedLabEnv(gymnasium.Env):
             for (i, lo, span), v in zip(self._targets, a):
                 values[i] = lo + ((1.0 if v > 1.0 else -1.0 if v < -1.0 else v) + 1.0) * 0.5 * span
             commands.set_targets(values)
-        tick = sim.step_commanded(commands)
+        sim.step_commanded(commands, record=False)
+        state = sim.body_states()
         com = sim.com_state()
-        potential = self._potential_of(com[0], tick.torso_pitch)
+        potential = self._potential_of(com[0], -state[0][0])
         reward = potential - self._potential
         self._potential = potential
         scale = self._scale
-        reward -= self._cost * sum([min(abs(t), scale) for t in self._pick(tick.tau)]) / scale
+        reward -= self._cost * sum([min(abs(t), scale) for t in self._pick(sim.joint_torques())]) / scale
         terminated = sim.fall is not None
         if terminated:
             reward = self.config.fall
@@ -166,18 +167,19 @@ class BipedLabEnv(gymnasium.Env):
     def _observe(self, com: tuple[float, float, float, float]) -> np.ndarray:
         sim = self.sim
         assert sim is not None
-        tick, pick = sim.last_tick, self._pick
-        body_rates = sim.body_rates()
+        pick = self._pick
+        torso = sim.body_states()[0]
+        q, qdot, _, torso_rate = sim.joint_state()
         if self._flat is not None:
             ahead = self._flat
         else:
-            ground, hip = sim.terrain.height, tick.x_hip
+            ground, hip = sim.terrain.height, torso[1]
             under = ground(hip)
             ahead = [ground(hip + d) - under for d in self._ahead]
         left, right = sim.foot_contacts()
-        obs = [(q + math.pi) % TAU - math.pi for q in pick(tick.q)]  # `layout.wrap`
-        obs += pick(sim.joint_rates(body_rates))
-        obs += [wrap(tick.torso_pitch), -body_rates[0], float(left), float(right), com[2], com[3], *ahead]
+        obs = [(angle + math.pi) % TAU - math.pi for angle in pick(q)]  # `layout.wrap`
+        obs += pick(qdot)
+        obs += [wrap(-torso[0]), -torso_rate, float(left), float(right), com[2], com[3], *ahead]
         values = np.array(obs, dtype=np.float32)
         if sim.fall is not None and sim.fall.blow_up:  # the bodies' rates may have diverged
             values = np.nan_to_num(values, posinf=0.0, neginf=0.0)

@@ -61,8 +61,8 @@ class LipmPolicy:
         c.update(obs, sim.params, sim.params.sim.control_dt)
         if env.config.action == "pd":
             return env.action_for_targets(c.q_des)
-        body_rates = sim.body_rates()
-        return env.action_for_torques(c.servo(sim.last_tick.q, sim.joint_rates(body_rates), body_rates[0]))
+        q, qdot, _, torso_rate = sim.joint_state()
+        return env.action_for_torques(c.servo(q, qdot, torso_rate))
 
 
 class RandomPolicy:
