@@ -3,9 +3,9 @@
 The atlas is a `biped sweep` CSV (the long table: one row per walk, every swept
 value a column). The repository ships a small one for each engine, made by
 scripts/make_atlas.sh, and a tab shows the one of the engine it runs on;
-`python -m app --atlas FILE` shows another on every engine. The heatmap is a small image (no
-plotly.js for the browser); below it, one row of buttons per value of the second
-axis loads that cell's values into the panel's sliders and restarts the robot.
+`python -m app --atlas FILE` shows another on every engine. The heatmap is a small image
+with its alt text (no plotly.js for the browser); below it, one row of buttons per value of
+the second axis loads that cell's values into the panel's sliders and restarts the robot.
 """
 
 from __future__ import annotations
@@ -25,6 +25,7 @@ from biped.params import PARAM_SPECS, ParamError, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
 from .controls import FOLDER_OF, PARAMS, Value
+from .images import image_html
 
 if TYPE_CHECKING:
     from .session import Session
@@ -42,6 +43,11 @@ MARK_RGB = (255, 40, 40)  # the frame around the student's cell
 IMPOSSIBLE_RGB = (60, 60, 60)  # a cell the robot cannot do (`biped.reach`): hatched on dark grey
 HATCH_RGB = (200, 200, 200)
 HATCH_EVERY = 8  # px between the hatching's diagonals
+ALT = (
+    "Stability atlas: a grid of cells, {x} from left to right and {y} from bottom to top, each coloured by the"
+    " steps its gait walked. The text below it names your setup's nearest cell and what its walk did."
+)
+"""The atlas image's alt text (a screen reader reads it instead of the picture)."""
 
 
 @dataclass(frozen=True)
@@ -179,7 +185,7 @@ class AtlasPanel:
             "Showing", tuple(self.slices), initial_value=initial, visible=len(self.slices) > 1
         )
         self.slice.on_update(lambda _: setattr(self, "_shown", None))  # the loop redraws
-        self.image = gui.add_image(self._image({}, None), format="png")
+        self.image = gui.add_html(self._image({}, None))
         self.where = gui.add_markdown("")
         gui.add_markdown("**Load a cell** into your robot (it restarts):")
         self.rows: dict[Any, viser.GuiButtonGroupHandle] = {}
@@ -218,8 +224,10 @@ class AtlasPanel:
         spec = PARAM_SPECS[name]
         return f"{spec.symbol} [{spec.unit}]" if spec.unit not in ("", "-") else spec.symbol
 
-    def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> np.ndarray:
-        return atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark)
+    def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> str:
+        """The atlas's HTML image with its alt text."""
+        alt = ALT.format(x=self._symbol(self.x[0]), y=self._symbol(self.y[0]))
+        return image_html(atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark), alt)
 
     def _clicked(self, x_value: Any, y_value: Any) -> None:
         """From a click (viser's thread): load the cell in the loop thread."""
@@ -250,7 +258,7 @@ class AtlasPanel:
         fixed = self.slices.get(self.slice.value, {})
         on_slice = all(near[name] == value for name, value in fixed.items())
         mark = (near[self.x[0]], near[self.y[0]]) if on_slice else None
-        self.image.image = self._image(fixed, mark)
+        self.image.content = self._image(fixed, mark)
         self.where.content = self._where(setup, near, on_slice)
 
     def _where(self, setup: dict[str, Any], near: dict[str, Any], on_slice: bool) -> str:

@@ -183,8 +183,8 @@ class Controls:
                 " restarts.",
             )
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
-        for index, (folder, names) in enumerate(FOLDERS.items()):
-            with gui.add_folder(folder, expand_by_default=index < 2) as self.folders[folder]:
+        for folder, names in FOLDERS.items():  # All open: viser's folder header is not reachable by Tab.
+            with gui.add_folder(folder) as self.folders[folder]:
                 for name in names:
                     self.inputs[name] = self._input(PARAM_SPECS[name], values[name], self._marks.get(name, ()))
         self.members: dict[str, tuple[viser.GuiInputHandle | viser.GuiButtonHandle, ...]] = {
@@ -335,8 +335,14 @@ class Controls:
         self.push_effect.content = f"Δv = J / m = {impulse:.3f} N s / {mass:.3f} kg = **{impulse / mass:.2f} m/s**"
 
     def show_recording(self, seconds: float | None) -> None:
-        self.record.label = "Record" if seconds is None else f"Stop recording ({seconds:.1f} s)"
-        self.record.color = None if seconds is None else "red"
+        """The Record button as Record, or as Stop with the seconds recorded (in the brand colour: white on
+        Mantine's red would be 3.3:1)."""
+        label = "Record" if seconds is None else f"Stop recording ({seconds:.1f} s)"
+        if self.record.label != label:
+            self.record.label = label
+        icon = viser.Icon.PLAYER_RECORD if seconds is None else viser.Icon.PLAYER_STOP
+        if self.record.icon != icon:
+            self.record.icon = icon
 
 
 def _choice(table: Mapping[str, float], action: Callable[[float], None]) -> Callable[[viser.GuiEvent], None]:

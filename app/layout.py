@@ -25,8 +25,12 @@ PROJECTOR_CSS = (
 """What projector mode adds to the page: Mantine sizes everything in rem, so the root font size scales it all."""
 LINE_WIDTH, PROJECTOR_LINE_WIDTH = 2.0, 5.0
 """Chart line widths (px): normal and projector."""
-BRAND, PROJECTOR_BRAND = (40, 100, 180), (0, 40, 120)
-"""The page's brand colour (RGB): normal and projector."""
+BRAND, PROJECTOR_BRAND = (30, 80, 150), (0, 40, 120)
+"""The page's brand colour (RGB): normal and projector. viser makes a palette of it whose buttons and links
+use a lighter shade: these give white on a button, and a link or outline button on white, at least 4.5:1
+(docs/accessibility.md)."""
+PAGE_CSS = "<style>html:root[data-mantine-color-scheme=light]{--mantine-color-dimmed:#5c636a}</style>"
+"""Every page's labels (Mantine's "dimmed" text) at 6:1 on white instead of 3.3:1."""
 PHONE_WIDTH = 900
 """Views narrower than this (CSS px) get the phone and tablet layout."""
 PHONE_CHART_HEIGHT = 170
@@ -41,13 +45,17 @@ def set_up_page(server: viser.ViserServer) -> None:
     only values from browsers (`accept_values_only`)."""
     accept_values_only(server.gui)
     set_theme(server.gui, projector=False)
+    server.gui.add_html(PAGE_CSS)
     side_view(server.initial_camera)
 
 
 def set_theme(gui: viser.GuiApi, projector: bool) -> None:
-    """The panel's theme: wide controls, no share button, the brand colour (darker in projector mode)."""
+    """The panel's theme: wide controls, no share button, no viser logo (its image has no alt text), the brand
+    colour (darker in projector mode)."""
     brand = PROJECTOR_BRAND if projector else BRAND
-    gui.configure_theme(show_share_button=False, control_width="large", brand_color=brand, dark_mode=False)
+    gui.configure_theme(
+        show_share_button=False, show_logo=False, control_width="large", brand_color=brand, dark_mode=False
+    )
 
 
 class Layout:

@@ -191,7 +191,7 @@ class LessonTab:
         gui.add_markdown("Predict first, then do it in the simulation and press **Check my run**.")
         self.results: dict[str, viser.GuiMarkdownHandle] = {}
         for exercise in EXERCISES:
-            with gui.add_folder(exercise.title, expand_by_default=exercise is EXERCISES[0]):
+            with gui.add_folder(exercise.title):  # Open: viser's folder header is not reachable by Tab.
                 gui.add_markdown(exercise.task)
                 prediction = gui.add_text("Your prediction", "", hint=exercise.predict)
                 button = gui.add_button("Check my run", hint="Judges the run since the last Reset.")

@@ -24,8 +24,8 @@ SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
 ICONS = (
     *(viser.Icon.REFRESH, viser.Icon.PLAYER_PAUSE, viser.Icon.PLAYER_PLAY, viser.Icon.PLAYER_TRACK_NEXT),
-    *(viser.Icon.PLAYER_RECORD, viser.Icon.CHART_LINE, viser.Icon.CHART_DOTS, viser.Icon.LAYOUT_GRID),
-    *(viser.Icon.BOOK, viser.Icon.SCHOOL, viser.Icon.USERS, viser.Icon.LINK),
+    *(viser.Icon.PLAYER_RECORD, viser.Icon.PLAYER_STOP, viser.Icon.CHART_LINE, viser.Icon.CHART_DOTS),
+    *(viser.Icon.LAYOUT_GRID, viser.Icon.BOOK, viser.Icon.SCHOOL, viser.Icon.USERS, viser.Icon.LINK),
     *(viser.Icon.SEND, viser.Icon.LOCK, viser.Icon.QRCODE),
 )
 """Every icon the pages show: read at start-up (`warm_up`), not while the first tab waits for its panel."""

@@ -19,6 +19,7 @@ import segno
 import viser
 
 from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
+from .images import image_html
 from .layout import Layout, set_up_page
 from .scenario import FOLDER_KEYS
 from .session import Session
@@ -29,6 +30,8 @@ REFRESH_SECONDS, CHART_SECONDS = 1.0, 2.0
 """Wall seconds between table refreshes, and between class chart redraws (when a run changed)."""
 QR_MODULE_PX = 12
 """Pixels per QR module: about 400 px for a class URL, readable across a classroom from a projector."""
+QR_ALT = "QR code of the class page's address, {url}"
+"""The QR code's alt text."""
 FOLDER_STATES = ("shown", "locked", "hidden")
 LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
 
@@ -141,7 +144,7 @@ class TeacherPage:
                 self.pause_all = gui.add_button("Pause all", icon=viser.Icon.PLAYER_PAUSE)
                 self.play_all = gui.add_button("Play all", icon=viser.Icon.PLAYER_PLAY)
                 self.said = gui.add_markdown("")
-            with gui.add_folder("Student panels", expand_by_default=False):
+            with gui.add_folder("Student panels"):  # Open: viser's folder header is not reachable by Tab.
                 self.folders = {
                     title: gui.add_dropdown(title, FOLDER_STATES, initial_value="shown")
                     for title in FOLDER_KEYS.values()
@@ -150,7 +153,7 @@ class TeacherPage:
             self.layout.add_toggles(False)
         with panel.add_tab("Join", icon=viser.Icon.QRCODE):
             self.join = gui.add_markdown("")
-            self.qr = gui.add_image(qr_image(app.class_url()), label="Scan to join", format="png")
+            self.qr = gui.add_html(image_html(qr_image(app.class_url()), QR_ALT.format(url=app.class_url())))
         with panel.add_tab("Class chart", icon=viser.Icon.CHART_DOTS):
             self.chart = gui.add_plotly(class_figure([]), aspect=1.0)
         panel.dock_right()

@@ -22,7 +22,7 @@ import msgspec
 import numpy as np
 import viser
 import viser.infra
-from viser import _icons, _image_encoding, _messages
+from viser import _icons, _messages
 
 
 def accept_values_only(gui: viser.GuiApi) -> None:
@@ -145,12 +145,10 @@ def behind(server: viser.ViserServer) -> int:
 
 
 def warm_up(icons: Iterable[str]) -> None:
-    """Read ``icons`` (`viser.Icon` names) into viser's icon cache and load its PNG encoder, before any tab connects.
+    """Read ``icons`` (`viser.Icon` names) into viser's icon cache before any tab connects.
 
     viser reads an icon from its zip archive the first time a button or tab shows it (each
-    first read parses the archive's whole index) and imports its image encoder with the first
-    image: on a fresh server the first tab's panel waited for both.
+    first read parses the archive's whole index): on a fresh server the first tab's panel waited for it.
     """
     for icon in icons:
         _icons.svg_from_icon(icon)
-    _image_encoding.cv2_imencode_with_fallback("png", np.zeros((1, 1, 3), np.uint8), None, "rgb")

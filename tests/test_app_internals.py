@@ -15,7 +15,7 @@ import viser.uplot
 import websockets
 import websockets.sync.client
 from helpers import wait_until
-from viser import _icons, _image_encoding, _messages  # the modules the app's internals use
+from viser import _icons, _messages  # the modules the app's internals use
 
 from app.scene import Ground
 from app.server import ICONS
@@ -131,7 +131,6 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "viser._messages.SetPositionMessage": _messages,
         "viser._messages.SceneNodeUpdateMessage": _messages,
         "viser._icons.svg_from_icon": _icons,
-        "viser._image_encoding.cv2_imencode_with_fallback": _image_encoding,
         "node._impl.props": frame._impl,
         "node._impl.position": frame._impl,
         "node._impl.api._queue_scene_message": frame._impl.api,

@@ -141,7 +141,6 @@ def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_p
     teacher.get_by_role("button", name="Play all").click()
     wait_until(lambda: not any(s.paused for _, s in tabs), 10, "every tab playing")
     app.teacher.folders["Gait (LIPM)"].value = "locked"
-    teacher.get_by_text("Student panels").click()
     teacher.get_by_role("button", name="Apply to all").click()
     wait_until(lambda: all(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d locked on every tab")
     app.teacher.folders["Gait (LIPM)"].value = "shown"
@@ -207,10 +206,7 @@ def test_each_exercise_passes_when_done_and_fails_when_not(app: App, open_page) 
     page, session = student(app, open_page, scenario_link(app.class_url(), Scenario(name="Dee")), VIEWPORT_LESSON)
     me = record(app, session)
     page.get_by_role("tab", name="Lesson").click()
-    for key, title in EXERCISE_TITLES.items():
-        if key != "speed":
-            page.get_by_text(title, exact=True).click()
-    buttons = page.get_by_role("button", name="Check my run")
+    buttons = page.get_by_role("button", name="Check my run")  # Every exercise is open.
     wait_until(lambda: buttons.count() == len(EXERCISE_TITLES), what="every exercise open")
 
     def run(variant: str = "feet-ankle-control", steps: int = 12, fall: bool = False, **values) -> None:
