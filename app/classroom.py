@@ -11,7 +11,7 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from html import escape
 from urllib.parse import urlsplit
 
@@ -59,6 +59,30 @@ class RunPoint:
     T_step: float  # s
 
 
+@dataclass(frozen=True)
+class ClassRules:
+    """What the teacher set for every student tab, tabs that join later included."""
+
+    hidden: frozenset[str] = frozenset()  # folder titles left off the panels
+    locked: frozenset[str] = frozenset()  # folder titles shown but disabled
+    keys: bool = True  # single-key shortcuts allowed (a tab may still turn its own off)
+
+    def arrange(self, session: Session) -> None:
+        """The folders on ``session``'s panel (in the loop thread), in place of those its link hid or locked."""
+        session.controls.arrange(self.hidden, self.locked)
+
+    def allow_keys(self, session: Session) -> None:
+        """The single-key shortcuts allowed on ``session``'s page or not (in the loop thread)."""
+        session.controls.set_keys(allowed=self.keys)
+
+    def catch_up(self, session: Session, since: ClassRules) -> None:
+        """Give ``session`` what changed from ``since`` (in the loop thread)."""
+        if (self.hidden, self.locked) != (since.hidden, since.locked):
+            self.arrange(session)
+        if self.keys != since.keys:
+            self.allow_keys(session)
+
+
 @dataclass
 class Student:
     session: Session
@@ -95,8 +119,8 @@ class Classroom:
         """The table, refreshed by :meth:`refresh` (in the loop thread)."""
         self.runs: dict[tuple[int, int], RunPoint] = {}
         """Every run of the class by (session key, run number); a run's last state is kept."""
-        self.arrangement: tuple[frozenset[str], frozenset[str]] = (frozenset(), frozenset())
-        """Folders (titles) the teacher hid and locked for everyone, tabs that join later included."""
+        self.rules = ClassRules()
+        """What the teacher set for everyone."""
 
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
     def join(self, client: viser.ClientHandle, session: Session) -> Scenario:
@@ -105,8 +129,10 @@ class Classroom:
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
-        (hidden, locked), (class_hidden, class_locked) = self._titles(scenario), self.arrangement
-        session.controls.arrange(hidden | class_hidden, locked | class_locked)
+        (hidden, locked), rules = self._titles(scenario), self.rules
+        session.controls.arrange(hidden | rules.hidden, locked | rules.locked)
+        session.controls.set_keys(on=scenario.keys, allowed=rules.keys)
+        session.controls.set_describe(scenario.describe)
         if notices:
             session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
         layout = Layout(
@@ -124,9 +150,9 @@ class Classroom:
             session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
         with self._lock:
             self.students[client.client_id] = student
-            arrangement = self.arrangement
-        if arrangement != (class_hidden, class_locked):  # The teacher applied another while this tab was built.
-            session.call_soon(lambda: session.controls.arrange(*arrangement))
+            now = self.rules
+        if now != rules:  # The teacher changed them while this tab was built.
+            session.call_soon(lambda: now.catch_up(session, since=rules))
         return scenario
 
     def leave(self, client_id: int) -> None:
@@ -179,11 +205,19 @@ class Classroom:
 
     def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
         """Hide or lock these folders (titles) on every student panel; the others are shown and free."""
-        with self._lock:  # A tab that joins meanwhile gets either this arrangement or the call below.
-            self.arrangement = (hidden, locked)
+        self._rule(lambda rules: replace(rules, hidden=hidden, locked=locked), ClassRules.arrange)
+
+    def allow_keys(self, allowed: bool) -> None:
+        """Single-key shortcuts allowed on every student page, or off on all of them."""
+        self._rule(lambda rules: replace(rules, keys=allowed), ClassRules.allow_keys)
+
+    def _rule(self, change: Callable[[ClassRules], ClassRules], give: Callable[[ClassRules, Session], None]) -> None:
+        """Change the rules, and ``give`` every student tab the new ones."""
+        with self._lock:  # A tab that joins meanwhile gets either these rules or the call below.
+            self.rules = rules = change(self.rules)
             students = list(self.students.values())
         for student in students:
-            student.session.call_soon(lambda s=student.session: s.controls.arrange(hidden, locked))
+            student.session.call_soon(lambda s=student.session: give(rules, s))
 
     def snapshot(self) -> tuple[list[Row], dict[tuple[int, int], RunPoint]]:
         """The table's rows and the class's runs as last refreshed."""

@@ -1,4 +1,5 @@
-"""The control panel of one session: status, run buttons, robot choice, parameter sliders, hotkeys."""
+"""The control panel of one session: status and its description in words, run buttons, robot choice, parameter
+sliders, hotkeys."""
 
 from __future__ import annotations
 
@@ -20,6 +21,8 @@ from biped.params import (
     resolve,
 )
 
+from .access import AccessFolder, Choices
+from .describe import Describer
 from .viser_internals import set_marks
 
 FOLDERS = {
@@ -44,6 +47,8 @@ CHOICE_LABELS = {
     "terrain": "Ground",
 }
 Value = float | str
+HotKey = Literal["space", "R", "S", "C", "F", "B", "N"]
+"""The single keys of the panel's commands."""
 
 SPEEDS = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
 PUSHES = {"◀ push back": -1.0, "push forward ▶": 1.0}
@@ -59,7 +64,7 @@ WHEN = {
 }
 
 
-class Commands(Protocol):
+class Commands(Choices, Protocol):
     """What the panel asks of its session; every call only queues work for the loop."""
 
     def set_param(self, name: str, value: Value) -> None: ...
@@ -131,6 +136,11 @@ class Controls:
         defaults = resolve({"variant": variant})
         self._marks = {name: default_mark(name, defaults) for name in PARAMS if PARAM_SPECS[name].choices is None}
         self.status = gui.add_markdown("Starting…")
+        self.describer = Describer(gui)
+        """The robot in words, under the status (shown and sent only while on)."""
+        self.access = AccessFolder(gui, commands)
+        self._keys, self._keys_allowed = True, True  # the tab's choice; the teacher's for the class
+        self._hotkeys: list[tuple[viser.CommandHandle, HotKey]] = []
         self.folders: dict[str, viser.GuiFolderHandle] = {}
         """Every folder of the panel by title."""
         with gui.add_folder("Run") as self.folders["Run"]:
@@ -262,15 +272,37 @@ class Controls:
             on(handle, _setter(commands, name))
 
     def _add_hotkeys(self, commands: Commands) -> None:
-        keys: tuple[tuple[str, Literal["space", "R", "S", "C", "F"], Callable[[viser.CommandEvent], object]], ...] = (
+        """The commands of Ctrl/Cmd+K, each with its single key (`HotKey`; docs/accessibility.md lists them)."""
+        keys: tuple[tuple[str, HotKey, Callable[[viser.CommandEvent], object]], ...] = (
             ("Play / pause", "space", lambda _: commands.toggle_pause()),
             ("Reset", "R", lambda _: commands.reset()),
             ("Step (while paused)", "S", lambda _: commands.step_once()),
             ("Record start / stop", "C", lambda event: commands.toggle_record(event.client)),
             ("Camera follows robot on / off", "F", lambda _: self.toggle_follow(commands)),
+            ("Push back", "B", lambda _: commands.push(-1.0)),
+            ("Push forward", "N", lambda _: commands.push(1.0)),
         )
         for label, key, action in keys:
-            self._gui.add_command(label, hotkey=key).on_trigger(_in_order(self._unless_locked("Run", action)))
+            command = self._gui.add_command(label, hotkey=key)
+            command.on_trigger(_in_order(self._unless_locked("Run", action)))
+            self._hotkeys.append((command, key))
+
+    def set_keys(self, on: bool | None = None, allowed: bool | None = None) -> None:
+        """The tab's single-key shortcuts on or off (``on``: its own choice; ``allowed``: the teacher's for the
+        class); they work while both are on. Off, the browser is told the commands have no key: Ctrl/Cmd+K
+        still lists them."""
+        self._keys = self._keys if on is None else on
+        self._keys_allowed = self._keys_allowed if allowed is None else allowed
+        for command, key in self._hotkeys:
+            hotkey = key if self._keys and self._keys_allowed else None
+            if command.hotkey != hotkey:
+                command.hotkey = hotkey
+        self.access.show(self.describer.on, self._keys, self._keys_allowed)
+
+    def set_describe(self, on: bool) -> None:
+        """The robot in words on or off (`Describer`)."""
+        self.describer.turn(on)
+        self.access.show(self.describer.on, self._keys, self._keys_allowed)
 
     def _unless_locked(
         self, folder: str, action: Callable[[viser.CommandEvent], object]

@@ -1,4 +1,5 @@
-"""Scenario links: a setup (parameters, robot version, law, folders shown or locked, a name) carried in a URL.
+"""Scenario links: a setup (parameters, robot version, law, folders shown or locked, a name, the tab's
+accessibility switches) carried in a URL.
 
 viser 1.1's client opens its websocket at the page's path with the query stripped,
 or at the URL given by its ``?websocket=`` parameter, and its HTTP server serves only
@@ -44,8 +45,10 @@ FOLDER_KEYS = {
 assert set(FOLDERS) <= set(FOLDER_KEYS.values())
 NAME_LENGTH = 40
 """Longest student name kept (characters)."""
-SWITCHES = ("hide", "lock", "name", "projector", "ghost")
+SWITCHES = ("hide", "lock", "name", "projector", "ghost", "describe", "keys")
 """Link keys that are not parameters."""
+ON, OFF = ("1", "on", "true", "yes"), ("0", "off", "false", "no", "")
+"""How a link turns a switch (``projector``, ``describe``, ``keys``) on or off."""
 
 
 @dataclass(frozen=True)
@@ -59,6 +62,8 @@ class Scenario:
     name: str = ""  # the student's name on the teacher page
     projector: bool = False  # large fonts, thick lines
     ghost: str | None = None  # foot-placement law of a ghost robot beside this one
+    describe: bool = False  # the robot described in words for a screen reader
+    keys: bool = True  # single-key shortcuts on
 
 
 def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:
@@ -66,6 +71,17 @@ def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:
     if unknown := names - set(FOLDER_KEYS):
         notices.append(f"{key}={','.join(sorted(unknown))} ignored: folders are {', '.join(FOLDER_KEYS)}")
     return frozenset(names & set(FOLDER_KEYS))
+
+
+def _switch(pairs: dict[str, str], key: str, default: bool, notices: list[str]) -> bool:
+    """A link's on/off switch ``key``; its default if absent or neither on nor off (with a notice)."""
+    text = pairs.get(key)
+    if text is None:
+        return default
+    if text.strip().lower() in ON + OFF:
+        return text.strip().lower() in ON
+    notices.append(f"{key}={text!r} ignored; use {key}=on or {key}=off")
+    return default
 
 
 def _affordable(variant: str, values: dict[str, Value], notices: list[str]) -> dict[str, Value]:
@@ -115,8 +131,10 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
         hidden=_folders(pairs.get("hide", ""), "hide", notices),
         locked=_folders(pairs.get("lock", ""), "lock", notices),
         name=pairs.get("name", "").strip()[:NAME_LENGTH],
-        projector=pairs.get("projector", "") in ("1", "true", "on", "yes"),
+        projector=_switch(pairs, "projector", False, notices),
         ghost=ghost,
+        describe=_switch(pairs, "describe", False, notices),
+        keys=_switch(pairs, "keys", True, notices),
     )
     return scenario, notices
 
@@ -148,6 +166,10 @@ def scenario_query(scenario: Scenario) -> str:
         pairs["projector"] = "1"
     if scenario.ghost:
         pairs["ghost"] = scenario.ghost
+    if scenario.describe:
+        pairs["describe"] = "1"
+    if not scenario.keys:
+        pairs["keys"] = "off"
     return urlencode(pairs)
 
 

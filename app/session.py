@@ -201,6 +201,14 @@ class Session:
     def set_auto_reset(self, auto_reset: bool) -> None:
         self._queue(lambda: setattr(self, "auto_reset", auto_reset))
 
+    def set_describe(self, on: bool) -> None:
+        """The robot described in words under the status, or not (sent only while on)."""
+        self._queue(lambda: self.controls.set_describe(on))
+
+    def set_keys(self, on: bool) -> None:
+        """This tab's single-key shortcuts on or off."""
+        self._queue(lambda: self.controls.set_keys(on=on))
+
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
         """Run queued actions; this frame's commands for the simulation: changes, pushes, the ticks due."""
@@ -426,10 +434,14 @@ class Session:
         self.atlas.update(self.sim.params.get)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
-            self._show_status()
+            status = self._show_status()
+            if self.controls.describer.on:
+                self.controls.describer.update(now, status, self.runs)
 
-    def _show_status(self) -> None:
-        text = self.status_text()
+    def _show_status(self) -> Status:
+        """Show the run's status; the status shown."""
+        status = self.status()
+        text = status_text(status)
         if text != self._status:
             self._status = text
             self.controls.status.content = text
@@ -439,6 +451,7 @@ class Session:
             self.plots.caption.content = caption
         if self.recording is not None:
             self.controls.show_recording(self.recording.seconds)
+        return status
 
     def status(self) -> Status:
         """A snapshot of the run for the status panel."""

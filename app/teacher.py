@@ -32,6 +32,16 @@ QR_MODULE_PX = 12
 """Pixels per QR module: about 400 px for a class URL, readable across a classroom from a projector."""
 QR_ALT = "QR code of the class page's address, {url}"
 """The QR code's alt text."""
+KEYS = "Students' single-key shortcuts"
+KEYS_HINT = (
+    "Off: Space and the letter keys do nothing on any student page, tabs that join later included (they clash"
+    " with screen readers); each student can also turn their own off."
+)
+KEYS_SAID = {
+    True: "Single-key shortcuts allowed on student pages (each student can still turn their own off).",
+    False: "Single-key shortcuts off on every student page.",
+}
+"""The class-wide shortcuts switch and what the page says when it is used."""
 FOLDER_STATES = ("shown", "locked", "hidden")
 LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
 
@@ -143,6 +153,7 @@ class TeacherPage:
                 self.reset_all = gui.add_button("Reset all", icon=viser.Icon.REFRESH)
                 self.pause_all = gui.add_button("Pause all", icon=viser.Icon.PLAYER_PAUSE)
                 self.play_all = gui.add_button("Play all", icon=viser.Icon.PLAYER_PLAY)
+                self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
                 self.said = gui.add_markdown("")
             with gui.add_folder("Student panels"):  # Open: viser's folder header is not reachable by Tab.
                 self.folders = {
@@ -197,6 +208,13 @@ class TeacherPage:
             self.said.content = f"Student panels: {changed or 'every folder shown and free'}."
 
         self.arrange.on_click(arrange)
+
+        def allow_keys(event: viser.GuiEvent) -> None:
+            allowed = event.target.value is True
+            classroom.allow_keys(allowed)
+            self.said.content = KEYS_SAID[allowed]
+
+        self.keys.on_update(allow_keys)
 
     def _refresh_loop(self) -> None:
         drawn: dict[tuple[int, int], RunPoint] = {}

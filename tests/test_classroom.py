@@ -30,6 +30,8 @@ def test_a_link_round_trips_its_scenario() -> None:
         name="Ann B",
         projector=True,
         ghost="deadbeat",
+        describe=True,
+        keys=False,
     )
     link = scenario_link("http://192.0.2.2:8080", scenario)
     (websocket,) = parse_qs(urlsplit(link).query)["websocket"]
