@@ -13,11 +13,13 @@ from typing import Protocol
 
 import viser
 
+from .describe import STEP_PERIOD
+
 TITLE = "Accessibility"
 DESCRIBE = "Describe the robot in words"
 DESCRIBE_HINT = (
-    "A screen reader reads the robot's state once a step (at most every 5 s) and what happens to it: a fall and"
-    " its cause, a push and the recovery, a reset. Also: describe=1 in a link."
+    "A screen reader reads the robot's state once a step (at most every {period:g} s) and what happens to it: a"
+    " fall and its cause, a push and the recovery, a reset. Also: describe=1 in a link."
 )
 KEYS = "Single-key shortcuts"
 KEYS_HINT = (
@@ -45,7 +47,7 @@ class AccessFolder:
 
     def __init__(self, gui: viser.GuiApi, choices: Choices) -> None:
         with gui.add_folder(TITLE):
-            self.describe = gui.add_checkbox(DESCRIBE, False, hint=DESCRIBE_HINT)
+            self.describe = gui.add_checkbox(DESCRIBE, False, hint=DESCRIBE_HINT.format(period=STEP_PERIOD))
             self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
             self.text = gui.add_markdown(KEYS_ON_TEXT)
         _on_tick(self.describe, choices.set_describe)
