@@ -19,6 +19,7 @@ import segno
 import viser
 
 from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
+from .images import image_html
 from .layout import Layout, set_up_page
 from .scenario import FOLDER_KEYS
 from .session import Session
@@ -29,6 +30,18 @@ REFRESH_SECONDS, CHART_SECONDS = 1.0, 2.0
 """Wall seconds between table refreshes, and between class chart redraws (when a run changed)."""
 QR_MODULE_PX = 12
 """Pixels per QR module: about 400 px for a class URL, readable across a classroom from a projector."""
+QR_ALT = "QR code of the class page's address, {url}"
+"""The QR code's alt text."""
+KEYS = "Students' single-key shortcuts"
+KEYS_HINT = (
+    "Off: Space and the letter keys do nothing on any student page, tabs that join later included (they clash"
+    " with screen readers); each student can also turn their own off."
+)
+KEYS_SAID = {
+    True: "Single-key shortcuts allowed on student pages (each student can still turn their own off).",
+    False: "Single-key shortcuts off on every student page.",
+}
+"""The class-wide shortcuts switch and what the page says when it is used."""
 FOLDER_STATES = ("shown", "locked", "hidden")
 LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
 
@@ -140,8 +153,9 @@ class TeacherPage:
                 self.reset_all = gui.add_button("Reset all", icon=viser.Icon.REFRESH)
                 self.pause_all = gui.add_button("Pause all", icon=viser.Icon.PLAYER_PAUSE)
                 self.play_all = gui.add_button("Play all", icon=viser.Icon.PLAYER_PLAY)
+                self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
                 self.said = gui.add_markdown("")
-            with gui.add_folder("Student panels", expand_by_default=False):
+            with gui.add_folder("Student panels"):  # Open: viser's folder header is not reachable by Tab.
                 self.folders = {
                     title: gui.add_dropdown(title, FOLDER_STATES, initial_value="shown")
                     for title in FOLDER_KEYS.values()
@@ -150,7 +164,7 @@ class TeacherPage:
             self.layout.add_toggles(False)
         with panel.add_tab("Join", icon=viser.Icon.QRCODE):
             self.join = gui.add_markdown("")
-            self.qr = gui.add_image(qr_image(app.class_url()), label="Scan to join", format="png")
+            self.qr = gui.add_html(image_html(qr_image(app.class_url()), QR_ALT.format(url=app.class_url())))
         with panel.add_tab("Class chart", icon=viser.Icon.CHART_DOTS):
             self.chart = gui.add_plotly(class_figure([]), aspect=1.0)
         panel.dock_right()
@@ -194,6 +208,13 @@ class TeacherPage:
             self.said.content = f"Student panels: {changed or 'every folder shown and free'}."
 
         self.arrange.on_click(arrange)
+
+        def allow_keys(event: viser.GuiEvent) -> None:
+            allowed = event.target.value is True
+            classroom.allow_keys(allowed)
+            self.said.content = KEYS_SAID[allowed]
+
+        self.keys.on_update(allow_keys)
 
     def _refresh_loop(self) -> None:
         drawn: dict[tuple[int, int], RunPoint] = {}
