@@ -138,7 +138,6 @@ class Controls:
         self.status = gui.add_markdown("Starting…")
         self.describer = Describer(gui)
         """The robot in words, under the status (shown and sent only while on)."""
-        self.access = AccessFolder(gui, commands)
         self._keys, self._keys_allowed = True, True  # the tab's choice; the teacher's for the class
         self._hotkeys: list[tuple[viser.CommandHandle, HotKey]] = []
         self.folders: dict[str, viser.GuiFolderHandle] = {}
@@ -197,6 +196,7 @@ class Controls:
             with gui.add_folder(folder) as self.folders[folder]:
                 for name in names:
                     self.inputs[name] = self._input(PARAM_SPECS[name], values[name], self._marks.get(name, ()))
+        self.access = AccessFolder(gui, commands)  # last, as a page's preferences are (PhET's, a browser's)
         self.members: dict[str, tuple[viser.GuiInputHandle | viser.GuiButtonHandle, ...]] = {
             "Run": (
                 self.reset,

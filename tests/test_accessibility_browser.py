@@ -22,7 +22,7 @@ from axe_playwright_python.sync_playwright import Axe
 from helpers import wait_until
 from playwright import sync_api
 
-from app.access import DESCRIBE, KEYS
+from app.access import KEYS
 from app.scenario import Scenario, scenario_link
 from app.server import App
 from app.session import Session
@@ -232,9 +232,9 @@ class TestTheTeachersPageAndTheKeyboard:
 
     def test_focus_order_follows_the_panel(self, keyboard: tuple[sync_api.Page, Session]) -> None:
         page, _ = keyboard
-        page.get_by_label(DESCRIBE).focus()
+        page.get_by_role("button", name="Reset", exact=True).focus()
         stops = []
-        for _ in range(18):  # Through the Accessibility and Run folders, into Robot.
+        for _ in range(16):  # Through the Run folder, into Robot.
             stops.append(
                 page.evaluate(
                     """() => { const e = document.activeElement, box = e.getBoundingClientRect();
