@@ -7,26 +7,18 @@ element of the panel has the text a screen reader reads instead of the picture.
 from __future__ import annotations
 
 import base64
-import struct
-import zlib
+import io
 from html import escape
 
 import numpy as np
-
-PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+from PIL import Image
 
 
 def png(rgb: np.ndarray) -> bytes:
-    """An 8-bit RGB image (height x width x 3) as a PNG file."""
-    height, width, _ = rgb.shape
-    rows = np.hstack((np.zeros((height, 1), np.uint8), np.ascontiguousarray(rgb, np.uint8).reshape(height, -1)))
-    header = struct.pack(">IIBBBBB", width, height, 8, 2, 0, 0, 0)  # 8 bits a channel, RGB, no interlace
-    pixels = zlib.compress(rows.tobytes())
-    return PNG_SIGNATURE + _chunk(b"IHDR", header) + _chunk(b"IDAT", pixels) + _chunk(b"IEND", b"")
-
-
-def _chunk(kind: bytes, data: bytes) -> bytes:
-    return struct.pack(">I", len(data)) + kind + data + struct.pack(">I", zlib.crc32(kind + data))
+    """An 8-bit RGB image (height x width x 3) as a PNG file (Pillow)."""
+    out = io.BytesIO()
+    Image.fromarray(np.ascontiguousarray(rgb, np.uint8), "RGB").save(out, format="PNG")
+    return out.getvalue()
 
 
 def image_html(rgb: np.ndarray, alt: str) -> str:

@@ -9,13 +9,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-try:
-    from PIL import Image, ImageDraw
-except ModuleNotFoundError as error:
-    if error.name != "PIL":
-        raise
-    raise ModuleNotFoundError("render_mode='rgb_array' needs the gym extra: pip install 'biped-lab[gym]'") from None
+from PIL import Image, ImageDraw
 
 from ..robot import LEGS
 from ..sim_core import SimulationCore
