@@ -14,16 +14,12 @@ import atexit
 import sys
 import threading
 
+from biped.extras import require
+
 from .server import App
 
-NOTEBOOK_MISSING = "app.notebook needs the notebook extra: pip install 'biped-lab[notebook]'"
-
-try:
-    from IPython.display import IFrame, display
-except ModuleNotFoundError as error:
-    if (error.name or "").split(".")[0] != "IPython":
-        raise
-    raise ModuleNotFoundError(NOTEBOOK_MISSING, name="IPython") from None
+_display = require("IPython.display", "notebook", "app.notebook")
+IFrame, display = _display.IFrame, _display.display
 
 
 FIRST_PORT = 8080  # the lab's first port to try; viser moves on to the next free one

@@ -8,14 +8,9 @@ Decisions: docs/design.md, "The Gymnasium environment".
 
 from __future__ import annotations
 
-GYM_MISSING = "biped.gym needs the gym extra: pip install 'biped-lab[gym]'"
+from ..extras import require
 
-try:
-    import gymnasium
-except ModuleNotFoundError as error:
-    if (error.name or "").split(".")[0] != "gymnasium":
-        raise
-    raise ModuleNotFoundError(GYM_MISSING, name="gymnasium") from None
+gymnasium = require("gymnasium", "gym", "biped.gym")
 
 from .env import ENV_ID, BipedLabEnv  # noqa: E402 (after the extra's check)
 from .layout import EnvParams  # noqa: E402 (after the extra's check)
@@ -24,4 +19,4 @@ from .policy import LipmPolicy, RandomPolicy  # noqa: E402 (after the extra's ch
 if ENV_ID not in gymnasium.registry:
     gymnasium.register(ENV_ID, entry_point="biped.gym.env:BipedLabEnv")
 
-__all__ = ["ENV_ID", "GYM_MISSING", "BipedLabEnv", "EnvParams", "LipmPolicy", "RandomPolicy"]
+__all__ = ["ENV_ID", "BipedLabEnv", "EnvParams", "LipmPolicy", "RandomPolicy"]
