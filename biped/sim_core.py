@@ -18,6 +18,7 @@ filtered rates the compiled servo reads.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -114,7 +115,7 @@ class SimulationCore:
         self._last_tick = self._tick()
         self._path_plan: object = None  # the plan `_path` (the overlay's swing path) was drawn for
         self._path: list[tuple[float, float]] = []
-        self.start_x = self._com(self._state)[0]
+        self.start_x = self.com_state()[0]
         self._step_start = (0.0, self.start_x)
         self._touchdown: float | None = None
 
@@ -152,22 +153,10 @@ class SimulationCore:
         before = self.controller.plan_
         if self.fall is None and self.controller.update(obs, p, p.sim.control_dt):
             self._record_step(before, obs)
-        if self._impulse:
-            self._apply_push(self._impulse)
-            self._impulse = 0.0
-        state, is_finite = self._physics_tick(p)
-        self.ticks += 1
-        self.time = self.ticks * p.sim.control_dt
+        state, is_finite = self._advance(p, self._physics_tick)
         self._check_touchdown()
-        if not is_finite:
-            self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
-            return self._last_tick
-        self._state = state
-        tick = self._last_tick = self._tick()
-        self.telemetry.ticks.append(tick)
-        if self.fall is None:
-            self._check_fall()
-        return tick
+        self._end_tick(state, is_finite, record=True)
+        return self._last_tick
 
     def step_commanded(self, commands: JointCommands, record: bool = True) -> Tick | None:
         """Advance one control tick with the joints under a policy's `commands` instead of the walking controller.
@@ -178,28 +167,38 @@ class SimulationCore:
         """
         if self.fall is not None and self.fall.blow_up:
             return self._last_tick
-        p = self.params
+        self._servo = commands
+        try:
+            state, is_finite = self._advance(self.params, lambda p: self._commanded_tick(p, commands))
+        finally:
+            self._servo = self.controller
+        self._end_tick(state, is_finite, record)
+        return self._last_tick if record or not is_finite else None
+
+    def _advance(
+        self, p: Params, physics: Callable[[Params], tuple[list[BodyState], bool]]
+    ) -> tuple[list[BodyState], bool]:
+        """The queued push, a tick's physics steps (`physics`: states and whether finite) and the clock a tick on."""
         if self._impulse:
             self._apply_push(self._impulse)
             self._impulse = 0.0
-        self._servo = commands
-        try:
-            state, is_finite = self._commanded_tick(p, commands)
-        finally:
-            self._servo = self.controller
+        result = physics(p)
         self.ticks += 1
         self.time = self.ticks * p.sim.control_dt
+        return result
+
+    def _end_tick(self, state: list[BodyState], is_finite: bool, record: bool) -> None:
+        """The tick's states kept, its telemetry record made (`record`) and a fall checked; a blow-up when not
+        finite (the world then stays at its last finite state)."""
         if not is_finite:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=BLOW_UP)
-            return self._last_tick
+            return
         self._state = state
-        tick = None
         if record:
-            tick = self._last_tick = self._tick()
-            self.telemetry.ticks.append(tick)
+            self._last_tick = self._tick()
+            self.telemetry.ticks.append(self._last_tick)
         if self.fall is None:
             self._check_fall()
-        return tick
 
     @property
     def last_tick(self) -> Tick:
@@ -226,7 +225,10 @@ class SimulationCore:
         """Whole-body CoM x, z (m) and velocity vx, vz (m/s), as of the last finite tick."""
         x = z = vx = vz = 0.0
         for (_, bx, bz, bvx, bvz), m in zip(self._state, self._mass_list):
-            x, z, vx, vz = x + m * bx, z + m * bz, vx + m * bvx, vz + m * bvz
+            x += m * bx
+            z += m * bz
+            vx += m * bvx
+            vz += m * bvz
         return x / self._mass, z / self._mass, vx / self._mass, vz / self._mass
 
     def joint_state(self) -> tuple[tuple[float, ...], tuple[float, ...], float, float]:
@@ -278,7 +280,7 @@ class SimulationCore:
 
     def climb(self) -> float:
         """Height climbed (m): the ground under the CoM now less the ground under it at the start."""
-        return self.terrain.climb(self.start_x, self._com(self._state)[0])
+        return self.terrain.climb(self.start_x, self.com_state()[0])
 
     def _physics_tick(self, p: Params) -> tuple[list[BodyState], bool]:
         """A tick's physics steps, each under the joint servo: the bodies' states and whether they are finite."""
@@ -361,19 +363,10 @@ class SimulationCore:
             contacts=(self._contacts[0] > 0, self._contacts[1] > 0),
         )
 
-    def _com(self, state: list[BodyState]) -> tuple[float, float, float]:
-        """Whole-body CoM (x, z) and forward velocity."""
-        x = z = vx = 0.0
-        for (_, bx, bz, bvx, _), m in zip(state, self._mass_list):
-            x += m * bx
-            z += m * bz
-            vx += m * bvx
-        return x / self._mass, z / self._mass, vx / self._mass
-
     def _tick(self) -> Tick:
         c = self.controller
         state = self._state
-        x, z, vx = self._com(state)
+        x, z, vx, _ = self.com_state()
         _, v_ref = c.reference()
         angles = [s[0] for s in state]
         angles.append(0.0)
@@ -406,7 +399,7 @@ class SimulationCore:
         c = self.controller
         new = c.plan_
         t0, x0 = self._step_start
-        x_com = self._com(self._state)[0]
+        x_com = self.com_state()[0]
         self.telemetry.steps.append(
             StepRecord(
                 index=c.steps,
