@@ -117,7 +117,7 @@ if AVAILABLE:
         `state_is_finite(state, max_speed)`.
         """
         kp, kd, q_des, rates = servo[0:6], servo[6:12], servo[12:RATES_AT], servo[RATES_AT:SERVO_INPUTS]
-        step, get_angle, get_rate, set_torque = functions[0], functions[1], functions[2], functions[3]
+        get_angle, get_rate = functions[1], functions[2]
         n = bodies.shape[0]
         angles = np.zeros(n + 1)
         omegas = np.zeros(n + 1)
@@ -141,18 +141,9 @@ if AVAILABLE:
                 elif u < -tau_max:
                     u = -tau_max
                 tau[j] = u
-            torques[:] = 0.0
-            for j in range(6):
-                torques[children[j]] += tau[j]
-                torques[parents[j]] -= tau[j]
-            for i in range(n):
-                _call_pointer_double(set_torque, bodies[i], torques[i])
-            _call_pointer_double(step, space, dt)
-        for i in range(n):
-            state[i, 0] = _call_pointer(get_angle, bodies[i])
-            state[i, 1], state[i, 2] = _call_pointer_vect(functions[4], bodies[i])
-            state[i, 3], state[i, 4] = _call_pointer_vect(functions[5], bodies[i])
-        return state_is_finite(state, max_speed)
+            _body_torques(parents, children, tau, torques)
+            _physics_step(functions, space, bodies, torques, dt)
+        return _read_states(functions, bodies, max_speed, state)
 
     @njit(cache=True)
     def torque_tick(
@@ -171,18 +162,34 @@ if AVAILABLE:
     ) -> bool:
         """Run `substeps` physics steps with the joints under the torques `tau` (N m, clipped to tau_max in
         place; all 0 unless `on`), then read the bodies' states as `servo_tick` does."""
-        step, set_torque = functions[0], functions[3]
-        n = bodies.shape[0]
-        torques = np.zeros(n + 1)
+        torques = np.zeros(bodies.shape[0] + 1)
         for j in range(6):
             tau[j] = min(max(tau[j], -tau_max), tau_max) if on else 0.0
+        _body_torques(parents, children, tau, torques)
+        for _ in range(substeps):
+            _physics_step(functions, space, bodies, torques, dt)
+        return _read_states(functions, bodies, max_speed, state)
+
+    @njit(cache=True)
+    def _body_torques(parents: np.ndarray, children: np.ndarray, tau: np.ndarray, torques: np.ndarray) -> None:
+        """`torques` (one a body, the static body's last): each joint's torque on its child, its reaction on its
+        parent."""
+        torques[:] = 0.0
+        for j in range(6):
             torques[children[j]] += tau[j]
             torques[parents[j]] -= tau[j]
-        for _ in range(substeps):
-            for i in range(n):
-                _call_pointer_double(set_torque, bodies[i], torques[i])
-            _call_pointer_double(step, space, dt)
-        for i in range(n):
+
+    @njit(cache=True)
+    def _physics_step(functions: np.ndarray, space: int, bodies: np.ndarray, torques: np.ndarray, dt: float) -> None:
+        """Every dynamic body's torque set, then one `cpSpaceStep` of dt."""
+        for i in range(bodies.shape[0]):
+            _call_pointer_double(functions[3], bodies[i], torques[i])
+        _call_pointer_double(functions[0], space, dt)
+
+    @njit(cache=True)
+    def _read_states(functions: np.ndarray, bodies: np.ndarray, max_speed: float, state: np.ndarray) -> bool:
+        """`state` read from the bodies (angle, x, z, vx, vz each); `state_is_finite(state, max_speed)`."""
+        for i in range(bodies.shape[0]):
             state[i, 0] = _call_pointer(functions[1], bodies[i])
             state[i, 1], state[i, 2] = _call_pointer_vect(functions[4], bodies[i])
             state[i, 3], state[i, 4] = _call_pointer_vect(functions[5], bodies[i])
