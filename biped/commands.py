@@ -11,6 +11,7 @@ from collections.abc import Sequence
 
 from .controller import Controller
 from .params import Params
+from .pd import joint_gains
 from .robot import ankles_controlled
 
 
@@ -26,10 +27,7 @@ class JointCommands:
 
     def __init__(self, params: Params) -> None:
         self.params = params
-        g = params.gains
-        ankle = (g.kp_ankle, g.kd_ankle) if ankles_controlled(params) else (0.0, 0.0)
-        self.kp = [g.kp_hip, g.kp_knee, ankle[0]] * 2
-        self.kd = [g.kd_hip, g.kd_knee, ankle[1]] * 2
+        self.kp, self.kd = joint_gains(params.gains, ankles_controlled(params))
         self.q_des = [0.0] * 6
         self.rates = [0.0] * 7  # filtered joint rates (JOINTS order) and torso rate, as the controller's
         self.torques: list[float] | None = None

@@ -23,7 +23,7 @@ from .kinematics import LegAngles, extension_rate, joint_angles, leg_ik
 from .laws import ANKLE, PRELOADED_ANKLE, Aim, AnkleStrategy, Law, law_for
 from .lipm import lipm_state, lipm_state_cop, time_constant
 from .params import GaitParams, Params
-from .pd import SPEED_MOTORS, low_pass, pd_output, posture_rate, preload
+from .pd import SPEED_MOTORS, joint_gains, low_pass, pd_output, posture_rate, preload
 from .reach import half_step_max
 from .robot import LEGS, ankles_controlled, sole_centre, sole_height, sole_reach, total_mass
 from .swing import cubic_blend, pta_x, pta_z
@@ -164,9 +164,7 @@ class Controller:
         """Recompute the joint targets for the next `dt` seconds; True when the legs were exchanged."""
         self.params = params
         g = params.gains
-        ankle = (g.kp_ankle, g.kd_ankle) if self.ankles else (0.0, 0.0)
-        self.kp = [g.kp_hip, g.kp_knee, ankle[0]] * 2
-        self.kd = [g.kd_hip, g.kd_knee, ankle[1]] * 2
+        self.kp, self.kd = joint_gains(g, self.ankles)
         exchanged = False
         if self._exchange_due(obs):
             self._learn(obs)

@@ -8,6 +8,14 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 
+from .params import GainParams
+
+
+def joint_gains(gains: GainParams, ankles: bool) -> tuple[list[float], list[float]]:
+    """(K_p, K_d) of the six joints in JOINTS order, both legs alike; 0 at the ankles unless a servo drives them."""
+    kp_ankle, kd_ankle = (gains.kp_ankle, gains.kd_ankle) if ankles else (0.0, 0.0)
+    return [gains.kp_hip, gains.kp_knee, kp_ankle] * 2, [gains.kd_hip, gains.kd_knee, kd_ankle] * 2
+
 
 def low_pass(previous: float, measured: float, a: float) -> float:
     """One step of the thesis's filter a / (s + a) in discrete form: y += a (u - y).

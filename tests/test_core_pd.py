@@ -4,7 +4,17 @@ import math
 
 import pytest
 
-from biped.pd import SPEED_MOTORS, box2d_motor, box2d_speed_motor, low_pass, pd_output, posture_rate, torque_motor
+from biped.params import Params
+from biped.pd import (
+    SPEED_MOTORS,
+    box2d_motor,
+    box2d_speed_motor,
+    joint_gains,
+    low_pass,
+    pd_output,
+    posture_rate,
+    torque_motor,
+)
 
 
 def test_filter_step_response_is_first_order() -> None:
@@ -45,3 +55,11 @@ def test_posture_rate_pushes_toward_theta_d() -> None:
     assert posture_rate(1.5, 0.1, 0.1, 0.3, 0.0) < 0.0  # leaning too far forward: rotate back
     assert posture_rate(1.5, 0.1, 0.1, 0.1, 0.0) == 0.0
     assert math.copysign(1, posture_rate(1.5, 0.1, 0.1, 0.1, 1.0)) == -1
+
+
+def test_joint_gains_are_both_legs_alike_and_zero_at_undriven_ankles() -> None:
+    g = Params().gains
+    kp, kd = joint_gains(g, ankles=True)
+    assert kp == [g.kp_hip, g.kp_knee, g.kp_ankle] * 2 and kd == [g.kd_hip, g.kd_knee, g.kd_ankle] * 2
+    kp, kd = joint_gains(g, ankles=False)
+    assert kp[2] == kp[5] == kd[2] == kd[5] == 0.0 and kp[:2] == kp[3:5] == [g.kp_hip, g.kp_knee]
