@@ -12,13 +12,12 @@ from typing import NoReturn
 
 import segno
 
+from app.page import atlas
+from app.server import App
+from app.sim.memory import collect_rarely
+from app.sim.workers import default_workers
 from biped.cli import OneLineParser, positive_int
 from biped.params import ParamError
-
-from . import atlas
-from .engine import default_workers
-from .memory import collect_rarely
-from .server import App
 
 
 def port_number(text: str) -> int:

@@ -14,11 +14,10 @@ import webbrowser
 
 import viser
 
+from app.page.layout import set_up_page
+from app.page.scene import RobotScene, side_view
 from biped.lipm import capture_point, time_constant
 from biped.sim_core import Overlay, SimulationCore
-
-from .layout import set_up_page
-from .scene import RobotScene, side_view
 
 FIRST_PORT = 8090  # the page's first port to try; viser moves on to the next free one
 

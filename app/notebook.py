@@ -14,9 +14,8 @@ import atexit
 import sys
 import threading
 
+from app.server import App
 from biped.extras import require
-
-from .server import App
 
 _display = require("IPython.display", "notebook", "app.notebook")
 IFrame, display = _display.IFrame, _display.display

@@ -10,15 +10,15 @@ from pathlib import Path
 
 import viser
 
-from .classroom import Classroom
-from .engine import WorkerPool, default_workers
-from .layout import set_up_page
-from .loop import RealTimeLoop
-from .memory import releaser
-from .scene import side_view
-from .session import Session
-from .teacher import TeacherPage
-from .viser_internals import accept_values_only, behind, send_at_once, warm_up
+from app.classroom.room import Classroom
+from app.classroom.teacher import TeacherPage
+from app.page.layout import set_up_page
+from app.page.scene import side_view
+from app.page.session import Session
+from app.sim.loop import RealTimeLoop
+from app.sim.memory import releaser
+from app.sim.workers import WorkerPool, default_workers
+from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""

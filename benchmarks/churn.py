@@ -41,9 +41,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from headless import Tab
 from soak_app import rss_mib
 
-from app.memory import trim_heap
+from app.page.session import Session
 from app.server import App
-from app.session import Session
+from app.sim.memory import trim_heap
 
 SCENARIOS = ("plain", "recording", "push", "paused", "at_once", "killed")
 """What a tab does before it goes: nothing, Record, a push, Pause; or it closes before its panel

@@ -31,8 +31,8 @@ import viser._gui_api
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from headless import Element, Tab, numbers
 
+from app.page.session import Session
 from app.server import App
-from app.session import Session
 
 BURST = 40
 """Inputs sent between two checks of the sessions."""

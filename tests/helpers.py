@@ -14,10 +14,10 @@ import numpy as np
 import pytest
 from playwright import sync_api
 
-from app.engine import LocalEngine
-from app.loop import RealTimeLoop
-from app.scenario import Scenario
-from app.session import Session
+from app.classroom.scenario import Scenario
+from app.page.session import Session
+from app.sim.loop import RealTimeLoop
+from app.sim.workers import LocalEngine
 from biped.lipm import lipm_state
 from biped.params import Params, resolve
 

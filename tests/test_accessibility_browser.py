@@ -22,11 +22,11 @@ from axe_playwright_python.sync_playwright import Axe
 from helpers import wait_until
 from playwright import sync_api
 
-from app.access import KEYS
-from app.scenario import Scenario, scenario_link
+from app.classroom.scenario import Scenario, scenario_link
+from app.classroom.teacher import KEYS as CLASS_KEYS
+from app.page.access import KEYS
+from app.page.session import Session
 from app.server import App
-from app.session import Session
-from app.teacher import KEYS as CLASS_KEYS
 
 WCAG = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
 """axe's tags of the WCAG 2.0 and 2.1 level A and AA rules."""

@@ -15,11 +15,11 @@ import pytest
 import viser
 from helpers import Frames
 
-from app import access
-from app.describe import STEP_PERIOD, TEXTS
-from app.images import image_html, png
-from app.scenario import Scenario, parse_scenario, scenario_query
-from app.session import Session
+from app.page import access
+from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page.describe import STEP_PERIOD, TEXTS
+from app.page.images import image_html, png
+from app.page.session import Session
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -98,7 +98,7 @@ def test_the_shortcuts_go_with_the_tab_and_the_teachers_choice(session: Session)
 def test_every_key_is_listed_in_the_panel_the_help_and_docs() -> None:
     shown = {"space": "Space"}
     keys = [shown.get(key, key) for key in ("space", "R", "S", "C", "F", "B", "N")]
-    help_text = (ROOT / "app" / "help_text.md").read_text(encoding="utf-8")
+    help_text = (ROOT / "app" / "data" / "help_text.md").read_text(encoding="utf-8")
     doc = (ROOT / "docs" / "accessibility.md").read_text(encoding="utf-8")
     for key in keys:
         assert f"**{key}**" in access.KEYS_ON_TEXT

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import app.__main__ as cli
-from app import atlas
+from app.page import atlas
 from biped.atlas import Cells
 from biped.params import ParamError
 from biped.sweep import RESULT_FIELDS

@@ -9,12 +9,12 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d, scenario_params
 
-from app import atlas
-from app.controls import slider_step
-from app.ghost import Ghost
-from app.scenario import Scenario, parse_scenario, scenario_query
-from app.session import Session
-from app.sim_host import Frame, Reset, Run, SimHost
+from app.page import atlas
+from app.classroom.ghost import Ghost
+from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page.controls import slider_step
+from app.page.session import Session
+from app.sim.host import Frame, Reset, Run, SimHost
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
 from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, PRESETS, Params, resolve, thesis_gains
 from biped.simulation import Simulation
@@ -121,7 +121,7 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
             raise EngineMissingError(BOX2D_MISSING)
         return Simulation
 
-    monkeypatch.setattr("app.session.simulation_class", missing)
+    monkeypatch.setattr("app.page.session.simulation_class", missing)
     frames = Frames(session)
     session.choose(preset="thesis-final")
     frames.run(FRAME)

@@ -19,8 +19,8 @@ import pytest
 from helpers import SMALL_VIEWPORT, keep_screenshot, near_leg_pixels, wait_until
 from playwright import sync_api
 
+from app.page.session import Session
 from app.server import App
-from app.session import Session
 from biped.params import params_for_preset
 from biped.report import VELOCITY_TITLE
 from biped.terrain import terrain_spec

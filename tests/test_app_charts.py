@@ -1,7 +1,7 @@
 """The two live charts draw on every load, also the first tab of a freshly started server (headless Chromium).
 
 A chart that viser built before its first data arrived used to stay blank for good
-(app.plots explains why); the first tab of a fresh server, whose worker is still
+(app.page.plots explains why); the first tab of a fresh server, whose worker is still
 starting, was the one that lost that race.
 """
 

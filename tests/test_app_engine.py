@@ -9,9 +9,9 @@ from multiprocessing.connection import Connection
 
 import pytest
 
-from app.engine import LocalEngine, WorkerEngine, WorkerPool, default_workers
-from app.sim_host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
-from app.sim_worker import READY
+from app.sim.host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
+from app.sim.worker import READY
+from app.sim.workers import LocalEngine, WorkerEngine, WorkerPool, default_workers
 from biped.params import Params, with_overrides
 
 PARAMS = Params()
@@ -92,7 +92,7 @@ def test_a_killed_worker_is_replaced_and_reset_brings_the_robot_back() -> None:
 
 
 def test_the_worker_process_imports_no_viser() -> None:
-    code = "import sys, app.sim_worker; print(sorted(m for m in sys.modules if m.split('.')[0] == 'viser'))"
+    code = "import sys, app.sim.worker; print(sorted(m for m in sys.modules if m.split('.')[0] == 'viser'))"
     result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
     assert result.stdout.strip() == "[]"
 
@@ -101,7 +101,7 @@ def test_a_worker_whose_server_closes_mid_batch_exits_quietly() -> None:
     ours, theirs = socket.socketpair()
     with theirs:
         worker = subprocess.Popen(
-            [sys.executable, "-m", "app.sim_worker", str(theirs.fileno())],
+            [sys.executable, "-m", "app.sim.worker", str(theirs.fileno())],
             pass_fds=(theirs.fileno(),),
             stderr=subprocess.PIPE,
         )

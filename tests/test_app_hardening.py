@@ -21,14 +21,14 @@ from headless import Tab
 from helpers import FRAME, Downloads, Frames
 
 import app.__main__ as cli
-from app import recording
-from app import session as session_module
-from app.analysis_panel import STEPS_SHOWN
-from app.ghost import NONE, GhostTab
-from app.memory import Releaser
-from app.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
+from app.page import recording
+from app.page import session as session_module
+from app.classroom.ghost import NONE, GhostTab
+from app.page.analysis import STEPS_SHOWN
+from app.page.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
+from app.page.session import Session
 from app.server import App
-from app.session import Session
+from app.sim.memory import Releaser
 
 BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
 

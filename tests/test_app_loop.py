@@ -17,12 +17,12 @@ import pytest
 import viser
 from helpers import FRAME, Downloads, Frames
 
-from app.controls import PARAMS, PUSH_MAX
-from app.engine import LocalEngine
-from app.loop import MAX_LAG, RealTimeLoop, SimClock
-from app.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
-from app.session import AUTO_RESET_AFTER, LOST_RECENT, Session
-from app.status import status_text
+from app.page.controls import PARAMS, PUSH_MAX
+from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
+from app.page.session import AUTO_RESET_AFTER, LOST_RECENT, Session
+from app.page.status import status_text
+from app.sim.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.sim.workers import LocalEngine
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE

@@ -1,6 +1,6 @@
 """The atlas in headless Chromium: the sweep page's third-parameter slider, and the app's Atlas tab.
 
-Both use the atlas the app ships (app/atlas.csv: v_d x T_step x h_c, 6 x 6 x 3).
+Both use the atlas the app ships (app/data/atlas.csv: v_d x T_step x h_c, 6 x 6 x 3).
 Screenshots go to a temporary folder; UPDATE_DOCS=1 writes docs/screenshot-atlas.png.
 """
 
@@ -15,7 +15,7 @@ import pytest
 from helpers import keep_screenshot, wait_until
 from playwright import sync_api
 
-from app import atlas
+from app.page import atlas
 from app.server import App
 from biped.atlas import atlas_html
 

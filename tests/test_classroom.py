@@ -10,11 +10,11 @@ import pytest
 import viser
 from helpers import scenario_params
 
-from app.classroom import _describe
-from app.lesson import EXERCISES, check_point_feet, check_push, check_speed
-from app.runs import RunLog
-from app.scenario import Scenario, parse_scenario, scenario_link, scenario_query
-from app.teacher import class_figure, qr_image, table_html
+from app.classroom.lesson import EXERCISES, check_point_feet, check_push, check_speed
+from app.classroom.room import _describe
+from app.classroom.scenario import Scenario, parse_scenario, scenario_link, scenario_query
+from app.classroom.teacher import class_figure, qr_image, table_html
+from app.sim.runs import RunLog
 from app.viser_internals import websocket_path
 from biped.params import Params, params_for_preset, params_for_variant, resolve, with_overrides
 from biped.robot import total_mass
@@ -144,7 +144,7 @@ def test_the_qr_code_is_big_and_black_on_white() -> None:
 
 
 def test_the_table_and_chart_take_students_rows() -> None:
-    from app.classroom import Row, RunPoint
+    from app.classroom.room import Row, RunPoint
 
     row = Row("<Ann>", "fallen", 12, 0.7, 0.6, "thesis", "point-feet", "box2d", "v_d 0.6 → 0.7", 0.0, {"speed": True},
               {"speed": "<b>faster</b> than v_d"})  # fmt: skip

@@ -18,10 +18,10 @@ from helpers import wait_until as wait_for
 from playwright import sync_api
 
 from app.__main__ import lan_address
-from app.classroom import Student
-from app.scenario import Scenario, scenario_link
+from app.classroom.room import Student
+from app.classroom.scenario import Scenario, scenario_link
+from app.page.session import Session
 from app.server import App
-from app.session import Session
 
 MARGIN = 6.0
 """Timeouts are this many times the time a step takes on an idle machine: the test machine is shared."""

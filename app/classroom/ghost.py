@@ -1,6 +1,6 @@
 """A ghost robot: a second simulation in the same scene, under another foot-placement law, from the same start.
 
-The ghost is a :class:`~app.loop.Steppable` of its own (its simulation runs in the
+The ghost is a :class:`~app.sim.loop.Steppable` of its own (its simulation runs in the
 engine beside its owner's), restarted with every run of its owner, paused and sped
 up with it. It is drawn as translucent boxes (one batched mesh) behind the owner's robot, under the
 ``/world`` frame that following shifts, and a chart plots both robots' speeds.
@@ -15,16 +15,15 @@ import threading
 import numpy as np
 import viser
 
+from app.page.plots import SAMPLE_SECONDS, _Strip
+from app.page.scene import add_boxes, box_poses
+from app.page.session import _KEYS, Session
+from app.sim.host import Command, Failure, Reset, Result, Run, SetParams
+from app.sim.loop import RealTimeLoop, SimClock
+from app.sim.mirror import SimView
+from app.viser_internals import update
 from biped.params import STRATEGIES, Params
 from biped.robot import body_sizes
-
-from .loop import RealTimeLoop, SimClock
-from .plots import SAMPLE_SECONDS, _Strip
-from .scene import add_boxes, box_poses
-from .session import _KEYS, Session
-from .sim_host import Command, Failure, Reset, Result, Run, SetParams
-from .sim_view import SimView
-from .viser_internals import update
 
 GHOST_Y, GHOST_OPACITY, GHOST_COLOR = 0.55, 0.35, (120, 200, 150)
 """The ghost stands behind the robot (the camera looks from -y), translucent green."""

@@ -11,12 +11,11 @@ from pathlib import Path
 import viser
 import viser.infra
 
+from app.viser_internals import replay_size, unregister_replay
 from biped.files import write_atomic
 from biped.params import Params
 from biped.report import html_report
 from biped.telemetry import StepRecord, Telemetry, Tick
-
-from .viser_internals import replay_size, unregister_replay
 
 MAX_SECONDS = 120.0
 """Simulated seconds after which a recording stops by itself (it keeps files small)."""

@@ -13,9 +13,9 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
-from .plots import LivePlots
-from .scene import CAMERA_OFFSET, side_view
-from .viser_internals import accept_values_only
+from app.page.plots import LivePlots
+from app.page.scene import CAMERA_OFFSET, side_view
+from app.viser_internals import accept_values_only
 
 PROJECTOR_CSS = (
     "<style>html{font-size:135%}"

@@ -8,10 +8,9 @@ import numpy as np
 import viser
 import viser.uplot
 
+from app.sim.host import on_grid
+from app.viser_internals import set_chart_data
 from biped.telemetry import Tick
-
-from .sim_host import on_grid
-from .viser_internals import set_chart_data
 
 WINDOW_SECONDS = 10.0
 SAMPLE_SECONDS = 0.05

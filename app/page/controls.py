@@ -9,6 +9,9 @@ from typing import Literal, Protocol
 
 import viser
 
+from app.page.access import AccessFolder, Choices
+from app.page.describe import Describer
+from app.viser_internals import set_marks
 from biped.params import (
     ENGINES,
     MOTOR_GAIN_UNITS,
@@ -20,10 +23,6 @@ from biped.params import (
     motor_gains,
     resolve,
 )
-
-from .access import AccessFolder, Choices
-from .describe import Describer
-from .viser_internals import set_marks
 
 FOLDERS = {
     "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),

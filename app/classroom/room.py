@@ -1,6 +1,6 @@
 """The class: every student tab's session, what the teacher sends them, and what their runs and exercises give back.
 
-A student tab joins with the scenario of its link (:mod:`app.scenario`), gets a Lesson
+A student tab joins with the scenario of its link (:mod:`app.classroom.scenario`), gets a Lesson
 tab and a Side-by-side tab, and is listed for the teacher page. The teacher's
 commands go to each session's command methods (which only queue work for the loop);
 state is read in the loop thread (:meth:`Session.call_soon`) into plain rows.
@@ -17,14 +17,14 @@ from urllib.parse import urlsplit
 
 import viser
 
-from .controls import Value
-from .ghost import GhostTab
-from .layout import Layout
-from .lesson import EXERCISES, LessonTab, Verdict
-from .loop import RealTimeLoop
-from .scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
-from .session import Session
-from .viser_internals import websocket_path
+from app.classroom.ghost import GhostTab
+from app.classroom.lesson import EXERCISES, LessonTab, Verdict
+from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
+from app.page.controls import Value
+from app.page.layout import Layout
+from app.page.session import Session
+from app.sim.loop import RealTimeLoop
+from app.viser_internals import websocket_path
 
 
 @dataclass(frozen=True)

@@ -22,6 +22,21 @@ from pathlib import Path
 
 import viser
 
+from app.classroom.scenario import off_defaults
+from app.data import data_path
+from app.page.analysis import STEPS_SHOWN, AnalysisPanel
+from app.page.atlas import AtlasPanel
+from app.page.controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
+from app.page.delivery import Delivery
+from app.page.plots import SAMPLE_SECONDS, LivePlots
+from app.page.recording import MIN_SECONDS, Recording
+from app.page.scene import RobotScene
+from app.page.status import Status, engine_line, status_text
+from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
+from app.sim.loop import Capacity, SimClock
+from app.sim.mirror import SimView
+from app.sim.runs import RunLog
+from app.viser_internals import replay_serializer
 from biped.analysis import hip_energy, v_d_meaning
 from biped.engines import EngineMissingError, simulation_class
 from biped.params import (
@@ -37,22 +52,7 @@ from biped.params import (
 from biped.reach import limits
 from biped.robot import total_mass
 
-from .analysis_panel import STEPS_SHOWN, AnalysisPanel
-from .atlas import AtlasPanel
-from .controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
-from .delivery import Delivery
-from .loop import Capacity, SimClock
-from .plots import SAMPLE_SECONDS, LivePlots
-from .recording import MIN_SECONDS, Recording
-from .runs import RunLog
-from .scenario import off_defaults
-from .scene import RobotScene
-from .sim_host import Command, Failure, Push, Reset, Result, Run, SetParams
-from .sim_view import SimView
-from .status import Status, engine_line, status_text
-from .viser_internals import replay_serializer
-
-HELP = (Path(__file__).parent / "help_text.md").read_text(encoding="utf-8")
+HELP = data_path("help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.5
@@ -488,7 +488,7 @@ class Session:
         )
 
     def status_text(self) -> str:
-        """The status panel's Markdown (`app.status.status_text` of `status()`)."""
+        """The status panel's Markdown (`app.page.status.status_text` of `status()`)."""
         return status_text(self.status())
 
 

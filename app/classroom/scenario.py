@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from urllib.parse import parse_qsl, quote, urlencode, urlsplit
 
+from app.page.controls import FOLDERS, Value
 from biped.params import (
     STRATEGIES,
     VARIANTS,
@@ -27,8 +28,6 @@ from biped.params import (
     parse_value,
     resolve,
 )
-
-from .controls import FOLDERS, Value
 
 FOLDER_KEYS = {
     "run": "Run",

@@ -3,7 +3,7 @@
 The loop sends one batch a frame (session key -> commands, in the order the browser
 asked for them) and gets one :class:`Frame` per session back. Everything that crosses
 is a small picklable value, so the host can live in another process
-(:mod:`app.sim_worker`); it imports ``biped`` only, never viser.
+(:mod:`app.sim.worker`); it imports ``biped`` only, never viser.
 """
 
 from __future__ import annotations

@@ -20,17 +20,17 @@ import numpy as np
 import viser
 from plotly.colors import sample_colorscale, unlabel_rgb
 
+from app.data import data_path
+from app.page.controls import FOLDER_OF, PARAMS, Value
+from app.page.images import image_html
 from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
-from .controls import FOLDER_OF, PARAMS, Value
-from .images import image_html
-
 if TYPE_CHECKING:
-    from .session import Session
+    from app.page.session import Session
 
-SHIPPED = {"pymunk": Path(__file__).with_name("atlas.csv"), "box2d": Path(__file__).with_name("atlas_box2d.csv")}
+SHIPPED = {"pymunk": data_path("atlas.csv"), "box2d": data_path("atlas_box2d.csv")}
 """The atlas shipped for each engine (Box2D's walked on its defaults: 50 Hz, its speed motor, its gains)."""
 WALKED_ON = {
     "pymunk": "pymunk with the thesis's values",

@@ -18,11 +18,11 @@ import plotly.graph_objects as go
 import segno
 import viser
 
-from .classroom import EXERCISE_KEYS, Classroom, Row, RunPoint
-from .images import image_html
-from .layout import Layout, set_up_page
-from .scenario import FOLDER_KEYS
-from .session import Session
+from app.classroom.room import EXERCISE_KEYS, Classroom, Row, RunPoint
+from app.classroom.scenario import FOLDER_KEYS
+from app.page.images import image_html
+from app.page.layout import Layout, set_up_page
+from app.page.session import Session
 
 TEACHER_HOST = "127.0.0.1"
 """The teacher's page listens on this machine's loopback only."""

@@ -1,6 +1,6 @@
 """The Lesson tab: exercises from the thesis, each with a prediction, a check of the student's own run, and why.
 
-A check reads only the session's :class:`~app.runs.RunLog` (what the simulation did
+A check reads only the session's :class:`~app.sim.runs.RunLog` (what the simulation did
 since the last Reset), never what the student says; the prediction is kept beside
 the verdict for the teacher.
 """
@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import viser
 
-from .runs import RunLog
+from app.sim.runs import RunLog
 
 MIN_STEPS = 10
 """Steps a run must have walked (without falling) before most checks judge it."""

@@ -1,7 +1,7 @@
-"""The server's worker process: ``python -m app.sim_worker FD`` serves a SimHost over the socket FD.
+"""The server's worker process: ``python -m app.sim.worker FD`` serves a SimHost over the socket FD.
 
 Each batch is answered with its results and the number of simulations the worker
-holds. It imports ``biped``, :mod:`app.sim_host` and :mod:`app.memory` only (no viser), and exits when
+holds. It imports ``biped``, :mod:`app.sim.host` and :mod:`app.sim.memory` only (no viser), and exits when
 the server closes its end of the socket, so it never outlives the server.
 """
 
@@ -12,8 +12,8 @@ import socket
 import sys
 from multiprocessing.connection import Connection
 
-from app.memory import release_memory
-from app.sim_host import Close, SimHost
+from app.sim.host import Close, SimHost
+from app.sim.memory import release_memory
 from biped import servo_kernel
 
 READY = "ready"

@@ -5,11 +5,10 @@ from __future__ import annotations
 from collections import deque
 from dataclasses import dataclass
 
+from app.sim.host import Frame
 from biped.params import Params
 from biped.simulation import Fall
 from biped.telemetry import StepRecord
-
-from .sim_host import Frame
 
 STEPS_KEPT = 400
 """Steps of one run kept for the checks (the most recent)."""

@@ -4,13 +4,12 @@ from __future__ import annotations
 
 from collections import deque
 
+from app.sim.host import Frame, View
 from biped.params import Params
 from biped.robot import body_sizes
 from biped.simulation import Fall
 from biped.telemetry import StepRecord, Tick
 from biped.terrain import Terrain, terrain_profile
-
-from .sim_host import Frame, View
 
 
 class SimView:

@@ -11,8 +11,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Generic, Protocol, TypeVar
 
-from .engine import Engine, LocalEngine
-from .sim_host import Batch, Close, Command, Result
+from app.sim.host import Batch, Close, Command, Result
+from app.sim.workers import Engine, LocalEngine
 
 FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 28.0, 8.0
 """Scene frames per second: every session is advanced and drawn once a frame. The loop

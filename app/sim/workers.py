@@ -16,7 +16,7 @@ from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Protocol
 
-from .sim_host import Batch, Close, Failure, Result, SimHost
+from app.sim.host import Batch, Close, Failure, Result, SimHost
 
 WORKER_STOP_SECONDS = 5.0
 """How long a stopping server waits for its worker to exit before killing it."""
@@ -56,7 +56,7 @@ class LocalEngine:
 
 
 class WorkerEngine:
-    """Runs batches in a worker process (``python -m app.sim_worker``), started again if it dies.
+    """Runs batches in a worker process (``python -m app.sim.worker``), started again if it dies.
 
     The worker imports no viser and holds every session's simulation; it exits when
     this end of its socket closes, so it never outlives the server.
@@ -110,11 +110,11 @@ class WorkerEngine:
     @staticmethod
     def _start() -> tuple[subprocess.Popen[bytes], Connection]:
         ours, theirs = socket.socketpair()
-        root = str(Path(__file__).resolve().parent.parent)  # Where `app` is found, installed or not.
+        root = str(Path(__file__).resolve().parents[2])  # Where `app` is found, installed or not.
         path = os.pathsep.join(filter(None, (root, os.environ.get("PYTHONPATH"))))
         with theirs:
             process = subprocess.Popen(
-                [sys.executable, "-m", "app.sim_worker", str(theirs.fileno())],
+                [sys.executable, "-m", "app.sim.worker", str(theirs.fileno())],
                 pass_fds=(theirs.fileno(),),
                 env={**os.environ, "PYTHONPATH": path},
             )

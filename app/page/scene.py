@@ -21,10 +21,9 @@ from typing import Any
 import numpy as np
 import viser
 
+from app.viser_internals import place, update
 from biped.simulation import Overlay
 from biped.terrain import Terrain
-
-from .viser_internals import place, update
 
 Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane
 Point = tuple[float, float]

@@ -1,6 +1,6 @@
 """The panel's Accessibility folder: the robot described in words, and the single-key shortcuts on or off.
 
-No link and no teacher can lock or hide it (it is not among `app.controls.FOLDERS`):
+No link and no teacher can lock or hide it (it is not among `app.page.controls.FOLDERS`):
 a student can always turn the description on and the shortcuts off. The teacher can
 turn the shortcuts off for the whole class; a student cannot turn them back on then.
 docs/accessibility.md lists every key.
@@ -13,7 +13,7 @@ from typing import Protocol
 
 import viser
 
-from .describe import STEP_PERIOD
+from app.page.describe import STEP_PERIOD
 
 TITLE = "Accessibility"
 DESCRIBE = "Describe the robot in words"

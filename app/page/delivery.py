@@ -16,10 +16,9 @@ from pathlib import Path
 
 import viser
 
+from app.page.recording import Recording, keep
+from app.sim.memory import releaser
 from biped.params import Params
-
-from .memory import releaser
-from .recording import Recording, keep
 
 
 class Delivery:

@@ -16,11 +16,10 @@ from html import escape
 
 import viser
 
+from app.page.status import Status
+from app.sim.runs import PushRecord, RunLog
 from biped.sim_core import Fall
 from biped.track import RECOVERY_BAND, SETTLED_RUN, recovery
-
-from .runs import PushRecord, RunLog
-from .status import Status
 
 TEXTS = {
     "standing": "The robot stands at the start: v_d {v_d:.2f} m/s.",

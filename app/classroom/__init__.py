@@ -1,0 +1,1 @@
+"""The classroom: students joining with a scenario link, lessons, the ghost and the teacher's page."""
