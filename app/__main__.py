@@ -119,13 +119,11 @@ def main(argv: Sequence[str] | None = None) -> None:
     args = parse_args(argv)
     collect_rarely()
     signal.signal(signal.SIGTERM, _interrupt)
-    if args.atlas is not None:
-        atlas.install(args.atlas)
     everywhere = args.host in ("0.0.0.0", "::")
     app = App(
         host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir,
         workers=args.workers, max_tabs=args.max_tabs,
-        teacher_port=args.teacher_port, lan=lan_address() if everywhere else None,
+        teacher_port=args.teacher_port, lan=lan_address() if everywhere else None, atlas=args.atlas,
     )  # fmt: skip
     mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
     if everywhere:

@@ -12,10 +12,11 @@ import viser
 
 from app.classroom.room import Classroom
 from app.classroom.teacher import TeacherPage
+from app.page.atlas import Atlas, Atlases
 from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
-from app.sim.loop import RealTimeLoop
+from app.sim.loop import Capacity, RealTimeLoop
 from app.sim.memory import releaser
 from app.sim.workers import WorkerPool, default_workers
 from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
@@ -44,11 +45,13 @@ class App:
         max_tabs: int | None = None,
         teacher_port: int | None = None,
         lan: str | None = None,
+        atlas: Atlas | None = None,
     ) -> None:
         """``workers``: simulation processes (None: one per core but one); ``max_tabs``: tabs served
         at once (None: no limit), a tab beyond them is told the class is full; ``teacher_port``: the
         teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this machine's address
-        on the class network, when listening on all interfaces."""
+        on the class network, when listening on all interfaces; ``atlas``: the Atlas tab's on every engine (None:
+        each engine's shipped one)."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         warm_up(ICONS)
@@ -68,23 +71,15 @@ class App:
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         self._releaser = releaser(self._files)
         self._record_dir = record_dir
+        self._atlases = Atlases(atlas)
         self.server.on_client_connect(self._look_from_the_side)
         self.classroom = Classroom(self.server, self.loop, self.class_url)
         self.teacher: TeacherPage | None = None
         if teacher_port is not None and not shared:
-            self.teacher = TeacherPage(self, self.classroom, teacher_port, self._files, record_dir)
-            self.loop.add(TEACHER, self.teacher.session)
+            lan_url = self.url(lan) if lan else None
+            self.teacher = TeacherPage(self.classroom, teacher_port, self._teacher_robot, self.class_url, lan_url)
         if shared:
-            shared_session = Session(
-                self.server,
-                self.server.gui,
-                self.server.scene,
-                owner=None,
-                files=self._files,
-                record_dir=record_dir,
-                capacity=self.loop.capacity,
-            )
-            self.loop.add(SHARED, shared_session)
+            self.loop.add(SHARED, self._session(self.server, None, self.loop.capacity))
         else:
             self.server.on_client_connect(self._connect)
             self.server.on_client_disconnect(self._disconnect)
@@ -106,6 +101,19 @@ class App:
     def sessions(self) -> dict[object, Session]:
         """Live student sessions by client id (SHARED in --shared mode); not the teacher's nor any ghost."""
         return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
+
+    def _session(
+        self, server: viser.ViserServer, owner: viser.ClientHandle | None, capacity: Capacity | None
+    ) -> Session:
+        """A new robot on ``server``'s page (``owner``'s tab, or None: everyone's)."""
+        gui, scene = (server.gui, server.scene) if owner is None else (owner.gui, owner.scene)
+        key = self.loop.new_key()
+        return Session(server, gui, scene, owner, self._files, key, self._atlases, self._record_dir, capacity)
+
+    def _teacher_robot(self, server: viser.ViserServer) -> Session:
+        session = self._session(server, None, None)
+        self.loop.add(TEACHER, session)
+        return session
 
     def _look_from_the_side(self, client: viser.ClientHandle) -> None:
         send_at_once(self.server, client)
@@ -129,9 +137,7 @@ class App:
                         self._admitted.discard(client.client_id)
                     return  # The tab closed while it waited for its turn.
                 accept_values_only(client.gui)
-                session = Session(
-                    self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
-                )
+                session = self._session(self.server, client, self.loop.capacity)
                 self.classroom.join(client, session)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")

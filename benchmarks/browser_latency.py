@@ -93,7 +93,7 @@ def measure(repeats: int) -> dict:
             thumb = page.locator(f'[id="{label}"] [role="slider"]')
             thumb.focus()
             to_sim, to_page, server = [], [], []
-            watch = Watch(lambda: session.sim.params.gait.v_d)
+            watch = Watch(lambda: session.mirror.params.gait.v_d)
             for i in range(repeats):
                 key, v_d = ("End", 1.5) if i % 2 == 0 else ("Home", -1.5)
                 arrived.clear()

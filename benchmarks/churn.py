@@ -152,9 +152,9 @@ async def churn(app: App, cycles: int, record_dir: Path) -> dict:
     await asyncio.wrap_future(app._files.submit(lambda: None))  # A closed tab's recording job holds its session.
     gc.collect()
     left = [session for session in (ref() for ref in gone) if session is not None]  # A freed one runs nothing.
-    times = [s.sim.time for s in left]
+    times = [s.mirror.time for s in left]
     await asyncio.sleep(1.0)
-    still_running = sum(s.sim.time != t or not s.closed for s, t in zip(left, times))
+    still_running = sum(s.mirror.time != t or not s.closed for s, t in zip(left, times))
     held_with_witness = app.engine.simulations  # The worker's count: the witness's simulation alone.
     not_freed = len(left)
     del left

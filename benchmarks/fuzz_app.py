@@ -80,10 +80,10 @@ def finite(values: Any) -> bool:
 def check(session: Session) -> list[str]:
     """What is wrong with a session now: an error, or a non-finite number anywhere it shows."""
     faults = [f"session error: {session.error}"] if session.error else []
-    tick = session.sim.last_tick
+    tick = session.mirror.last_tick
     if tick is not None and not finite((tick.x_com, tick.vx_com, tick.v_ref, tick.torso_pitch, *tick.q, *tick.tau)):
         faults.append(f"non-finite tick at t={tick.t}")
-    view = session.sim.view
+    view = session.mirror.view
     if view is not None and not finite(v for pose in view.poses.values() for v in pose):
         faults.append("non-finite pose")
     for strip in (session.plots._velocity, session.plots._angles):
@@ -166,10 +166,10 @@ async def recover(app: App, tabs: list[Tab], attempts: int = 3) -> list[str]:
                 session.toggle_pause()
         await asyncio.gather(*(tab.pump(4.0) for tab in tabs))
         sessions = app.sessions.values()
-        if all(s.sim.fall is None and s.error is None and s.sim.step_count >= 5 for s in sessions):
-            return [f"walking: {s.sim.step_count} steps in {s.sim.time:.1f} s, try {attempt}" for s in sessions]
+        if all(s.mirror.fall is None and s.error is None and s.mirror.step_count >= 5 for s in sessions):
+            return [f"walking: {s.mirror.step_count} steps in {s.mirror.time:.1f} s, try {attempt}" for s in sessions]
     return [
-        f"NOT walking: {s.sim.step_count} steps in {s.sim.time:.1f} s, paused {s.paused}, fall {s.sim.fall}, "
+        f"NOT walking: {s.mirror.step_count} steps in {s.mirror.time:.1f} s, paused {s.paused}, fall {s.mirror.fall}, "
         f"error {s.error}, speed {s.speed}"
         for s in app.sessions.values()
     ]

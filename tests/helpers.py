@@ -3,18 +3,22 @@
 from __future__ import annotations
 
 import io
+import itertools
 import os
 import sys
 import tempfile
 import time
 from collections.abc import Callable
+from concurrent.futures import Executor
 from pathlib import Path
 
 import numpy as np
 import pytest
+import viser
 from playwright import sync_api
 
 from app.classroom.scenario import Scenario
+from app.page.atlas import Atlases
 from app.page.session import Session
 from app.sim.loop import RealTimeLoop
 from app.sim.workers import LocalEngine
@@ -67,6 +71,16 @@ LINE_PIXELS = 100
 """Coloured pixels a chart needs to count as drawing lines (a few points of curve)."""
 
 
+_SESSION_KEYS = itertools.count(1_000_000)  # apart from the keys a loop gives (its ghosts')
+ATLASES = Atlases()
+"""The shipped atlases, read once for every test's sessions."""
+
+
+def page_session(server: viser.ViserServer, files: Executor, record_dir: Path | None = None) -> Session:
+    """A session drawing into ``server``'s shared page (no browser needed), with a key of its own."""
+    return Session(server, server.gui, server.scene, None, files, next(_SESSION_KEYS), ATLASES, record_dir)
+
+
 def wait_until(
     condition: Callable[[], object], timeout: float = 10.0, what: str = "condition", page: sync_api.Page | None = None
 ) -> float:
@@ -101,7 +115,7 @@ class Frames:
         """Run the frames of ``seconds`` of wall time, then one that takes their last results.
 
         A frame receives what the engine ran for the frame before, so the last one
-        (of no wall time: it runs no ticks) lets ``session.sim`` show all ``seconds``.
+        (of no wall time: it runs no ticks) lets ``session.mirror`` show all ``seconds``.
         """
         for _ in range(round(seconds / frame)):
             self.now += frame

@@ -197,27 +197,27 @@ class TestALinkWithDescribeAndKeysOff:
     def test_r_does_not_reset_and_space_presses_the_focused_button(self, linked: tuple[sync_api.Page, Session]) -> None:
         page, session = linked
         assert not page.get_by_label(KEYS).is_checked()
-        wait_until(lambda: session.sim.time > 1.0, 30, "1 s of walking")
-        run, before, pushes = session.runs.number, session.sim.time, len(session.runs.pushes)
+        wait_until(lambda: session.mirror.time > 1.0, 30, "1 s of walking")
+        run, before, pushes = session.runs.number, session.mirror.time, len(session.runs.pushes)
         into_the_view(page)
         page.keyboard.press("r")
         page.get_by_role("button", name="push forward ▶", exact=True).focus()
         page.keyboard.press("Space")
         wait_until(lambda: len(session.runs.pushes) == pushes + 1, 10, "the push of the focused button")
-        assert session.runs.number == run and session.sim.time > before and not session.paused
+        assert session.runs.number == run and session.mirror.time > before and not session.paused
 
     def test_the_region_announces_a_push_and_a_fall(self, linked: tuple[sync_api.Page, Session]) -> None:
         page, session = linked
         region = page.locator('[aria-live="polite"]')
         assert region.get_attribute("role") == "status" and region.get_attribute("aria-atomic") == "true"
         said = said_log(page)
-        wait_until(lambda: session.sim.step_count >= 3 and session.sim.fall is None, 30, "three steps")
+        wait_until(lambda: session.mirror.step_count >= 3 and session.mirror.fall is None, 30, "three steps")
         page.get_by_role("button", name="◀ push back", exact=True).focus()
         page.keyboard.press("Enter")
         wait_until(lambda: any("Pushed back" in text for text in said()), 10, "the push said")
         session.load("point-feet", {"strategy": "thesis"})  # The thesis's point feet fall within a few steps.
         wait_until(lambda: any("The robot fell" in text for text in said()), 30, "the fall said")
-        fall = session.sim.fall
+        fall = session.mirror.fall
         assert fall is not None and any(fall.reason in text for text in said())
 
 
@@ -253,7 +253,7 @@ class TestTheTeachersPageAndTheKeyboard:
 
     def test_push_and_step_work_from_the_keyboard(self, keyboard: tuple[sync_api.Page, Session]) -> None:
         page, session = keyboard
-        wait_until(lambda: session.sim.step_count >= 2, 30, "walking")
+        wait_until(lambda: session.mirror.step_count >= 2, 30, "walking")
         pushes = len(session.runs.pushes)
         into_the_view(page)
         page.keyboard.press("n")
@@ -266,12 +266,12 @@ class TestTheTeachersPageAndTheKeyboard:
         into_the_view(page)
         page.keyboard.press("Space")
         wait_until(lambda: session.paused, 10, "Space to pause")
-        dt, paused_at = session.clock.control_dt, session.sim.time
+        dt, paused_at = session.clock.control_dt, session.mirror.time
         page.keyboard.press("s")
-        wait_until(lambda: session.sim.time == pytest.approx(paused_at + dt), 10, "S to step")
+        wait_until(lambda: session.mirror.time == pytest.approx(paused_at + dt), 10, "S to step")
         page.get_by_role("button", name="Step", exact=True).focus()
         page.keyboard.press("Enter")
-        wait_until(lambda: session.sim.time == pytest.approx(paused_at + 2 * dt), 10, "Enter on Step")
+        wait_until(lambda: session.mirror.time == pytest.approx(paused_at + 2 * dt), 10, "Enter on Step")
         session.set_paused(False)
 
     def test_the_teacher_turns_the_shortcuts_off_for_the_class(

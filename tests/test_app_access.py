@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 import viser
-from helpers import Frames
+from helpers import Frames, page_session
 
-from app.page import access
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import access
 from app.page.describe import STEP_PERIOD, TEXTS
 from app.page.images import image_html, png
 from app.page.session import Session
@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture
 def session(server: viser.ViserServer) -> Iterator[Session]:
     with ThreadPoolExecutor(max_workers=1) as files:
-        yield Session(server, server.gui, server.scene, owner=None, files=files)
+        yield page_session(server, files)
 
 
 def said(frames: Frames, seconds: float, log: list[tuple[float, str]]) -> None:
@@ -56,7 +56,7 @@ def test_the_description_says_the_steps_a_push_its_recovery_a_fall_and_a_reset(s
     for _ in range(2):
         session.push(-1.0)
     said(frames, 3.0, log)
-    fall = session.sim.fall
+    fall = session.mirror.fall
     assert fall is not None and f"The robot fell at step {fall.steps}" in log[-1][1] and fall.reason in log[-1][1]
     session.reset()
     said(frames, 1.0, log)

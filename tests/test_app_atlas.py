@@ -15,7 +15,7 @@ from biped.sweep import RESULT_FIELDS
 
 
 def test_the_shipped_atlas_is_a_three_parameter_sweep_of_200_steps() -> None:
-    shipped = atlas.shipped()
+    shipped = atlas.read_shipped()
     assert [name for name, _ in shipped.axes] == ["v_d", "T_step", "h_c"]
     assert len(shipped.rows) == 6 * 6 * 3 and shipped.steps == 200
     assert all(row["error"] is None for row in shipped.rows)
@@ -25,9 +25,9 @@ def test_the_shipped_atlas_is_a_three_parameter_sweep_of_200_steps() -> None:
 
 
 def test_box2ds_shipped_atlas_has_the_same_grid_on_its_own_engine() -> None:
-    pymunk, box2d = atlas.shipped(), atlas.shipped("box2d")
+    pymunk, box2d = atlas.read_shipped(), atlas.read_shipped("box2d")
     assert box2d.axes == pymunk.axes and box2d.steps == pymunk.steps
-    assert (pymunk.engine, box2d.engine, atlas.shipped("no such engine").engine) == ("pymunk", "box2d", "pymunk")
+    assert (pymunk.engine, box2d.engine, atlas.read_shipped("no such engine").engine) == ("pymunk", "box2d", "pymunk")
     assert all(row["error"] is None for row in box2d.rows)
     assert [row["steps"] for row in box2d.rows] != [row["steps"] for row in pymunk.rows]  # its own walks
 

@@ -7,11 +7,11 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import viser
-from helpers import FRAME, Frames, needs_box2d, scenario_params
+from helpers import FRAME, Frames, needs_box2d, page_session, scenario_params
 
-from app.page import atlas
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import atlas
 from app.page.controls import slider_step
 from app.page.session import Session
 from app.sim.host import Frame, Reset, Run, SimHost
@@ -23,7 +23,7 @@ from biped.simulation import Simulation
 @pytest.fixture
 def session(server: viser.ViserServer) -> Iterator[Session]:
     with ThreadPoolExecutor(max_workers=1) as files:
-        yield Session(server, server.gui, server.scene, owner=None, files=files)
+        yield page_session(server, files)
 
 
 @needs_box2d
@@ -41,24 +41,24 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     frames = Frames(session)
     session.choose(engine="box2d")
     frames.run(2.0)
-    params = session.sim.params
+    params = session.mirror.params
     assert (params.sim.engine, params.sim.control_dt) == ("box2d", 0.02)
     assert all(params.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
-    assert session.sim.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
-    assert session.sim.step_count >= 4 and session.sim.fall is None
+    assert session.mirror.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
+    assert session.mirror.step_count >= 4 and session.mirror.fall is None
     assert session.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
     (mark,) = session.controls.inputs["kp_hip"]._impl.props._marks
     assert (mark.value, mark.label) == (BOX2D_SPEED_GAINS["kp_hip"], "tuned")  # the gain Restore defaults gives
     session.choose(preset="thesis-final")
     frames.run(FRAME)
-    assert (session.sim.params.sim.engine, session.sim.params.gait.strategy) == ("box2d", "thesis")
+    assert (session.mirror.params.sim.engine, session.mirror.params.gait.strategy) == ("box2d", "thesis")
     session.choose(variant="point-feet")
     frames.run(FRAME)
-    assert (session.sim.params.sim.engine, session.sim.params.variant) == ("box2d", "point-feet")
+    assert (session.mirror.params.sim.engine, session.mirror.params.variant) == ("box2d", "point-feet")
     assert session.setup()[1]["engine"] == "box2d"
     session.choose(engine="pymunk")
     frames.run(1.0)
-    assert session.sim.params == resolve({"variant": "point-feet"})
+    assert session.mirror.params == resolve({"variant": "point-feet"})
     assert session.clock.control_dt == 0.01 and "Box2D" not in session.status_text()
 
 
@@ -73,7 +73,7 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
     session.set_param("T_step", 0.45)  # moved in the same frame as the engine
     session.choose(engine="box2d")
     frames.run(FRAME)
-    params = session.sim.params
+    params = session.mirror.params
     moved = {"v_d": 0.5, "x0": 0.2, "theta_d": 0.05, "T_step": 0.45}
     kept = {name: params.get(name) for name in ("engine", "terrain", "slope_deg", *moved)}
     assert kept == {"engine": "box2d", "terrain": "slope", "slope_deg": 5.0, **moved}
@@ -81,7 +81,7 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
     assert session.controls.preset.value == "ramp up 5°"
     session.choose(engine="pymunk")
     frames.run(FRAME)
-    assert session.sim.params == resolve({**PRESETS["ramp up 5°"], **moved})
+    assert session.mirror.params == resolve({**PRESETS["ramp up 5°"], **moved})
 
 
 @needs_box2d
@@ -91,10 +91,10 @@ def test_the_atlas_tab_shows_the_atlas_of_the_engine_the_tab_runs_on(session: Se
     assert session.atlas.atlas.engine == "pymunk" and "pymunk with the thesis's values" in session.atlas.header.content
     session.choose(engine="box2d")
     frames.run(FRAME)
-    assert session.atlas.atlas == atlas.shipped("box2d") and "Box2D's defaults" in session.atlas.header.content
+    assert session.atlas.atlas == atlas.read_shipped("box2d") and "Box2D's defaults" in session.atlas.header.content
     session.choose(engine="pymunk")
     frames.run(FRAME)
-    assert session.atlas.atlas == atlas.shipped()
+    assert session.atlas.atlas == atlas.read_shipped()
 
 
 @needs_box2d
@@ -102,9 +102,9 @@ def test_a_ghost_runs_on_its_owners_engine_at_its_tick(server: viser.ViserServer
     frames = Frames(session)
     session.choose(engine="box2d")
     frames.run(FRAME)
-    ghost = Ghost(session, server.scene, "regression", _Chart())  # type: ignore[arg-type]
+    ghost = Ghost(frames.loop.new_key(), session, server.scene, "regression", _Chart())  # type: ignore[arg-type]
     ghost.prepare(frames.now, 0.0)
-    assert ghost.sim.params.sim.engine == "box2d" and ghost.clock.control_dt == 0.02
+    assert ghost.mirror.params.sim.engine == "box2d" and ghost.clock.control_dt == 0.02
 
 
 class _Chart:
@@ -127,12 +127,12 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
     frames.run(FRAME)
     session.choose(engine="box2d")
     frames.run(0.5)
-    assert session.sim.params.sim.engine == "pymunk" and session.sim.time == pytest.approx(0.5, abs=2 * FRAME)
+    assert session.mirror.params.sim.engine == "pymunk" and session.mirror.time == pytest.approx(0.5, abs=2 * FRAME)
     assert BOX2D_MISSING in session.status_text() and session.controls.engine.value == "pymunk"
     assert session.controls.preset.value == "thesis-final"  # the run goes on, and the panel still names it
     session.load("feet-ankle-control", {"engine": "box2d", "v_d": 0.5, "kp_hip": 5.0})  # a Box2D link or setup
     frames.run(FRAME)
-    assert session.sim.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains
+    assert session.mirror.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains
     assert BOX2D_MISSING in session.status_text()
 
 
@@ -143,20 +143,20 @@ def test_a_link_and_a_teachers_setup_carry_the_engine_with_its_defaults(session:
     frames.run(FRAME)
     variant, values = session.setup()
     scenario, notices = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
-    assert not notices and scenario_params(scenario) == session.sim.params
+    assert not notices and scenario_params(scenario) == session.mirror.params
     linked, _ = parse_scenario("engine=box2d&v_d=0.5")
     assert scenario_params(linked) == resolve({"engine": "box2d", "v_d": 0.5})
     session.set_param("kp_hip", thesis_gains("feet-ankle-control")["kp_hip"])  # a thesis number, kept in a link
     frames.run(FRAME)
     variant, values = session.setup()
     scenario, _ = parse_scenario(scenario_query(Scenario(variant=variant, values=values)))
-    assert scenario_params(scenario) == session.sim.params and scenario_params(scenario).gains.kp_hip == 48.5
+    assert scenario_params(scenario) == session.mirror.params and scenario_params(scenario).gains.kp_hip == 48.5
     assert next(iter(values)) == "engine"  # first, so the teacher's table names a switch of engine
     session.choose(engine="pymunk")
     frames.run(FRAME)
     session.load(variant, values)  # what a teacher's "send setup" does
     frames.run(FRAME)
-    assert session.sim.params == scenario_params(scenario)
+    assert session.mirror.params == scenario_params(scenario)
 
 
 @needs_box2d

@@ -105,8 +105,8 @@ def test_shared_mode_runs_one_robot_for_every_browser(browser: sync_api.Browser)
 
 
 def test_page_loads_and_shows_the_robot_walking(tab: Tab) -> None:
-    wait_until(lambda: tab.session.sim.time > 4.0, what="4 s of walking")
-    assert tab.session.sim.step_count >= 8 and tab.session.sim.fall is None
+    wait_until(lambda: tab.session.mirror.time > 4.0, what="4 s of walking")
+    assert tab.session.mirror.step_count >= 8 and tab.session.mirror.fall is None
     tab.page.get_by_text(re.compile(r"t = \d+\.\d\d s")).wait_for()
     png = tab.page.screenshot()
     assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"  # 200-900 as the legs swing
@@ -118,38 +118,40 @@ def test_moving_the_v_d_slider_changes_this_sessions_simulation(tab: Tab) -> Non
     thumb = tab.slider("v_d")
     thumb.focus()
     thumb.press("End")
-    latency = wait_until(lambda: tab.session.sim.params.gait.v_d == 1.5, timeout=5.0, what="v_d = 1.5")
-    wait_until(lambda: tab.session.sim.last_tick is not None and tab.session.sim.last_tick.v_d == 1.5, what="a tick")
+    latency = wait_until(lambda: tab.session.mirror.params.gait.v_d == 1.5, timeout=5.0, what="v_d = 1.5")
+    wait_until(
+        lambda: tab.session.mirror.last_tick is not None and tab.session.mirror.last_tick.v_d == 1.5, what="a tick"
+    )
     print(f"slider-to-simulation latency {latency * 1000:.0f} ms")
     thumb.press("ArrowLeft")
-    wait_until(lambda: tab.session.sim.params.gait.v_d == pytest.approx(1.49), what="v_d = 1.49")
+    wait_until(lambda: tab.session.mirror.params.gait.v_d == pytest.approx(1.49), what="v_d = 1.49")
 
 
 def test_pause_stops_time_and_step_advances_it(tab: Tab) -> None:
     tab.play()
     tab.button("Pause").click()
     wait_until(lambda: tab.session.paused, what="pause")
-    paused_at = tab.session.sim.time
+    paused_at = tab.session.mirror.time
     time.sleep(0.8)
-    assert tab.session.sim.time == paused_at
+    assert tab.session.mirror.time == paused_at
     tab.page.get_by_text("paused", exact=False).first.wait_for()
     dt = tab.session.clock.control_dt
     for n in (1, 2):
         tab.button("Step").click()
-        wait_until(lambda n=n: tab.session.sim.time == pytest.approx(paused_at + n * dt), what=f"step {n}")
+        wait_until(lambda n=n: tab.session.mirror.time == pytest.approx(paused_at + n * dt), what=f"step {n}")
     tab.play()
-    wait_until(lambda: tab.session.sim.time > paused_at + 0.5, what="time to run again")
+    wait_until(lambda: tab.session.mirror.time > paused_at + 0.5, what="time to run again")
 
 
 def test_reset_returns_to_time_zero(tab: Tab) -> None:
     tab.play()
-    wait_until(lambda: tab.session.sim.time > 1.0, what="1 s of walking")
+    wait_until(lambda: tab.session.mirror.time > 1.0, what="1 s of walking")
     tab.button("Pause").click()
     tab.button("Reset").click()
-    wait_until(lambda: tab.session.sim.time == 0.0, what="time 0")
+    wait_until(lambda: tab.session.mirror.time == 0.0, what="time 0")
     tab.page.get_by_text("t = 0.00 s").wait_for()
     tab.play()
-    wait_until(lambda: tab.session.sim.time > 0.3, what="the new run")
+    wait_until(lambda: tab.session.mirror.time > 0.3, what="the new run")
 
 
 def test_keyboard_shortcuts_pause_and_play(tab: Tab) -> None:
@@ -188,14 +190,14 @@ def test_two_browsers_do_not_affect_each_other(tab: Tab, open_tab: Callable[...,
     assert other.session is not tab.session
     other.button("Pause").click()
     wait_until(lambda: other.session.paused, what="the other tab to pause")
-    before = tab.session.sim.time
-    wait_until(lambda: tab.session.sim.time > before + 0.5, what="the first tab to keep running")
-    v_d = tab.session.sim.params.gait.v_d
+    before = tab.session.mirror.time
+    wait_until(lambda: tab.session.mirror.time > before + 0.5, what="the first tab to keep running")
+    v_d = tab.session.mirror.params.gait.v_d
     thumb = other.slider("v_d")
     thumb.focus()
     thumb.press("Home")
-    wait_until(lambda: other.session.sim.params.gait.v_d == -1.5, what="the other tab's v_d")
-    assert tab.session.sim.params.gait.v_d == v_d
+    wait_until(lambda: other.session.mirror.params.gait.v_d == -1.5, what="the other tab's v_d")
+    assert tab.session.mirror.params.gait.v_d == v_d
     assert not tab.session.paused
     other.page.close()
     wait_until(lambda: other.session not in app.sessions.values(), what="the closed tab's session to go")
@@ -227,9 +229,9 @@ def test_terrain_presets_walk(tab: Tab, preset: str) -> None:
     tab.play()
     choose_preset(tab, preset)
     spec = terrain_spec(params_for_preset(preset).ground)
-    wait_until(lambda: tab.session.sim.terrain.spec == spec, what=f"the {spec} ground")
-    wait_until(lambda: tab.session.sim.step_count >= 14 or tab.session.sim.fall, timeout=30.0, what="14 steps")
-    sim = tab.session.sim
+    wait_until(lambda: tab.session.mirror.terrain.spec == spec, what=f"the {spec} ground")
+    wait_until(lambda: tab.session.mirror.step_count >= 14 or tab.session.mirror.fall, timeout=30.0, what="14 steps")
+    sim = tab.session.mirror
     assert sim.fall is None, f"{preset}: {sim.fall}"
     climb = TERRAIN_PRESETS[preset]
     assert climb * sim.climb() > 0.05 if climb else abs(sim.climb()) < 0.05
@@ -239,8 +241,8 @@ def test_terrain_presets_walk(tab: Tab, preset: str) -> None:
 def test_a_fresh_tab_on_stairs_shows_the_constraint_line(open_tab: Callable[..., Tab]) -> None:
     tab = open_tab()
     choose_preset(tab, "stairs up 4 cm")
-    wait_until(lambda: tab.session.sim.step_count >= 10, timeout=30.0, what="10 steps up the stairs")
-    assert tab.session.sim.fall is None and tab.session.scene.overlays is not None
+    wait_until(lambda: tab.session.mirror.step_count >= 10, timeout=30.0, what="10 steps up the stairs")
+    assert tab.session.mirror.fall is None and tab.session.scene.overlays is not None
     png = tab.page.screenshot()
     assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"
     keep_screenshot(png, "screenshot-terrain.png")

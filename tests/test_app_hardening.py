@@ -18,12 +18,12 @@ from pathlib import Path
 import pytest
 import viser
 from headless import Tab
-from helpers import FRAME, Downloads, Frames
+from helpers import FRAME, Downloads, Frames, page_session
 
 import app.__main__ as cli
+from app.classroom.ghost import NONE, GhostTab
 from app.page import recording
 from app.page import session as session_module
-from app.classroom.ghost import NONE, GhostTab
 from app.page.analysis import STEPS_SHOWN
 from app.page.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
 from app.page.session import Session
@@ -74,7 +74,7 @@ def files() -> Iterator[ThreadPoolExecutor]:
 
 
 def recorded(server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path) -> Session:
-    return Session(server, server.gui, server.scene, None, files, record_dir)
+    return page_session(server, files, record_dir)
 
 
 def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
@@ -133,7 +133,7 @@ def test_an_unwritable_record_dir_is_reported_and_the_browser_still_gets_its_fil
     frames.run(FRAME)  # The file worker posts the outcome; the loop thread shows it.
     assert "failed" in session.status_text() and session.error is None
     frames.run(0.3)
-    assert session.sim.time > 0.5
+    assert session.mirror.time > 0.5
 
 
 def test_a_browser_can_only_address_its_own_robot() -> None:
@@ -150,10 +150,10 @@ def test_a_browser_can_only_address_its_own_robot() -> None:
         mine, theirs = (app.sessions[key] for key in sorted(app.sessions))  # The victim connected first.
         for _ in range(100):  # Until the attacker's own change has landed (a loaded CI machine is slow).
             await asyncio.gather(victim.pump(0.1), attacker.pump(0.1))
-            if theirs.sim.params.gait.v_d == 0.9:
+            if theirs.mirror.params.gait.v_d == 0.9:
                 break
-        assert (mine.sim.params.gait.v_d, theirs.sim.params.gait.v_d) == (0.6, 0.9)
-        assert not mine.paused and mine.sim.params.variant == "feet-ankle-control"
+        assert (mine.mirror.params.gait.v_d, theirs.mirror.params.gait.v_d) == (0.6, 0.9)
+        assert not mine.paused and mine.mirror.params.variant == "feet-ankle-control"
         assert victim.theme["show_share_button"] is False
         await attacker.close()
         await victim.close()
@@ -219,8 +219,8 @@ def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: T
     frames = Frames(session)
     session.set_speed(2.0)
     frames.run(15.0)  # 30 simulated seconds
-    assert session.sim.fall is None and session.sim.time > 29.0
-    assert len(session.sim.steps) <= STEPS_SHOWN
+    assert session.mirror.fall is None and session.mirror.time > 29.0
+    assert len(session.mirror.steps) <= STEPS_SHOWN
     assert session.plots._velocity._count == session.plots._velocity._data.shape[1] == 200
     assert len(session.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
     assert len(session.scene._ground._chunks) <= GROUND_SLOTS and len(session.clock._history) <= 2 / FRAME + 2
@@ -271,10 +271,10 @@ def test_a_reset_after_a_storm_of_input_holds_on_the_first_click() -> None:
         await tab.pump(0.5)
         for _ in range(60):  # Until the new run has walked 2 s (a loaded machine runs slower than real time).
             await tab.pump(0.5)
-            if session.sim.time >= 2.0:
+            if session.mirror.time >= 2.0:
                 break
         await tab.close()
-        assert session.sim.fall is None and session.error is None and session.sim.step_count >= 3
+        assert session.mirror.fall is None and session.error is None and session.mirror.step_count >= 3
 
     try:
         asyncio.run(storm())

@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 import viser
-from helpers import FRAME, Downloads, Frames
+from helpers import FRAME, Downloads, Frames, page_session
 
 from app.page.controls import PARAMS, PUSH_MAX
 from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
@@ -46,7 +46,7 @@ def make_session(files: ThreadPoolExecutor) -> Iterator[Callable[[], Session]]:
 
     def make() -> Session:
         servers.append(viser.ViserServer(host="127.0.0.1", port=0, verbose=False))
-        return Session(servers[-1], servers[-1].gui, servers[-1].scene, owner=None, files=files)
+        return page_session(servers[-1], files)
 
     yield make
     for server in servers:
@@ -168,10 +168,10 @@ def test_late_frames_make_every_status_say_the_server_is_at_capacity(
 def test_session_keeps_pace_with_the_wall_clock_at_each_speed(session: Session) -> None:
     frames = Frames(session)
     frames.run(1.0)
-    assert session.sim.time == pytest.approx(1.0, abs=0.011)
+    assert session.mirror.time == pytest.approx(1.0, abs=0.011)
     session.set_speed(0.25)
     frames.run(2.0)
-    assert session.sim.time == pytest.approx(1.5, abs=0.011)
+    assert session.mirror.time == pytest.approx(1.5, abs=0.011)
     assert session.clock.real_time_factor == pytest.approx(0.25, rel=0.05)
 
 
@@ -181,9 +181,9 @@ def test_a_slider_change_reaches_the_simulation_at_the_next_tick(session: Sessio
     session.set_param("v_d", 1.2)
     session.set_param("strategy", "raibert")
     frames.run(FRAME)
-    assert session.sim.params.gait.v_d == 1.2
-    assert session.sim.params.gait.strategy == "raibert"
-    assert session.sim.last_tick is not None and session.sim.last_tick.v_d == 1.2
+    assert session.mirror.params.gait.v_d == 1.2
+    assert session.mirror.params.gait.strategy == "raibert"
+    assert session.mirror.last_tick is not None and session.mirror.last_tick.v_d == 1.2
     assert "raibert law aims v_d at the mean speed" in session.status_text()
 
 
@@ -193,7 +193,7 @@ def test_the_status_says_in_one_line_what_the_robot_cannot_do(session: Session) 
     assert "Not possible" not in session.status_text()
     session.set_param("h_c", 1.3)  # above the leg's reach with a bent knee: it applies at the next step
     frames.run(1.0)
-    assert session.sim.params.gait.h_c == 1.3
+    assert session.mirror.params.gait.h_c == 1.3
     (line,) = [line for line in session.status_text().split("\n\n") if "Not possible" in line]
     assert line.startswith("**Not possible for this robot:** h_c 1.30 m is above what the leg reaches")
 
@@ -201,18 +201,18 @@ def test_the_status_says_in_one_line_what_the_robot_cannot_do(session: Session) 
 def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) -> None:
     frames = Frames(session)
     frames.run(1.0)
-    first = session.sim.view.poses
+    first = session.mirror.view.poses
     session.set_param("x0", 0.25)
     frames.run(FRAME)
     assert "applies at the next **Reset**" in session.status_text()
     session.reset()
     frames.run(FRAME)
-    assert session.sim.params.gait.x0 == 0.25
-    assert session.sim.time == pytest.approx(0.03, abs=0.011)
+    assert session.mirror.params.gait.x0 == 0.25
+    assert session.mirror.time == pytest.approx(0.03, abs=0.011)
     session.set_param("x0", 0.173)
     session.reset()
     frames.run(1.0)
-    assert session.sim.view.poses == first
+    assert session.mirror.view.poses == first
 
 
 def test_pause_stops_time_and_step_advances_one_tick(session: Session) -> None:
@@ -220,12 +220,12 @@ def test_pause_stops_time_and_step_advances_one_tick(session: Session) -> None:
     frames.run(0.5)
     session.toggle_pause()
     frames.run(0.5)
-    paused_at = session.sim.time
+    paused_at = session.mirror.time
     frames.run(0.5)
-    assert session.sim.time == paused_at
+    assert session.mirror.time == paused_at
     session.step_once()
     frames.run(FRAME)
-    assert session.sim.time == pytest.approx(paused_at + session.clock.control_dt)
+    assert session.mirror.time == pytest.approx(paused_at + session.clock.control_dt)
     assert "paused" in session.status_text()
 
 
@@ -246,18 +246,18 @@ def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session)
     frames.run(0.5)
     session.choose(preset="thesis-x0-0.25")
     frames.run(FRAME)
-    assert session.sim.params.gait.x0 == 0.25
+    assert session.mirror.params.gait.x0 == 0.25
     assert session.controls.inputs["x0"].value == 0.25
-    assert session.controls.inputs["strategy"].value == session.sim.params.gait.strategy == "thesis"
-    assert session.sim.time < 0.05
+    assert session.controls.inputs["strategy"].value == session.mirror.params.gait.strategy == "thesis"
+    assert session.mirror.time < 0.05
     session.choose(variant="point-feet")
     frames.run(FRAME)
-    assert session.sim.params.variant == "point-feet"
-    assert "left/foot" not in session.sim.body_sizes()
+    assert session.mirror.params.variant == "point-feet"
+    assert "left/foot" not in session.mirror.body_sizes()
     session.set_param("kp_knee", 150.0)
     session.choose()
     frames.run(FRAME)
-    assert session.sim.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
+    assert session.mirror.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
 
 
 def test_a_sliders_thesis_mark_is_the_robot_versions_value(session: Session) -> None:
@@ -279,27 +279,27 @@ def test_a_setup_carries_what_a_link_set_off_the_panel(make_session: Callable[[]
     assert values["mu"] == 0.5 and values["motor"] == "box2d" and "dt" not in values  # only what differs
     second.load(variant, values)  # a teacher's "send setup"
     Frames(second).run(FRAME)
-    assert second.sim.params == first.sim.params
+    assert second.mirror.params == first.mirror.params
     first.choose(variant="point-feet")  # a version chosen on the panel brings its own defaults back
     Frames(first).run(FRAME)
-    assert "mu" not in first.setup()[1] and first.sim.params.robot.mu == PARAM_SPECS["mu"].default
+    assert "mu" not in first.setup()[1] and first.mirror.params.robot.mu == PARAM_SPECS["mu"].default
 
 
 def test_a_fall_is_reported_and_auto_reset_restarts(session: Session) -> None:
     frames = Frames(session)
     session.set_param("kp_hip", 0.0)  # The legs fold within a few seconds.
-    while session.sim.fall is None and session.sim.time < 5.0:
+    while session.mirror.fall is None and session.mirror.time < 5.0:
         frames.run(FRAME)
     fell_at = frames.now
-    assert session.sim.fall is not None
-    assert f"fell at step {session.sim.fall.steps}" in session.status_text()
+    assert session.mirror.fall is not None
+    assert f"fell at step {session.mirror.fall.steps}" in session.status_text()
     assert "Reset" in session.status_text()
     session.set_param("kp_hip", 48.5)
     session.set_auto_reset(True)
-    while session.sim.fall is not None and frames.now < fell_at + 5.0:
+    while session.mirror.fall is not None and frames.now < fell_at + 5.0:
         frames.run(FRAME)
     assert frames.now - fell_at == pytest.approx(AUTO_RESET_AFTER, abs=0.1)
-    assert session.sim.time < 0.05
+    assert session.mirror.time < 0.05
 
 
 def test_recording_delivers_csv_report_and_3d_replay(session: Session, files: ThreadPoolExecutor) -> None:
@@ -336,11 +336,11 @@ def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], S
         loop.run_once()
     assert broken.error == "RuntimeError: physics exploded"
     assert "physics exploded" in broken.status_text()
-    assert healthy.sim.time > 0.4
+    assert healthy.mirror.time > 0.4
     broken.reset()
     for _ in range(15):
         loop.run_once()
-    assert broken.error is None and broken.sim.time > 0.4  # Reset builds a new simulation.
+    assert broken.error is None and broken.mirror.time > 0.4  # Reset builds a new simulation.
 
 
 def test_a_closed_session_frees_its_simulation(make_session: Callable[[], Session]) -> None:
@@ -383,7 +383,7 @@ def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: 
     session.push(-1.0)
     frames.run(FRAME)
     assert "**1.00 m/s**" in session.controls.push_effect.content
-    assert session.sim.last_tick is not None and session.sim.last_tick.vx_hip < -0.2
+    assert session.mirror.last_tick is not None and session.mirror.last_tick.vx_hip < -0.2
     for bad in (math.nan, -5.0, 1e9, "lots"):
         session.set_push_impulse(bad)
         frames.run(FRAME)
@@ -396,9 +396,9 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     nodes = session.scene.overlays
     assert nodes is not None and not len(marks(nodes.steps, COMMANDED_RGB))
     predicted = marks(nodes.steps, PREDICTED_RGB).copy()
-    while session.sim.step_count < 3:
+    while session.mirror.step_count < 3:
         frames.run(FRAME)
-    step = session.sim.steps[-1]
+    step = session.mirror.steps[-1]
     frames.run(FRAME)  # A frame is drawn while the engine steps the next one: the scene is a frame behind.
     commanded, landed = marks(nodes.steps, COMMANDED_RGB), marks(nodes.steps, LANDED_RGB)
     assert len(commanded) == len(landed) == 3
@@ -411,7 +411,7 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     assert bodies is not None
     leg, capture = (np.flatnonzero((bodies.batched_colors == rgb).all(axis=1)) for rgb in (LEG_RGB, CAPTURE_RGB))
     assert len(leg) == len(capture) == 1  # The LIPM leg and the capture point: two rods among the boxes.
-    view = session.sim.view
+    view = session.mirror.view
     assert view is not None
     (px, pz), (hx, hz) = view.overlay.pivot, view.overlay.hip
     wxyz = bodies.batched_wxyzs[leg[0]]
@@ -433,8 +433,8 @@ def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(s
     replay = session._server.get_scene_serializer()  # What the browsers are sent from now on.
     snapshot = len(replay._messages)
     frames.run(FRAME)
-    assert session.sim.view is not None
-    x, z, _ = session.sim.view.poses["torso"]  # What the last frame received and drew.
+    assert session.mirror.view is not None
+    x, z, _ = session.mirror.view.poses["torso"]  # What the last frame received and drew.
     robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
     assert [m["type"] for m in robot] == ["SceneNodeUpdateMessage", "SetPositionMessage"]
     batch, torso = robot  # Its scales go too when the leg rod's length changed.
@@ -449,8 +449,8 @@ def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, fi
     assert session.analysis.updates == 0  # Hidden: no plotly, no figures.
 
     def run_steps(count: int) -> None:
-        target = session.sim.step_count + count
-        while session.sim.step_count < target:
+        target = session.mirror.step_count + count
+        while session.mirror.step_count < target:
             frames.run(FRAME)
             files.submit(lambda: None).result(timeout=30)  # Each redraw finishes before the next frame.
         frames.run(FRAME)  # The panel draws the last frame received while the engine steps the next.
@@ -474,10 +474,10 @@ def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(sessio
     frames.run(1.0)
     session.set_param("x0", 0.25)  # waits for Reset
     frames.run(FRAME)
-    status, tick, view = session.status(), session.sim.last_tick, session.sim.view
-    assert status.time == session.sim.time and status.steps == session.sim.step_count
+    status, tick, view = session.status(), session.mirror.last_tick, session.mirror.view
+    assert status.time == session.mirror.time and status.steps == session.mirror.step_count
     assert tick is not None and view is not None
-    params = session.sim.params
+    params = session.mirror.params
     assert status.energy == orbital_energy(tick.x_hip - view.stance_x, tick.vx_hip, params.gait.h_c, params.robot.g)
     assert status.pending == ("x(0) = 0.25",)
     assert status.fall is None and status.error is None and status.terrain is None

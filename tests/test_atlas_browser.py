@@ -27,7 +27,7 @@ def pixels(png: bytes) -> np.ndarray:
 
 
 def test_the_third_parameter_slider_changes_the_heatmap(browser: sync_api.Browser, tmp_path: Path) -> None:
-    shipped = atlas.shipped()
+    shipped = atlas.read_shipped()
     assert [(name, len(values)) for name, values in shipped.axes] == [("v_d", 6), ("T_step", 6), ("h_c", 3)]
     page_file = tmp_path / "atlas.html"
     page_file.write_text(atlas_html(list(shipped.rows), [(n, list(v)) for n, v in shipped.axes], shipped.steps))
@@ -72,8 +72,10 @@ def test_clicking_a_cell_loads_its_gait_into_the_tab(app: App, browser: sync_api
     page.get_by_role("tab", name="Atlas").click()
     row = page.locator("label", has_text="T_step [s] = 0.35").locator("xpath=ancestor::div[.//button][1]")
     row.get_by_role("button", name="0.44", exact=True).click()
-    wait_until(lambda: session.sim.params.gait.v_d == 0.44 and session.sim.params.gait.T_step == 0.35, what="the cell")
-    assert session.sim.params.gait.h_c == 1.11  # the slice shown: the one nearest the thesis's h_c
+    wait_until(
+        lambda: session.mirror.params.gait.v_d == 0.44 and session.mirror.params.gait.T_step == 0.35, what="the cell"
+    )
+    assert session.mirror.params.gait.h_c == 1.11  # the slice shown: the one nearest the thesis's h_c
     page.get_by_text("Nearest cell: v_d = 0.44, T_step = 0.35").wait_for()
     keep_screenshot(page.screenshot(), "screenshot-atlas.png")
     page.close()

@@ -103,8 +103,8 @@ def test_a_scenario_link_opens_with_its_values_and_its_locked_folders(app: App, 
         Scenario(values={"v_d": 0.8, "strategy": "thesis"}, locked=frozenset({"gait"}), hidden=frozenset({"hip"})),
     )
     page, session = student(app, open_page, link)
-    wait_until(lambda: session.sim.params.gait.v_d == 0.8, what="the link's v_d in the simulation")
-    assert session.sim.params.gait.strategy == "thesis"
+    wait_until(lambda: session.mirror.params.gait.v_d == 0.8, what="the link's v_d in the simulation")
+    assert session.mirror.params.gait.strategy == "thesis"
     page.get_by_role("button", name="Reset", exact=True).wait_for()
     assert page.get_by_text("Hip gains", exact=True).count() == 0  # Hidden: absent.
     v_d = page.locator("label", has_text="v_d").first.get_attribute("for")
@@ -119,8 +119,8 @@ def test_a_scenario_link_opens_with_its_values_and_its_locked_folders(app: App, 
 def test_a_bad_value_in_a_link_gives_one_notice_and_its_default(app: App, open_page) -> None:
     page, session = student(app, open_page, scenario_link(app.class_url(), Scenario()) + "%3Fv_d%3Dfast%26T_step%3D0.5")
     page.get_by_text("do not fit").wait_for()
-    wait_until(lambda: session.sim.params.gait.T_step == 0.5, what="the link's good value")
-    assert session.sim.params.gait.v_d == 0.6
+    wait_until(lambda: session.mirror.params.gait.T_step == 0.5, what="the link's good value")
+    assert session.mirror.params.gait.v_d == 0.6
 
 
 def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_page) -> None:
@@ -133,7 +133,7 @@ def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_p
     app.teacher.session.set_param("v_d", 0.9)
     wait_until(lambda: app.teacher.session.setup()[1]["v_d"] == 0.9, what="the teacher's own v_d")
     teacher.get_by_role("button", name="Send my setup to all").click()
-    wait_until(lambda: all(s.sim.params.gait.v_d == 0.9 for _, s in tabs), 10, "every tab at the new v_d")
+    wait_until(lambda: all(s.mirror.params.gait.v_d == 0.9 for _, s in tabs), 10, "every tab at the new v_d")
     wait_until(lambda: table.inner_text().count("/ 0.90") >= 3, 15, "the table showing it")
     assert "v_d 0.6 → 0.9" in table.inner_text()
     teacher.get_by_role("button", name="Pause all").click()
@@ -173,7 +173,7 @@ def test_on_a_phone_the_robot_and_the_velocity_chart_are_on_screen(app: App, ope
     page, session = student(app, open_page, app.url(), viewport)
     chart = page.locator(".uplot", has_text="CoM velocity").first
     chart.wait_for(state="visible", timeout=20000)
-    wait_until(lambda: session.sim.step_count >= 2, 20, "walking")
+    wait_until(lambda: session.mirror.step_count >= 2, 20, "walking")
 
     def on_screen() -> bool:  # Polled: the chart may be laid out again once the page knows its size.
         box = chart.bounding_box()
@@ -268,9 +268,9 @@ def test_the_ghost_robot_walks_and_is_plotted(app: App, open_page) -> None:
     me = record(app, session)
     wait_until(lambda: me.ghost is not None and me.ghost.ghost is not None, what="the ghost")
     ghost = me.ghost.ghost
-    assert ghost.sim.params.gait.strategy == "deadbeat" and session.sim.params.gait.strategy == "regression"
-    wait_until(lambda: ghost.sim.step_count >= 4, 30, "the ghost walking")
-    assert ghost.sim.fall is None
+    assert ghost.mirror.params.gait.strategy == "deadbeat" and session.mirror.params.gait.strategy == "regression"
+    wait_until(lambda: ghost.mirror.step_count >= 4, 30, "the ghost walking")
+    assert ghost.mirror.fall is None
     page.get_by_role("tab", name="Side by side").click()
     chart = page.locator(".uplot", has_text="you and the ghost")
     chart.wait_for(state="visible")

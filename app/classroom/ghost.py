@@ -11,16 +11,18 @@ from __future__ import annotations
 import dataclasses
 import math
 import threading
+from collections.abc import Callable
+from typing import Protocol
 
 import numpy as np
 import viser
 
-from app.page.plots import SAMPLE_SECONDS, _Strip
+from app.page.plots import SAMPLE_SECONDS, Strip
 from app.page.scene import add_boxes, box_poses
-from app.page.session import _KEYS, Session
 from app.sim.host import Command, Failure, Reset, Result, Run, SetParams
 from app.sim.loop import RealTimeLoop, SimClock
-from app.sim.mirror import SimView
+from app.sim.mirror import SimMirror
+from app.sim.runs import RunLog
 from app.viser_internals import update
 from biped.params import STRATEGIES, Params
 from biped.robot import body_sizes
@@ -37,6 +39,23 @@ SERIES = (
 )
 
 
+class GhostOwner(Protocol):
+    """What a ghost reads of the session it walks beside (in the loop thread) and asks of it."""
+
+    closed: bool
+    paused: bool
+    speed: float
+    runs: RunLog
+    mirror: SimMirror
+
+    @property
+    def world(self) -> object: ...
+    def locked(self, *folders: str) -> bool: ...
+    def say(self, notice: str) -> None: ...
+    def reset(self) -> None: ...
+    def call_soon(self, action: Callable[[], None]) -> None: ...
+
+
 def ghost_params(params: Params, strategy: str) -> Params:
     """The owner's parameters under another foot-placement law."""
     return dataclasses.replace(params, gait=dataclasses.replace(params.gait, strategy=strategy))
@@ -47,13 +66,13 @@ class Ghost:
 
     browser = False  # It draws into its owner's page.
 
-    def __init__(self, owner: Session, scene: viser.SceneApi, strategy: str, chart: _Strip) -> None:
-        self.key = next(_KEYS)
+    def __init__(self, key: int, owner: GhostOwner, scene: viser.SceneApi, strategy: str, chart: Strip) -> None:
+        self.key = key
         self.owner, self.strategy, self._scene, self._chart = owner, strategy, scene, chart
-        self.sim = SimView(ghost_params(owner.runs.params, strategy), 0)
-        self.clock = SimClock(owner.clock.control_dt)
+        self.mirror = SimMirror(ghost_params(owner.runs.params, strategy), 0)
+        self.clock = SimClock(owner.mirror.params.sim.control_dt)
         self._run = -1  # the owner's run the ghost follows
-        self._params = owner.sim.params
+        self._params = owner.mirror.params
         self._boxes: viser.BatchedMeshHandle | None = None
         self._names: tuple[str, ...] = ()
         self._sent: np.ndarray | None = None  # the rounded poses last sent
@@ -66,17 +85,17 @@ class Ghost:
         if owner.closed:
             return ()
         if owner.runs.number != self._run:
-            self._run, self._params = owner.runs.number, owner.sim.params
-            self.sim = SimView(ghost_params(owner.runs.params, self.strategy), 0)
+            self._run, self._params = owner.runs.number, owner.mirror.params
+            self.mirror = SimMirror(ghost_params(owner.runs.params, self.strategy), 0)
             self.clock.clear()
-            self.clock.control_dt = self.sim.params.sim.control_dt
+            self.clock.control_dt = self.mirror.params.sim.control_dt
             self.error, self._next_sample = None, -math.inf
             self._chart.clear()
-            commands.append(Reset(self.sim.params))
-        elif owner.sim.params is not self._params:  # The owner moved a slider: the ghost follows.
-            self._params = owner.sim.params
-            commands.append(SetParams(ghost_params(owner.sim.params, self.strategy)))
-        if not (owner.paused or self.sim.fall or self.error) and (ticks := self.clock.due(wall_dt, owner.speed)):
+            commands.append(Reset(self.mirror.params))
+        elif owner.mirror.params is not self._params:  # The owner moved a slider: the ghost follows.
+            self._params = owner.mirror.params
+            commands.append(SetParams(ghost_params(owner.mirror.params, self.strategy)))
+        if not (owner.paused or self.mirror.fall or self.error) and (ticks := self.clock.due(wall_dt, owner.speed)):
             commands.append(Run(ticks))
         return tuple(commands)
 
@@ -84,14 +103,14 @@ class Ghost:
         if isinstance(result, Failure):
             self.error = result.error
         elif result is not None:
-            self.sim.update(result)
+            self.mirror.update(result)
 
     def draw(self, now: float) -> None:
-        view, tick, mine = self.sim.view, self.sim.last_tick, self.owner.sim.last_tick
+        view, tick, mine = self.mirror.view, self.mirror.last_tick, self.owner.mirror.last_tick
         if view is None or self.owner.closed:
             return
-        if self.owner.scene.overlays is not self._world:  # The owner's scene was (re)built: so are the boxes.
-            self._world = self.owner.scene.overlays
+        if self.owner.world is not self._world:  # The owner's scene was (re)built: so are the boxes.
+            self._world = self.owner.world
             self._build()
         if self._boxes is not None and all(name in view.poses for name in self._names):
             poses = np.round(np.array([view.poses[name] for name in self._names]) / ROUND) * ROUND
@@ -107,7 +126,7 @@ class Ghost:
         """The ghost's boxes: one batched mesh, one message a frame."""
         if self._boxes is not None:
             self._boxes.remove()
-        sizes = body_sizes(self.sim.params)
+        sizes = body_sizes(self.mirror.params)
         self._names, self._sent = tuple(sizes), None
         scales = np.array([(sx, 0.05, sz) for sx, sz in sizes.values()], dtype=np.float32)
         self._boxes = add_boxes(self._scene, "/world/ghost/bodies", scales, GHOST_COLOR, opacity=GHOST_OPACITY)
@@ -125,14 +144,14 @@ class Ghost:
 class GhostTab:
     """The Side-by-side tab: which law the ghost walks under, and the chart of both speeds."""
 
-    def __init__(self, gui: viser.GuiApi, owner: Session, scene: viser.SceneApi, loop: RealTimeLoop) -> None:
+    def __init__(self, gui: viser.GuiApi, owner: GhostOwner, scene: viser.SceneApi, loop: RealTimeLoop) -> None:
         self._owner, self._scene, self._loop = owner, scene, loop
         gui.add_markdown(
             "A **ghost** robot (translucent green, behind yours) walks the same setup from the same start "
             "under another foot-placement law. Reset restarts both."
         )
         self.law = gui.add_dropdown("Ghost's law", (NONE, *STRATEGIES), initial_value=NONE)
-        self.chart = _Strip(gui, "CoM velocity: you and the ghost", "m/s", SERIES, 220)
+        self.chart = Strip(gui, "CoM velocity: you and the ghost", "m/s", SERIES, 220)
         self.ghost: Ghost | None = None
         self._closed = False
         self._lock = threading.Lock()  # `close` comes from viser's disconnect thread, `show` from the loop's
@@ -144,8 +163,8 @@ class GhostTab:
 
     def choose(self, strategy: str) -> None:
         """The student's choice (in the loop thread): a new ghost restarts the run, unless Run is locked."""
-        if strategy in STRATEGIES and self._owner.controls.locked("Run"):
-            self._owner.notice = "Ignored: a ghost restarts the run, and the Run folder is locked."
+        if strategy in STRATEGIES and self._owner.locked("Run"):
+            self._owner.say("Ignored: a ghost restarts the run, and the Run folder is locked.")
             self.law.value = self.strategy or NONE
         else:
             self.show(strategy)
@@ -164,7 +183,7 @@ class GhostTab:
             self.ghost.close()
             self.ghost = None
         if strategy is not None:
-            self.ghost = Ghost(self._owner, self._scene, strategy, self.chart)
+            self.ghost = Ghost(self._loop.new_key(), self._owner, self._scene, strategy, self.chart)
             self._loop.add(("ghost", self.ghost.key), self.ghost)
             self._owner.reset()  # From the same start.
         self.law.value = strategy or NONE

@@ -3,28 +3,49 @@
 A student tab joins with the scenario of its link (:mod:`app.classroom.scenario`), gets a Lesson
 tab and a Side-by-side tab, and is listed for the teacher page. The teacher's
 commands go to each session's command methods (which only queue work for the loop);
-state is read in the loop thread (:meth:`Session.call_soon`) into plain rows.
+state is read in the loop thread (``call_soon``) into plain rows. A session is seen through
+:class:`Pupil`, what the class asks of it.
 """
 
 from __future__ import annotations
 
+import contextlib
 import threading
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from html import escape
+from typing import Protocol
 from urllib.parse import urlsplit
 
 import viser
 
-from app.classroom.ghost import GhostTab
+from app.classroom.ghost import GhostOwner, GhostTab
 from app.classroom.lesson import EXERCISES, LessonTab, Verdict
 from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
 from app.page.controls import Value
 from app.page.layout import Layout
-from app.page.session import Session
 from app.sim.loop import RealTimeLoop
+from app.sim.runs import RunLog
 from app.viser_internals import websocket_path
+
+
+class Pupil(GhostOwner, Protocol):
+    """What the class asks of a student's session: its setup and run, its commands (which only queue work),
+    and its panel (in the loop thread, or while the tab is built)."""
+
+    key: int
+    error: str | None
+    runs: RunLog
+
+    def setup(self) -> tuple[str, dict[str, Value]]: ...
+    def load(self, variant: str, values: dict[str, Value]) -> None: ...
+    def set_paused(self, paused: bool) -> None: ...
+    def set_describe(self, on: bool) -> None: ...
+    def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None: ...
+    def allow_keys(self, allowed: bool, on: bool | None = None) -> None: ...
+    def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]: ...
+    def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout: ...
 
 
 @dataclass(frozen=True)
@@ -67,15 +88,15 @@ class ClassRules:
     locked: frozenset[str] = frozenset()  # folder titles shown but disabled
     keys: bool = True  # single-key shortcuts allowed (a tab may still turn its own off)
 
-    def arrange(self, session: Session) -> None:
+    def arrange(self, session: Pupil) -> None:
         """The folders on ``session``'s panel (in the loop thread), in place of those its link hid or locked."""
-        session.controls.arrange(self.hidden, self.locked)
+        session.arrange(self.hidden, self.locked)
 
-    def allow_keys(self, session: Session) -> None:
+    def allow_keys(self, session: Pupil) -> None:
         """The single-key shortcuts allowed on ``session``'s page or not (in the loop thread)."""
-        session.controls.set_keys(allowed=self.keys)
+        session.allow_keys(self.keys)
 
-    def catch_up(self, session: Session, since: ClassRules) -> None:
+    def catch_up(self, session: Pupil, since: ClassRules) -> None:
         """Give ``session`` what changed from ``since`` (in the loop thread)."""
         if (self.hidden, self.locked) != (since.hidden, since.locked):
             self.arrange(session)
@@ -85,7 +106,7 @@ class ClassRules:
 
 @dataclass
 class Student:
-    session: Session
+    session: Pupil
     name: str
     results: dict[str, tuple[str, Verdict]] = field(default_factory=dict)  # key -> (prediction, verdict)
     setup: tuple[str, dict[str, Value]] | None = None
@@ -123,28 +144,27 @@ class Classroom:
         """What the teacher set for everyone."""
 
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
-    def join(self, client: viser.ClientHandle, session: Session) -> Scenario:
+    def join(self, client: viser.ClientHandle, session: Pupil) -> Scenario:
         """Apply the tab's link to its session and add the classroom tabs; the scenario applied."""
         scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query)
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
         (hidden, locked), rules = self._titles(scenario), self.rules
-        session.controls.arrange(hidden | rules.hidden, locked | rules.locked)
-        session.controls.set_keys(on=scenario.keys, allowed=rules.keys)
-        session.controls.set_describe(scenario.describe)
+        session.arrange(hidden | rules.hidden, locked | rules.locked)
+        session.allow_keys(rules.keys, on=scenario.keys)
+        if scenario.describe:
+            session.set_describe(True)
         if notices:
-            session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
-        layout = Layout(
-            client.gui, session.plots, session.side, session.call_soon, client.camera, session.controls.status.order
-        )
-        with session.side.add_tab("Lesson", icon=viser.Icon.SCHOOL):
+            session.say("**This link had values that do not fit; their defaults are used:** " + "; ".join(notices))
+        layout = session.layout(client.gui, client.camera)
+        with session.add_tab("Lesson", viser.Icon.SCHOOL):
             name = client.gui.add_text("Your name", scenario.name, hint="Shown on the teacher's page.")
             name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
             layout.add_toggles(scenario.projector)
             self._add_link(client.gui, session)
             student.lesson = LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
-        with session.side.add_tab("Side by side", icon=viser.Icon.USERS):
+        with session.add_tab("Side by side", viser.Icon.USERS):
             student.ghost = GhostTab(client.gui, session, client.scene, self._loop)
         if scenario.ghost:
             session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
@@ -166,7 +186,7 @@ class Classroom:
     def _titles(scenario: Scenario) -> tuple[frozenset[str], frozenset[str]]:
         return frozenset(FOLDER_KEYS[k] for k in scenario.hidden), frozenset(FOLDER_KEYS[k] for k in scenario.locked)
 
-    def _add_link(self, gui: viser.GuiApi, session: Session) -> None:
+    def _add_link(self, gui: viser.GuiApi, session: Pupil) -> None:
         shown = gui.add_html("")
         button = gui.add_button("Copy link to this setup", icon=viser.Icon.LINK, hint="A link that opens this setup.")
 
@@ -211,7 +231,7 @@ class Classroom:
         """Single-key shortcuts allowed on every student page, or off on all of them."""
         self._rule(lambda rules: replace(rules, keys=allowed), ClassRules.allow_keys)
 
-    def _rule(self, change: Callable[[ClassRules], ClassRules], give: Callable[[ClassRules, Session], None]) -> None:
+    def _rule(self, change: Callable[[ClassRules], ClassRules], give: Callable[[ClassRules, Pupil], None]) -> None:
         """Change the rules, and ``give`` every student tab the new ones."""
         with self._lock:  # A tab that joins meanwhile gets either these rules or the call below.
             self.rules = rules = change(self.rules)

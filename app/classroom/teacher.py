@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import threading
 import time
+from collections.abc import Callable
 from html import escape
-from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 import plotly.graph_objects as go
@@ -20,9 +21,9 @@ import viser
 
 from app.classroom.room import EXERCISE_KEYS, Classroom, Row, RunPoint
 from app.classroom.scenario import FOLDER_KEYS
+from app.page.controls import Value
 from app.page.images import image_html
 from app.page.layout import Layout, set_up_page
-from app.page.session import Session
 
 TEACHER_HOST = "127.0.0.1"
 """The teacher's page listens on this machine's loopback only."""
@@ -133,17 +134,35 @@ def class_figure(points: list[RunPoint]) -> go.Figure:
     return figure
 
 
+class Desk(Protocol):
+    """What the teacher's page asks of the teacher's own robot (its session)."""
+
+    def setup(self) -> tuple[str, dict[str, Value]]: ...
+    def set_paused(self, paused: bool) -> None: ...
+    def call_soon(self, action: Callable[[], None]) -> None: ...
+    def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout: ...
+    def fold_side(self) -> None: ...
+
+
 class TeacherPage:
     """The teacher's server, its own robot, and the class panel."""
 
-    def __init__(self, app, classroom: Classroom, port: int, files, record_dir: Path | None) -> None:
-        self._classroom = classroom
+    def __init__(
+        self,
+        classroom: Classroom,
+        port: int,
+        new_session: Callable[[viser.ViserServer], Desk],
+        class_url: Callable[[], str],
+        lan_url: str | None,
+    ) -> None:
+        """``new_session``: the teacher's own robot, built on this page's server; ``class_url``: where students
+        open the class; ``lan_url``: this machine's address on the class network (None: not listening there)."""
+        self._classroom, self._class_url, self._lan_url = classroom, class_url, lan_url
         self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
         set_up_page(self.server)
-        self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
-                               record_dir=record_dir)  # fmt: skip
+        self.session = new_session(self.server)
         self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
-        self.layout = Layout(self.server.gui, self.session.plots, self.session.side, self.session.call_soon)
+        self.layout = self.session.layout(self.server.gui)
         panel = self.server.gui.add_panel()
         gui = self.server.gui
         with panel.add_tab("Class", icon=viser.Icon.USERS):
@@ -164,14 +183,14 @@ class TeacherPage:
             self.layout.add_toggles(False)
         with panel.add_tab("Join", icon=viser.Icon.QRCODE):
             self.join = gui.add_markdown("")
-            self.qr = gui.add_html(image_html(qr_image(app.class_url()), QR_ALT.format(url=app.class_url())))
+            self.qr = gui.add_html(image_html(qr_image(class_url()), QR_ALT.format(url=class_url())))
         with panel.add_tab("Class chart", icon=viser.Icon.CHART_DOTS):
             self.chart = gui.add_plotly(class_figure([]), aspect=1.0)
         panel.dock_right()
         panel.set_width(480)
-        self.session.side.minimize()  # The teacher's own charts fold to a rail: the robot and the class show.
+        self.session.fold_side()  # The teacher's own charts fold to a rail: the robot and the class show.
         self._wire()
-        self.show_join(app)
+        self.show_join()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._refresh_loop, name="biped-lab-teacher", daemon=True)
         self._thread.start()
@@ -183,9 +202,9 @@ class TeacherPage:
     def url(self) -> str:
         return f"http://{TEACHER_HOST}:{self.port}"
 
-    def show_join(self, app) -> None:
-        lan = f"\n\nOn this network: **{app.url(app.lan)}**" if app.lan else ""
-        self.join.content = f"### Join the class\n\nOpen **{app.class_url()}**{lan}\n\nor scan:"
+    def show_join(self) -> None:
+        lan = f"\n\nOn this network: **{self._lan_url}**" if self._lan_url else ""
+        self.join.content = f"### Join the class\n\nOpen **{self._class_url()}**{lan}\n\nor scan:"
 
     def _wire(self) -> None:
         classroom, session = self._classroom, self.session

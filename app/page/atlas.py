@@ -10,11 +10,10 @@ the second axis loads that cell's values into the panel's sliders and restarts t
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Mapping, Sequence
+from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
-from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 import viser
@@ -26,9 +25,6 @@ from app.page.images import image_html
 from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
-
-if TYPE_CHECKING:
-    from app.page.session import Session
 
 SHIPPED = {"pymunk": data_path("atlas.csv"), "box2d": data_path("atlas_box2d.csv")}
 """The atlas shipped for each engine (Box2D's walked on its defaults: 50 Hz, its speed motor, its gains)."""
@@ -94,27 +90,29 @@ def _ordered(values: Iterable[Any]) -> tuple[Any, ...]:
     return tuple(sorted(distinct)) if all(isinstance(v, float | int) for v in distinct) else distinct
 
 
-_installed: list[Atlas] = []
-
-
-def install(atlas: Atlas) -> None:
-    """Show this atlas (from `--atlas FILE`) in every tab opened from now on."""
-    _installed[:] = [atlas]
-
-
-def shipped(engine: str = "pymunk") -> Atlas:
-    """The atlas shipped for `engine` (pymunk's for an engine without one), read once."""
-    return _read_shipped(engine if engine in SHIPPED else "pymunk")
-
-
-@lru_cache(maxsize=len(SHIPPED))
-def _read_shipped(engine: str) -> Atlas:
+def read_shipped(engine: str = "pymunk") -> Atlas:
+    """The atlas shipped for ``engine`` (pymunk's for an engine without one), read from its file."""
+    engine = engine if engine in SHIPPED else "pymunk"
     return replace(load_atlas(SHIPPED[engine]), engine=engine)
 
 
-def current(engine: str = "pymunk") -> Atlas:
-    """The installed atlas, else the one shipped for `engine`."""
-    return _installed[0] if _installed else shipped(engine)
+class Atlases:
+    """The atlases a server shows: one given by `--atlas FILE` on every engine, else each engine's shipped one,
+    read once."""
+
+    def __init__(self, fixed: Atlas | None = None) -> None:
+        self.fixed = fixed
+        self._shipped: dict[str, Atlas] = {}
+
+    def shipped(self, engine: str = "pymunk") -> Atlas:
+        """The atlas shipped for ``engine`` (pymunk's for an engine without one)."""
+        if engine not in self._shipped:
+            self._shipped[engine] = read_shipped(engine)
+        return self._shipped[engine]
+
+    def current(self, engine: str = "pymunk") -> Atlas:
+        """The atlas a tab on ``engine`` shows."""
+        return self.fixed or self.shipped(engine)
 
 
 def nearest(values: Sequence[Any], value: Any) -> Any:
@@ -160,6 +158,16 @@ def _viridis(fraction: float) -> tuple[int, ...]:
     return tuple(round(c) for c in unlabel_rgb(sample_colorscale("Viridis", [min(max(fraction, 0.0), 1.0)])[0]))
 
 
+class AtlasCommands(Protocol):
+    """What the tab asks of its session."""
+
+    def call_soon(self, action: Callable[[], None]) -> None: ...
+    def set_param(self, name: str, value: Value) -> None: ...
+    def reset(self) -> None: ...
+    def locked(self, *folders: str) -> bool: ...
+    def say(self, notice: str) -> None: ...
+
+
 class AtlasPanel:
     """Builds the tab into ``gui``; the loop calls :meth:`update` with the running parameters."""
 
@@ -167,12 +175,12 @@ class AtlasPanel:
         self,
         gui: viser.GuiApi,
         inputs: Mapping[str, viser.GuiInputHandle],
-        session: Session,
-        atlas: Atlas | None = None,
+        commands: AtlasCommands,
+        atlases: Atlases,
     ) -> None:
-        self._fixed = atlas  # None: the atlas of the engine the tab runs on (`current`)
-        self.atlas = atlas or current()
-        self._inputs, self._session = inputs, session
+        self._atlases = atlases
+        self.atlas = atlases.current()
+        self._inputs, self._commands = inputs, commands
         self.x, y, rest = plane_axes(self.atlas.axes)
         assert y is not None  # load_atlas checked it
         self.y = y
@@ -211,7 +219,7 @@ class AtlasPanel:
     def _follow(self, engine: str) -> None:
         """Show the atlas shipped for the tab's engine, if it has the same grid (the buttons are built once)."""
         try:
-            atlas = self._fixed or current(engine)
+            atlas = self._atlases.current(engine)
         except ParamError:  # A broken shipped file: keep the atlas shown rather than stop the tab.
             return
         if atlas is not self.atlas and atlas.axes == self.atlas.axes:
@@ -232,19 +240,19 @@ class AtlasPanel:
     def _clicked(self, x_value: Any, y_value: Any) -> None:
         """From a click (viser's thread): load the cell in the loop thread."""
         if x_value is not None:  # a label no button has: only a hostile client sends one
-            self._session.call_soon(lambda: self._load(x_value, y_value))
+            self._commands.call_soon(lambda: self._load(x_value, y_value))
 
     def _load(self, x_value: Any, y_value: Any) -> None:
         """In the loop thread: the cell's values to the session and its sliders, then restart; not into
         a folder the teacher or a link locked, nor a restart with the Run folder locked."""
         point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
-        if self._session.controls.locked("Run", *(FOLDER_OF[name] for name in point if name in FOLDER_OF)):
-            self._session.notice = "Ignored: this cell's values go into folders that are locked."
+        if self._commands.locked("Run", *(FOLDER_OF[name] for name in point if name in FOLDER_OF)):
+            self._commands.say("Ignored: this cell's values go into folders that are locked.")
             return
         for name, value in point.items():
-            self._session.set_param(name, value)
+            self._commands.set_param(name, value)
             self._inputs[name].value = value  # What the panel sets itself its callbacks ignore.
-        self._session.reset()
+        self._commands.reset()
 
     def update(self, get: Any) -> None:
         """From the loop: redraw the mark if the running setup (`get(name)`), its engine or the slice shown changed."""

@@ -45,7 +45,7 @@ def _series(specs: tuple[tuple[str, str, tuple[float, float] | None], ...]) -> t
     return tuple(out)
 
 
-class _Strip:
+class Strip:
     """A ring buffer of samples behind one uPlot chart.
 
     The chart is never sent empty data: viser 1.1's chart keeps its x range relative
@@ -118,8 +118,8 @@ class LivePlots:
     def __init__(self, gui: viser.GuiApi) -> None:
         self.caption = gui.add_markdown("")
         """What v_d means under the running strategy (set by the session)."""
-        self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
-        self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
+        self._velocity = Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
+        self._angles = Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
         self._next_refresh = -math.inf
 
     def sample(self, tick: Tick, dt: float) -> None:

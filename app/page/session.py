@@ -10,7 +10,6 @@ frame the session sends it commands (:meth:`Session.prepare`), draws what it has
 from __future__ import annotations
 
 import contextlib
-import itertools
 import math
 import queue
 import sys
@@ -25,16 +24,17 @@ import viser
 from app.classroom.scenario import off_defaults
 from app.data import data_path
 from app.page.analysis import STEPS_SHOWN, AnalysisPanel
-from app.page.atlas import AtlasPanel
+from app.page.atlas import Atlases, AtlasPanel
 from app.page.controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from app.page.delivery import Delivery
+from app.page.layout import Layout
 from app.page.plots import SAMPLE_SECONDS, LivePlots
 from app.page.recording import MIN_SECONDS, Recording
 from app.page.scene import RobotScene
 from app.page.status import Status, engine_line, status_text
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
-from app.sim.mirror import SimView
+from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
 from app.viser_internals import replay_serializer
 from biped.analysis import hip_energy, v_d_meaning
@@ -61,8 +61,6 @@ LOST_RECENT = 30.0
 """Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
 MAX_QUEUED = 1000
 """Actions from the browser a session holds; beyond them (a client flooding the server) they are dropped."""
-_KEYS = itertools.count(1)
-"""Numbers the sessions of this server process: the engine's key for each one's simulation."""
 
 
 class Session:
@@ -77,14 +75,17 @@ class Session:
         scene: viser.SceneApi,
         owner: viser.ClientHandle | None,
         files: Executor,
+        key: int,
+        atlases: Atlases,
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
     ) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere);
+        """``key``: the loop's key for this session's simulation; ``atlases``: what the Atlas tab shows;
+        ``record_dir``: where the server keeps a copy of every recording (None: nowhere);
         ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._server = server
         self._capacity = capacity
-        self.key = next(_KEYS)
+        self.key = key
         self.owner = owner
         self._delivery = Delivery(files, record_dir, self._report)
         self._atomic = server.atomic if owner is None else owner.atomic
@@ -97,7 +98,7 @@ class Session:
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
         self._off_panel: dict[str, Value] = {}
         self._preset: str | None = None
-        self.sim = SimView(self._base, STEPS_SHOWN)
+        self.mirror = SimMirror(self._base, STEPS_SHOWN)
         self.clock = SimClock(self._base.sim.control_dt)
         self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
         self.paused = False
@@ -125,16 +126,16 @@ class Session:
         with side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
             self.analysis = AnalysisPanel(gui, files)
         with side.add_tab("Atlas", icon=viser.Icon.LAYOUT_GRID):
-            self.atlas = AtlasPanel(gui, self.controls.inputs, self)
+            self.atlas = AtlasPanel(gui, self.controls.inputs, self, atlases)
         with side.add_tab("How it works", icon=viser.Icon.BOOK):
             gui.add_markdown(HELP)
         side.dock_left()
         side.set_width(360)
         self.side = side
         """The side panel: the classroom adds its tabs to it."""
-        self.scene = RobotScene(scene, self.sim.terrain)
-        self.scene.build(self.sim.body_sizes())
-        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
+        self.scene = RobotScene(scene, self.mirror.terrain)
+        self.scene.build(self.mirror.body_sizes())
+        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -209,6 +210,40 @@ class Session:
         """This tab's single-key shortcuts on or off."""
         self._queue(lambda: self.controls.set_keys(on=on))
 
+    # -- what the classroom, the ghost and the atlas ask: in the loop thread, or while the tab is built --
+    def say(self, notice: str) -> None:
+        """Show ``notice`` in the status."""
+        self.notice = notice
+
+    def locked(self, *folders: str) -> bool:
+        """True if any of these panel folders (titles) is locked or hidden."""
+        return self.controls.locked(*folders)
+
+    def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
+        """Leave the ``hidden`` folders (titles) off the panel and lock the ``locked`` ones."""
+        self.controls.arrange(hidden, locked)
+
+    def allow_keys(self, allowed: bool, on: bool | None = None) -> None:
+        """The single-key shortcuts allowed by the teacher or not (and ``on``: the tab's own choice)."""
+        self.controls.set_keys(on=on, allowed=allowed)
+
+    def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]:
+        """A tab of the side panel, to build into (``with session.add_tab(...):``)."""
+        return self.side.add_tab(title, icon=icon)
+
+    def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout:
+        """The page's layout toggles (projector, phone) over this session's panel, built into ``gui``."""
+        return Layout(gui, self.plots, self.side, self.call_soon, camera, self.controls.status.order)
+
+    def fold_side(self) -> None:
+        """Fold the side panel to a rail."""
+        self.side.minimize()
+
+    @property
+    def world(self) -> object:
+        """The scene's root node that following shifts; a new object each time the scene is rebuilt."""
+        return self.scene.overlays
+
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
         """Run queued actions; this frame's commands for the simulation: changes, pushes, the ticks due."""
@@ -222,7 +257,7 @@ class Session:
                     break
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
-            running = not (self.paused or self.sim.fall or self.error)
+            running = not (self.paused or self.mirror.fall or self.error)
             dropped = self.clock.dropped
             ticks = self.clock.due(wall_dt, self.speed) if running else 0
             if self.clock.dropped > dropped:
@@ -252,7 +287,7 @@ class Session:
             if isinstance(result, Failure):
                 self.error = self.error or result.error
                 return
-            self.sim.update(result)
+            self.mirror.update(result)
             self.runs.add(result)
             completed = {step.index: step for step in result.steps}
             for tick in result.ticks:
@@ -275,7 +310,7 @@ class Session:
             self.closed = True
             recording, self.recording = self.recording, None
         if recording is not None:
-            self._delivery.send(recording, None, self.sim.params, "the tab was closed", lambda: True)
+            self._delivery.send(recording, None, self.mirror.params, "the tab was closed", lambda: True)
 
     def _report(self, notice: str) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
@@ -304,7 +339,7 @@ class Session:
         params = with_overrides(self._base, self._values)
         self._commands.append(Reset(params))
         self.clock.control_dt = params.sim.control_dt  # The engine's control tick.
-        self.sim = SimView(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
+        self.mirror = SimMirror(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
         self._run_params = params
         self.runs.restart(params)
         self.error, self._fell_at, self._dirty = None, None, True
@@ -312,9 +347,9 @@ class Session:
         self.clock.dropped = 0.0
         self.plots.clear()
         self.scene.clear_trail()
-        self.scene.set_terrain(self.sim.terrain)
-        self.scene.build(self.sim.body_sizes())
-        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
+        self.scene.set_terrain(self.mirror.terrain)
+        self.scene.build(self.mirror.body_sizes())
+        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
         if restart:
             self._start_recording(client)
 
@@ -324,11 +359,11 @@ class Session:
         except (TypeError, ValueError):
             value = math.nan
         self.push_impulse = min(max(value, 0.0), PUSH_MAX) if math.isfinite(value) else PUSH_IMPULSE
-        self.controls.show_push(self.push_impulse, total_mass(self.sim.params))
+        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
 
     def _push(self, impulse: float) -> None:
         self._commands.append(Push(impulse))
-        self.runs.push(impulse, total_mass(self.sim.params))
+        self.runs.push(impulse, total_mass(self.mirror.params))
 
     def _load(self, variant: str, values: dict[str, Value]) -> None:
         missing = _engine_missing(str(values.get("engine", Params().sim.engine)))
@@ -344,7 +379,7 @@ class Session:
         self.controls.show_paused(self.paused)
 
     def _step_once(self) -> None:
-        if self.paused and not (self.sim.fall or self.error):
+        if self.paused and not (self.mirror.fall or self.error):
             self._commands.append(Run(1))
 
     def _choose(self, variant: str | None, preset: str | None, engine: str | None) -> None:
@@ -410,10 +445,10 @@ class Session:
         elif recording is not None:
             if limit is not None:
                 self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
-            self._delivery.send(recording, client or recording.client, self.sim.params, limit, lambda: self.closed)
+            self._delivery.send(recording, client or recording.client, self.mirror.params, limit, lambda: self.closed)
 
     def _after_fall(self, now: float) -> None:
-        if self.sim.fall is None:
+        if self.mirror.fall is None:
             return
         if self._fell_at is None:
             self._fell_at = now
@@ -421,17 +456,17 @@ class Session:
             self._reset()
 
     def _draw_frame(self, now: float) -> None:
-        view = self.sim.view
-        if view is not None and self.error is None and (self._dirty or self._drawn != self.sim.time):
+        view = self.mirror.view
+        if view is not None and self.error is None and (self._dirty or self._drawn != self.mirror.time):
             if all(map(math.isfinite, view.overlay.hip)):
                 if self.recording is not None:
-                    self.recording.frame(self.sim.time)
-                landings = [(step.x_target, step.x_touchdown) for step in self.sim.steps]
-                self.scene.draw(self.sim.time, view.poses, view.overlay, self.follow, view.lipm_path, landings)
-            self._drawn, self._dirty = self.sim.time, False
+                    self.recording.frame(self.mirror.time)
+                landings = [(step.x_target, step.x_touchdown) for step in self.mirror.steps]
+                self.scene.draw(self.mirror.time, view.poses, view.overlay, self.follow, view.lipm_path, landings)
+            self._drawn, self._dirty = self.mirror.time, False
         self.plots.refresh(now)
-        self.analysis.update(self.sim.steps, self.sim.params)
-        self.atlas.update(self.sim.params.get)
+        self.analysis.update(self.mirror.steps, self.mirror.params)
+        self.atlas.update(self.mirror.params.get)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
             status = self._show_status()
@@ -445,8 +480,8 @@ class Session:
         if text != self._status:
             self._status = text
             self.controls.status.content = text
-        v_d = self.sim.params.gait.v_d
-        caption = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.sim.params)}."
+        v_d = self.mirror.params.gait.v_d
+        caption = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.mirror.params)}."
         if caption != self.plots.caption.content:
             self.plots.caption.content = caption
         if self.recording is not None:
@@ -455,7 +490,7 @@ class Session:
 
     def status(self) -> Status:
         """A snapshot of the run for the status panel."""
-        sim, tick = self.sim, self.sim.last_tick
+        sim, tick = self.mirror, self.mirror.last_tick
         energy = None
         if tick is not None and sim.view is not None:
             energy = hip_energy(tick.x_hip, tick.vx_hip, sim.view.stance_x, sim.params)

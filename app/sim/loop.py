@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import collections
+import itertools
 import math
 import sys
 import threading
@@ -184,6 +185,12 @@ class RealTimeLoop(Generic[S]):
         """Shared with the sessions, whose status shows it."""
         self._pace = SimClock(MAX_LAG, window=5.0)
         self._next_log = -math.inf
+        self._keys = itertools.count(1)
+
+    def new_key(self) -> int:
+        """A key for a new session's simulation in the engine, unique in this loop."""
+        with self._lock:
+            return next(self._keys)
 
     def add(self, key: object, session: S) -> None:
         with self._lock:

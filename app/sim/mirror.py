@@ -12,7 +12,7 @@ from biped.telemetry import StepRecord, Tick
 from biped.terrain import Terrain, terrain_profile
 
 
-class SimView:
+class SimMirror:
     """The last :class:`Frame` of one simulation, with the steps the panels show."""
 
     def __init__(self, params: Params, steps_kept: int) -> None:
