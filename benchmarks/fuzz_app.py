@@ -86,10 +86,10 @@ def check(session: Session) -> list[str]:
     view = session.mirror.view
     if view is not None and not finite(v for pose in view.poses.values() for v in pose):
         faults.append("non-finite pose")
-    for strip in (session.plots._velocity, session.plots._angles):
+    for strip in (session.page.plots._velocity, session.page.plots._angles):
         if not finite(strip._data[:, strip._data.shape[1] - strip._count :].ravel()):
             faults.append("non-finite plot sample")
-    if not finite(numbers(list(session.scene._sent._values.values()))):
+    if not finite(numbers(list(session.page.scene._sent._values.values()))):
         faults.append("non-finite scene value")
     return faults
 

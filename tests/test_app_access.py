@@ -32,7 +32,7 @@ def session(server: viser.ViserServer) -> Iterator[Session]:
 
 def said(frames: Frames, seconds: float, log: list[tuple[float, str]]) -> None:
     """Run ``seconds`` of frames, keeping every new text of the live region with its wall time."""
-    region = frames.session.controls.describer.region
+    region = frames.session.page.controls.describer.region
     for _ in range(round(seconds / 0.25)):
         frames.run(0.25)
         text = re.sub(r"<[^>]+>", "", region.content)
@@ -64,7 +64,7 @@ def test_the_description_says_the_steps_a_push_its_recovery_a_fall_and_a_reset(s
 
 
 def test_a_tab_without_the_description_is_sent_none_of_it(session: Session) -> None:
-    region = session.controls.describer.region
+    region = session.page.controls.describer.region
     frames = Frames(session)
     session.push(1.0)
     frames.run(4.0)
@@ -78,7 +78,7 @@ def test_a_tab_without_the_description_is_sent_none_of_it(session: Session) -> N
 
 
 def test_the_shortcuts_go_with_the_tab_and_the_teachers_choice(session: Session) -> None:
-    controls = session.controls
+    controls = session.page.controls
     hotkeys = {command.label: key for command, key in controls._hotkeys}
     assert set(hotkeys.values()) == {"space", "R", "S", "C", "F", "B", "N"}
 

@@ -46,8 +46,8 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     assert all(params.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
     assert session.mirror.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
     assert session.mirror.step_count >= 4 and session.mirror.fall is None
-    assert session.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
-    (mark,) = session.controls.inputs["kp_hip"]._impl.props._marks
+    assert session.page.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
+    (mark,) = session.page.controls.inputs["kp_hip"]._impl.props._marks
     assert (mark.value, mark.label) == (BOX2D_SPEED_GAINS["kp_hip"], "tuned")  # the gain Restore defaults gives
     session.choose(preset="thesis-final")
     frames.run(FRAME)
@@ -78,7 +78,7 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
     kept = {name: params.get(name) for name in ("engine", "terrain", "slope_deg", *moved)}
     assert kept == {"engine": "box2d", "terrain": "slope", "slope_deg": 5.0, **moved}
     assert params.gains.kp_hip == BOX2D_SPEED_GAINS["kp_hip"]  # the gains go with the motor
-    assert session.controls.preset.value == "ramp up 5°"
+    assert session.page.controls.preset.value == "ramp up 5°"
     session.choose(engine="pymunk")
     frames.run(FRAME)
     assert session.mirror.params == resolve({**PRESETS["ramp up 5°"], **moved})
@@ -88,13 +88,19 @@ def test_switching_engine_keeps_the_runs_values_and_preset_but_not_the_gains(ses
 def test_the_atlas_tab_shows_the_atlas_of_the_engine_the_tab_runs_on(session: Session) -> None:
     frames = Frames(session)
     frames.run(FRAME)
-    assert session.atlas.atlas.engine == "pymunk" and "pymunk with the thesis's values" in session.atlas.header.content
+    assert (
+        session.page.atlas.atlas.engine == "pymunk"
+        and "pymunk with the thesis's values" in session.page.atlas.header.content
+    )
     session.choose(engine="box2d")
     frames.run(FRAME)
-    assert session.atlas.atlas == atlas.read_shipped("box2d") and "Box2D's defaults" in session.atlas.header.content
+    assert (
+        session.page.atlas.atlas == atlas.read_shipped("box2d")
+        and "Box2D's defaults" in session.page.atlas.header.content
+    )
     session.choose(engine="pymunk")
     frames.run(FRAME)
-    assert session.atlas.atlas == atlas.read_shipped()
+    assert session.page.atlas.atlas == atlas.read_shipped()
 
 
 @needs_box2d
@@ -121,15 +127,15 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
             raise EngineMissingError(BOX2D_MISSING)
         return Simulation
 
-    monkeypatch.setattr("app.page.session.simulation_class", missing)
+    monkeypatch.setattr("app.page.choice.simulation_class", missing)
     frames = Frames(session)
     session.choose(preset="thesis-final")
     frames.run(FRAME)
     session.choose(engine="box2d")
     frames.run(0.5)
     assert session.mirror.params.sim.engine == "pymunk" and session.mirror.time == pytest.approx(0.5, abs=2 * FRAME)
-    assert BOX2D_MISSING in session.status_text() and session.controls.engine.value == "pymunk"
-    assert session.controls.preset.value == "thesis-final"  # the run goes on, and the panel still names it
+    assert BOX2D_MISSING in session.status_text() and session.page.controls.engine.value == "pymunk"
+    assert session.page.controls.preset.value == "thesis-final"  # the run goes on, and the panel still names it
     session.load("feet-ankle-control", {"engine": "box2d", "v_d": 0.5, "kp_hip": 5.0})  # a Box2D link or setup
     frames.run(FRAME)
     assert session.mirror.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains
@@ -165,12 +171,12 @@ def test_on_box2d_the_sliders_show_its_gains_exactly_in_its_motors_units(session
     session.choose(engine="box2d")
     frames.run(FRAME)
     for name, value in BOX2D_SPEED_GAINS.items():
-        handle = session.controls.inputs[name]
+        handle = session.page.controls.inputs[name]
         assert handle.value == value and round(value / handle.step) * handle.step == pytest.approx(value)
         assert handle.precision >= len(f"{handle.step:.7f}".rstrip("0").split(".")[1])
-    assert session.controls.inputs["kp_knee"].label == "K_p knee [(rad/s)/rad]"
-    assert session.controls.inputs["kp_posture"].label == "K_p posture [1/s]"
+    assert session.page.controls.inputs["kp_knee"].label == "K_p knee [(rad/s)/rad]"
+    assert session.page.controls.inputs["kp_posture"].label == "K_p posture [1/s]"
     session.choose(engine="pymunk")
     frames.run(FRAME)
-    assert session.controls.inputs["kp_knee"].label == "K_p knee [N m/rad]"
-    assert session.controls.inputs["kd_hip"].step == slider_step(PARAM_SPECS["kd_hip"])
+    assert session.page.controls.inputs["kp_knee"].label == "K_p knee [N m/rad]"
+    assert session.page.controls.inputs["kd_hip"].step == slider_step(PARAM_SPECS["kd_hip"])

@@ -167,7 +167,10 @@ def test_record_downloads_csv_report_and_replay(tab: Tab, browser: sync_api.Brow
     tab.play()
     tab.downloads.clear()
     tab.button("Record").click()
-    wait_until(lambda: tab.session.recording is not None and tab.session.recording.seconds > 2.0, what="2 s recorded")
+    wait_until(
+        lambda: (tab.session.recorder.seconds or 0.0) > 2.0,
+        what="2 s recorded",
+    )
     tab.page.get_by_role("button", name=re.compile(r"Stop recording \(\d+\.\d s\)")).click()
     wait_until(lambda: len(tab.downloads) == 4, timeout=60.0, what="four downloads", page=tab.page)
     files = {d.suggested_filename.rsplit("-", 1)[1]: tmp_path / d.suggested_filename for d in tab.downloads}
@@ -208,7 +211,7 @@ def test_the_analysis_tab_renders_plotly_figures(tab: Tab) -> None:
     tab.play()
     tab.page.get_by_role("tab", name="Analysis").click()
     tab.page.get_by_label("Show analysis figures").check()
-    wait_until(lambda: tab.session.analysis.updates >= 2, timeout=30.0, what="two redraws, a step apart")
+    wait_until(lambda: tab.session.page.analysis.updates >= 2, timeout=30.0, what="two redraws, a step apart")
     tab.page.locator(".js-plotly-plot .main-svg").first.wait_for(timeout=30_000)
     assert tab.page.locator(".js-plotly-plot").count() == 3
 
@@ -242,7 +245,7 @@ def test_a_fresh_tab_on_stairs_shows_the_constraint_line(open_tab: Callable[...,
     tab = open_tab()
     choose_preset(tab, "stairs up 4 cm")
     wait_until(lambda: tab.session.mirror.step_count >= 10, timeout=30.0, what="10 steps up the stairs")
-    assert tab.session.mirror.fall is None and tab.session.scene.overlays is not None
+    assert tab.session.mirror.fall is None and tab.session.page.scene.overlays is not None
     png = tab.page.screenshot()
     assert near_leg_pixels(png) > 100, "the near (orange) leg is not on screen"
     keep_screenshot(png, "screenshot-terrain.png")

@@ -25,7 +25,8 @@ from app.classroom.ghost import NONE, GhostTab
 from app.page import recording
 from app.page import session as session_module
 from app.page.analysis import STEPS_SHOWN
-from app.page.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
+from app.page.ground import GROUND_SLOTS
+from app.page.scene import TRAIL_SAMPLE, TRAIL_SECONDS
 from app.page.session import Session
 from app.server import App
 from app.sim.memory import Releaser
@@ -86,7 +87,7 @@ def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
     for _ in range(2):
         session.toggle_record(Downloads())  # type: ignore[arg-type]
         frames.run(1.0)
-        assert session.recording is None
+        assert session.recorder.recording is None
         assert "stopped by itself" in session.status_text() and "0.5 s limit" in session.status_text()
         files.submit(lambda: None).result(timeout=60)
     frames.run(FRAME)
@@ -104,7 +105,7 @@ def test_a_recording_past_its_size_limit_stops(
     frames = Frames(session)
     session.toggle_record(None)
     frames.run(3.0)
-    assert session.recording is None and "0.2 MB size limit" in session.status_text()
+    assert session.recorder.recording is None and "0.2 MB size limit" in session.status_text()
 
 
 def test_a_tab_closed_while_recording_keeps_the_recording_on_the_server(
@@ -221,9 +222,9 @@ def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: T
     frames.run(15.0)  # 30 simulated seconds
     assert session.mirror.fall is None and session.mirror.time > 29.0
     assert len(session.mirror.steps) <= STEPS_SHOWN
-    assert session.plots._velocity._count == session.plots._velocity._data.shape[1] == 200
-    assert len(session.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
-    assert len(session.scene._ground._chunks) <= GROUND_SLOTS and len(session.clock._history) <= 2 / FRAME + 2
+    assert session.page.plots._velocity._count == session.page.plots._velocity._data.shape[1] == 200
+    assert len(session.page.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
+    assert len(session.page.scene._ground._chunks) <= GROUND_SLOTS and len(session.clock._history) <= 2 / FRAME + 2
 
 
 def test_a_click_storm_on_record_builds_no_files(
@@ -235,7 +236,7 @@ def test_a_click_storm_on_record_builds_no_files(
         session.toggle_record(None)
     frames.run(FRAME)
     files.submit(lambda: None).result(timeout=60)
-    assert session.recording is None and list(tmp_path.iterdir()) == []
+    assert session.recorder.recording is None and list(tmp_path.iterdir()) == []
     assert "Recording dropped: shorter than 0.2 s" in session.status_text()
     assert server._websock_server._record_handles == []  # No dropped replay is fed for good.
 
@@ -302,16 +303,16 @@ def test_a_locked_or_hidden_run_folder_holds_every_way_in(server: viser.ViserSer
     session = recorded(server, files, None)
     frames = Frames(session)
     for hidden, locked in ((frozenset(), frozenset({"Run", "Gait"})), (frozenset({"Run", "Gait"}), frozenset())):
-        session.controls.arrange(hidden, locked)  # button groups (Speed, Push) cannot be disabled in viser
-        assert session.controls.locked("Run") and session.controls.locked("Gait")
-        assert session.controls.reset.disabled and session.controls.folders["Run"].visible == (not hidden)
+        session.page.controls.arrange(hidden, locked)  # button groups (Speed, Push) cannot be disabled in viser
+        assert session.page.controls.locked("Run") and session.page.controls.locked("Gait")
+        assert session.page.controls.reset.disabled and session.page.controls.folders["Run"].visible == (not hidden)
         run = session.runs.number
-        atlas = session.atlas
+        atlas = session.page.atlas
         atlas._load(atlas.x[1][0], atlas.y[1][0])  # the Atlas tab's cell: Gait values and a restart
         frames.run(FRAME)
         assert session.runs.number == run and "locked" in session.status_text()
-    session.controls.arrange(frozenset(), frozenset())
-    assert not session.controls.locked("Run")
+    session.page.controls.arrange(frozenset(), frozenset())
+    assert not session.page.controls.locked("Run")
 
 
 def test_a_ghost_needs_run_unlocked_and_none_comes_after_its_tab_closed(
@@ -320,10 +321,10 @@ def test_a_ghost_needs_run_unlocked_and_none_comes_after_its_tab_closed(
     session = recorded(server, files, None)
     frames = Frames(session)
     tab = GhostTab(server.gui, session, server.scene, frames.loop)
-    session.controls.arrange(frozenset(), frozenset({"Run"}))
+    session.page.controls.arrange(frozenset(), frozenset({"Run"}))
     tab.choose("thesis")
     assert tab.ghost is None and tab.law.value == NONE and "Run folder is locked" in session.status_text()
-    session.controls.arrange(frozenset(), frozenset())
+    session.page.controls.arrange(frozenset(), frozenset())
     tab.choose("thesis")
     frames.run(FRAME)
     assert tab.ghost is not None and frames.loop.capacity.tabs == 1  # a ghost is no browser tab
@@ -359,14 +360,14 @@ def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_b
     frames.run(0.5)
     session.reset()  # the shared panel's restart goes on recording for the same browser
     frames.run(0.5)
-    assert session.recording is not None and session.recording.client is browser
+    assert session.recorder.recording is not None and session.recorder.recording.client is browser
     started, release = threading.Event(), threading.Event()
     files.submit(lambda: (started.set(), release.wait(10)))  # the file worker is busy
     started.wait(10)
     session.toggle_record(browser)  # type: ignore[arg-type]
     session.toggle_record(browser)  # type: ignore[arg-type]
     frames.run(FRAME)
-    assert session.recording is None and "still on their way" in session.status_text()
+    assert session.recorder.recording is None and "still on their way" in session.status_text()
     release.set()
     files.submit(lambda: None).result(timeout=60)
     frames.run(FRAME)

@@ -17,7 +17,7 @@ import websockets.sync.client
 from helpers import wait_until
 from viser import _icons, _messages  # the modules the app's internals use
 
-from app.page.scene import Ground
+from app.page.ground import Ground
 from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,

@@ -17,7 +17,8 @@ import pytest
 import viser
 from helpers import FRAME, Downloads, Frames, page_session
 
-from app.page.controls import PARAMS, PUSH_MAX
+from app.page.controls import PUSH_MAX
+from app.page.folders import PARAMS
 from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.page.session import AUTO_RESET_AFTER, LOST_RECENT, Session
 from app.page.status import status_text
@@ -247,8 +248,8 @@ def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session)
     session.choose(preset="thesis-x0-0.25")
     frames.run(FRAME)
     assert session.mirror.params.gait.x0 == 0.25
-    assert session.controls.inputs["x0"].value == 0.25
-    assert session.controls.inputs["strategy"].value == session.mirror.params.gait.strategy == "thesis"
+    assert session.page.controls.inputs["x0"].value == 0.25
+    assert session.page.controls.inputs["strategy"].value == session.mirror.params.gait.strategy == "thesis"
     assert session.mirror.time < 0.05
     session.choose(variant="point-feet")
     frames.run(FRAME)
@@ -257,12 +258,12 @@ def test_presets_versions_and_defaults_set_sliders_and_restart(session: Session)
     session.set_param("kp_knee", 150.0)
     session.choose()
     frames.run(FRAME)
-    assert session.mirror.params.gains.kp_knee == session.controls.inputs["kp_knee"].value != 150.0
+    assert session.mirror.params.gains.kp_knee == session.page.controls.inputs["kp_knee"].value != 150.0
 
 
 def test_a_sliders_thesis_mark_is_the_robot_versions_value(session: Session) -> None:
     def mark(name: str) -> tuple[float, str | None]:
-        (only,) = session.controls.inputs[name]._impl.props._marks
+        (only,) = session.page.controls.inputs[name]._impl.props._marks
         return only.value, only.label
 
     assert mark("x0") == (0.173, "thesis") and mark("kp_hip") == (48.5, "thesis")
@@ -378,11 +379,11 @@ def test_main_prints_the_url_it_listens_on() -> None:
 def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: Session) -> None:
     frames = Frames(session)
     frames.run(0.5)
-    assert "**0.50 m/s**" in session.controls.push_effect.content  # The default 0.338 N s on 0.676 kg.
+    assert "**0.50 m/s**" in session.page.controls.push_effect.content  # The default 0.338 N s on 0.676 kg.
     session.set_push_impulse(0.676)
     session.push(-1.0)
     frames.run(FRAME)
-    assert "**1.00 m/s**" in session.controls.push_effect.content
+    assert "**1.00 m/s**" in session.page.controls.push_effect.content
     assert session.mirror.last_tick is not None and session.mirror.last_tick.vx_hip < -0.2
     for bad in (math.nan, -5.0, 1e9, "lots"):
         session.set_push_impulse(bad)
@@ -393,7 +394,7 @@ def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: 
 def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: Session) -> None:
     frames = Frames(session)
     frames.run(FRAME)
-    nodes = session.scene.overlays
+    nodes = session.page.scene.overlays
     assert nodes is not None and not len(marks(nodes.steps, COMMANDED_RGB))
     predicted = marks(nodes.steps, PREDICTED_RGB).copy()
     while session.mirror.step_count < 3:
@@ -407,7 +408,7 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     assert landed[-1, 0, 0] == pytest.approx(step.x_touchdown, abs=1e-3)
     session.toggle_pause()
     frames.run(2 * FRAME)  # Paused: the frame drawn is the one received.
-    bodies = session.scene.bodies
+    bodies = session.page.scene.bodies
     assert bodies is not None
     leg, capture = (np.flatnonzero((bodies.batched_colors == rgb).all(axis=1)) for rgb in (LEG_RGB, CAPTURE_RGB))
     assert len(leg) == len(capture) == 1  # The LIPM leg and the capture point: two rods among the boxes.
@@ -424,13 +425,16 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     status = session.status_text()
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
-    assert "aims v_d at the mean speed" in session.plots.caption.content
+    assert "aims v_d at the mean speed" in session.page.plots.caption.content
 
 
-def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(session: Session) -> None:
+def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(
+    server: viser.ViserServer, files: ThreadPoolExecutor
+) -> None:
+    session = page_session(server, files)
     frames = Frames(session)
     frames.run(0.5)
-    replay = session._server.get_scene_serializer()  # What the browsers are sent from now on.
+    replay = server.get_scene_serializer()  # What the browsers are sent from now on.
     snapshot = len(replay._messages)
     frames.run(FRAME)
     assert session.mirror.view is not None
@@ -446,7 +450,7 @@ def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(s
 def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, files: ThreadPoolExecutor) -> None:
     frames = Frames(session)
     frames.run(1.0)
-    assert session.analysis.updates == 0  # Hidden: no plotly, no figures.
+    assert session.page.analysis.updates == 0  # Hidden: no plotly, no figures.
 
     def run_steps(count: int) -> None:
         target = session.mirror.step_count + count
@@ -456,17 +460,17 @@ def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, fi
         frames.run(FRAME)  # The panel draws the last frame received while the engine steps the next.
         files.submit(lambda: None).result(timeout=30)
 
-    session.analysis.wanted = True  # What ticking its checkbox does.
+    session.page.analysis.wanted = True  # What ticking its checkbox does.
     run_steps(0)
     frames.run(FRAME)
     files.submit(lambda: None).result(timeout=30)
-    assert session.analysis.updates == 1
+    assert session.page.analysis.updates == 1
     run_steps(4)
-    assert session.analysis.updates == 5
+    assert session.page.analysis.updates == 5
     session.toggle_pause()
     frames.run(1.0)
     files.submit(lambda: None).result(timeout=30)
-    assert session.analysis.updates == 5
+    assert session.page.analysis.updates == 5
 
 
 def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(session: Session) -> None:

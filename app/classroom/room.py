@@ -23,7 +23,7 @@ import viser
 from app.classroom.ghost import GhostOwner, GhostTab
 from app.classroom.lesson import EXERCISES, LessonTab, Verdict
 from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
-from app.page.controls import Value
+from app.page.folders import Value
 from app.page.layout import Layout
 from app.sim.loop import RealTimeLoop
 from app.sim.runs import RunLog

@@ -15,11 +15,11 @@ browser, the link survives a reload, and a tab opened without it is a plain stud
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass, field
 from urllib.parse import parse_qsl, quote, urlencode, urlsplit
 
-from app.page.controls import FOLDERS, Value
+from app.page.choice import off_defaults
+from app.page.folders import FOLDERS, Value
 from biped.params import (
     STRATEGIES,
     VARIANTS,
@@ -136,16 +136,6 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
         keys=_switch(pairs, "keys", True, notices),
     )
     return scenario, notices
-
-
-def off_defaults(variant: str, values: Mapping[str, Value]) -> dict[str, Value]:
-    """Those of ``values`` that differ from the robot version's defaults on their engine (`resolve`), the
-    engine itself if not pymunk: what a link or a setup must carry, since that engine brings the rest back."""
-    plain = Params()
-    defaults = resolve({"variant": variant, "engine": values.get("engine", plain.sim.engine)})
-    return {
-        name: value for name, value in values.items() if value != (plain if name == "engine" else defaults).get(name)
-    }
 
 
 def scenario_query(scenario: Scenario) -> str:

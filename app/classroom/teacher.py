@@ -21,7 +21,7 @@ import viser
 
 from app.classroom.room import EXERCISE_KEYS, Classroom, Row, RunPoint
 from app.classroom.scenario import FOLDER_KEYS
-from app.page.controls import Value
+from app.page.folders import Value
 from app.page.images import image_html
 from app.page.layout import Layout, set_up_page
 

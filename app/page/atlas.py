@@ -20,7 +20,7 @@ import viser
 from plotly.colors import sample_colorscale, unlabel_rgb
 
 from app.data import data_path
-from app.page.controls import FOLDER_OF, PARAMS, Value
+from app.page.folders import FOLDER_OF, PARAMS, Value
 from app.page.images import image_html
 from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError, resolve

@@ -11,6 +11,7 @@ import viser
 
 from app.page.access import AccessFolder, Choices
 from app.page.describe import Describer
+from app.page.folders import FOLDERS, PARAMS, Value
 from app.viser_internals import set_marks
 from biped.params import (
     ENGINES,
@@ -24,20 +25,6 @@ from biped.params import (
     resolve,
 )
 
-FOLDERS = {
-    "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
-    "Posture and filter": ("theta_d", "kp_posture", "kd_posture", "a"),
-    "Hip gains": ("kp_hip", "kd_hip"),
-    "Knee gains": ("kp_knee", "kd_knee"),
-    "Ankle gains": ("kp_ankle", "kd_ankle"),
-    "Leg exchange": ("handover", "posture_reset", "exchange"),
-    "Terrain": ("terrain", "slope_deg", "stair_rise", "stair_run", "rough_amp", "rough_seed"),
-}
-"""The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
-choices, units and texts come from PARAM_SPECS."""
-PARAMS = tuple(name for names in FOLDERS.values() for name in names)
-FOLDER_OF = {name: folder for folder, names in FOLDERS.items() for name in names}
-"""The panel folder (title) of each parameter on it."""
 CHOICE_LABELS = {
     "strategy": "Foot placement",
     "handover": "LIPM hand-over",
@@ -45,7 +32,6 @@ CHOICE_LABELS = {
     "exchange": "Exchange legs by",
     "terrain": "Ground",
 }
-Value = float | str
 HotKey = Literal["space", "R", "S", "C", "F", "B", "N"]
 """The single keys of the panel's commands."""
 
@@ -77,6 +63,15 @@ class Commands(Choices, Protocol):
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None: ...
     def set_follow(self, follow: bool) -> None: ...
     def set_auto_reset(self, auto_reset: bool) -> None: ...
+
+
+def push_impulse(value: object) -> float:
+    """A push impulse from the slider (N s): clipped to [0, PUSH_MAX], the default where it is not a number."""
+    try:
+        impulse = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError):
+        return PUSH_IMPULSE
+    return min(max(impulse, 0.0), PUSH_MAX) if math.isfinite(impulse) else PUSH_IMPULSE
 
 
 FINEST_STEP = 1e-7

@@ -21,38 +21,24 @@ from pathlib import Path
 
 import viser
 
-from app.classroom.scenario import off_defaults
-from app.data import data_path
-from app.page.analysis import STEPS_SHOWN, AnalysisPanel
-from app.page.atlas import Atlases, AtlasPanel
-from app.page.controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
+from app.page.analysis import STEPS_SHOWN
+from app.page.atlas import Atlases
+from app.page.choice import chosen, engine_missing, loaded, off_panel
+from app.page.controls import PUSH_IMPULSE, push_impulse
 from app.page.delivery import Delivery
+from app.page.folders import PARAMS, Value
 from app.page.layout import Layout
-from app.page.plots import SAMPLE_SECONDS, LivePlots
-from app.page.recording import MIN_SECONDS, Recording
-from app.page.scene import RobotScene
-from app.page.status import Status, engine_line, status_text
+from app.page.plots import SAMPLE_SECONDS
+from app.page.recorder import Recorder
+from app.page.robot_page import RobotPage
+from app.page.status import Status, pending_settings, run_status, status_text
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
-from app.viser_internals import replay_serializer
-from biped.analysis import hip_energy, v_d_meaning
-from biped.engines import EngineMissingError, simulation_class
-from biped.params import (
-    PARAM_SPECS,
-    ParamError,
-    Params,
-    params_for_preset,
-    params_for_variant,
-    resolve,
-    thesis_gains,
-    with_overrides,
-)
-from biped.reach import limits
+from biped.params import ParamError, Params, params_for_variant, with_overrides
 from biped.robot import total_mass
 
-HELP = data_path("help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.5
@@ -83,11 +69,9 @@ class Session:
         """``key``: the loop's key for this session's simulation; ``atlases``: what the Atlas tab shows;
         ``record_dir``: where the server keeps a copy of every recording (None: nowhere);
         ``capacity``: the loop's, shown in the status when the server cannot keep up."""
-        self._server = server
         self._capacity = capacity
         self.key = key
         self.owner = owner
-        self._delivery = Delivery(files, record_dir, self._report)
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
@@ -99,6 +83,7 @@ class Session:
         self._off_panel: dict[str, Value] = {}
         self._preset: str | None = None
         self.mirror = SimMirror(self._base, STEPS_SHOWN)
+        """The state of the simulation's last frame (it runs in the loop's engine)."""
         self.clock = SimClock(self._base.sim.control_dt)
         self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
         self.paused = False
@@ -108,34 +93,16 @@ class Session:
         self.push_impulse = PUSH_IMPULSE
         self.error: str | None = None
         self.notice: str | None = None
-        self.recording: Recording | None = None
         self.closed = False
         self._fell_at: float | None = None
-        self._dirty = True
         self._next_status = 0.0
-        self._status = ""
-        self._drawn = -1.0
         self._run_params = self._base
         self.runs = RunLog(self._base)
         """What the current run did, for the lesson's checks and the class."""
-
-        self.controls = Controls(gui, self, self._values, self._base.variant)
-        side = gui.add_panel()
-        with side.add_tab("Live plots", icon=viser.Icon.CHART_LINE):
-            self.plots = LivePlots(gui)
-        with side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
-            self.analysis = AnalysisPanel(gui, files)
-        with side.add_tab("Atlas", icon=viser.Icon.LAYOUT_GRID):
-            self.atlas = AtlasPanel(gui, self.controls.inputs, self, atlases)
-        with side.add_tab("How it works", icon=viser.Icon.BOOK):
-            gui.add_markdown(HELP)
-        side.dock_left()
-        side.set_width(360)
-        self.side = side
-        """The side panel: the classroom adds its tabs to it."""
-        self.scene = RobotScene(scene, self.mirror.terrain)
-        self.scene.build(self.mirror.body_sizes())
-        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
+        self.page = RobotPage(gui, scene, self, self._values, self.mirror, files, atlases)
+        self.page.show_push(self.push_impulse, self.mirror.params)
+        delivery = Delivery(files, record_dir, self._report)
+        self.recorder = Recorder(server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend)
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -155,7 +122,7 @@ class Session:
         self._queue(lambda: setattr(self, "speed", speed))
 
     def toggle_record(self, client: viser.ClientHandle | None) -> None:
-        self._queue(lambda: self._toggle_record(client), heavy=True)
+        self._queue(lambda: self.recorder.toggle(client, self.mirror.params, lambda: self.closed), heavy=True)
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
@@ -165,18 +132,13 @@ class Session:
         self._queue(lambda: self._set_push_impulse(impulse))
 
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
-        """Switch robot version, preset or physics engine, or (none) restore the defaults; restarts the run.
-
-        A version or preset runs on the engine in use; an engine runs this run's values there,
-        with the gains of that engine's motor.
-        """
+        """Switch robot version, preset or physics engine (`app.page.choice.chosen`), or (none) restore the
+        defaults; restarts the run."""
         self._queue(lambda: self._choose(variant, preset, engine), heavy=True)
 
     def load(self, variant: str, values: dict[str, Value]) -> None:
         """Switch to this robot version with these values over its defaults (checked already); restarts.
-
-        An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`).
-        """
+        An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`)."""
         self._queue(lambda: self._load(variant, values), heavy=True)
 
     def set_paused(self, paused: bool) -> None:
@@ -204,11 +166,11 @@ class Session:
 
     def set_describe(self, on: bool) -> None:
         """The robot described in words under the status, or not (sent only while on)."""
-        self._queue(lambda: self.controls.set_describe(on))
+        self._queue(lambda: self.page.controls.set_describe(on))
 
     def set_keys(self, on: bool) -> None:
         """This tab's single-key shortcuts on or off."""
-        self._queue(lambda: self.controls.set_keys(on=on))
+        self._queue(lambda: self.page.controls.set_keys(on=on))
 
     # -- what the classroom, the ghost and the atlas ask: in the loop thread, or while the tab is built --
     def say(self, notice: str) -> None:
@@ -217,32 +179,32 @@ class Session:
 
     def locked(self, *folders: str) -> bool:
         """True if any of these panel folders (titles) is locked or hidden."""
-        return self.controls.locked(*folders)
+        return self.page.controls.locked(*folders)
 
     def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
         """Leave the ``hidden`` folders (titles) off the panel and lock the ``locked`` ones."""
-        self.controls.arrange(hidden, locked)
+        self.page.controls.arrange(hidden, locked)
 
     def allow_keys(self, allowed: bool, on: bool | None = None) -> None:
         """The single-key shortcuts allowed by the teacher or not (and ``on``: the tab's own choice)."""
-        self.controls.set_keys(on=on, allowed=allowed)
+        self.page.controls.set_keys(on=on, allowed=allowed)
 
     def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]:
         """A tab of the side panel, to build into (``with session.add_tab(...):``)."""
-        return self.side.add_tab(title, icon=icon)
+        return self.page.add_tab(title, icon)
 
     def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout:
         """The page's layout toggles (projector, phone) over this session's panel, built into ``gui``."""
-        return Layout(gui, self.plots, self.side, self.call_soon, camera, self.controls.status.order)
+        return self.page.layout(gui, self.call_soon, camera)
 
     def fold_side(self) -> None:
         """Fold the side panel to a rail."""
-        self.side.minimize()
+        self.page.side.minimize()
 
     @property
     def world(self) -> object:
         """The scene's root node that following shifts; a new object each time the scene is rebuilt."""
-        return self.scene.overlays
+        return self.page.scene.overlays
 
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
@@ -265,7 +227,7 @@ class Session:
             self._losing = now - self._lost_at < LOST_RECENT
             if ticks:
                 # Only the ticks the charts plot come back, unless a recording needs them all.
-                self._commands.append(Run(ticks, 0.0 if self.recording else SAMPLE_SECONDS))
+                self._commands.append(Run(ticks, 0.0 if self.recorder.recording else SAMPLE_SECONDS))
             if running:
                 self.clock.record(now, ticks * self.clock.control_dt)
             self._after_fall(now)
@@ -290,12 +252,13 @@ class Session:
             self.mirror.update(result)
             self.runs.add(result)
             completed = {step.index: step for step in result.steps}
+            recording = self.recorder.recording
             for tick in result.ticks:
-                self.plots.sample(tick, self.clock.control_dt)
-                if self.recording is not None:
-                    self.recording.add(tick, completed.pop(tick.step, None))
-            if self.recording is not None and (limit := self.recording.full):
-                self._stop_recording(None, limit)
+                self.page.plots.sample(tick, self.clock.control_dt)
+                if recording is not None:
+                    recording.add(tick, completed.pop(tick.step, None))
+            if recording is not None and (limit := recording.full):
+                self.recorder.stop(None, self.mirror.params, lambda: self.closed, limit)
 
     def fail(self, error: Exception) -> None:
         """Stop this session after an exception; its status says what happened."""
@@ -308,9 +271,7 @@ class Session:
         """The browser left: stop for good (waits for a running update); a recording is kept on the server."""
         with self._update_lock:
             self.closed = True
-            recording, self.recording = self.recording, None
-        if recording is not None:
-            self._delivery.send(recording, None, self.mirror.params, "the tab was closed", lambda: True)
+        self.recorder.keep(self.mirror.params)
 
     def _report(self, notice: str) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
@@ -332,70 +293,50 @@ class Session:
     def _reset(self) -> None:
         if self._changes:
             self._apply_changes()
-        restart = self.recording is not None
-        client = self.recording.client if restart else None  # who gets the next files
-        if restart:
-            self._stop_recording(None)
+        recording = self.recorder.recording  # A recording restarts with the run, for the same client.
+        if recording is not None:
+            self.recorder.stop(None, self.mirror.params, lambda: self.closed)
         params = with_overrides(self._base, self._values)
         self._commands.append(Reset(params))
         self.clock.control_dt = params.sim.control_dt  # The engine's control tick.
         self.mirror = SimMirror(params, STEPS_SHOWN)  # Nothing to draw until the new run's first frame.
         self._run_params = params
         self.runs.restart(params)
-        self.error, self._fell_at, self._dirty = None, None, True
+        self.error, self._fell_at = None, None
         self.clock.clear()
         self.clock.dropped = 0.0
-        self.plots.clear()
-        self.scene.clear_trail()
-        self.scene.set_terrain(self.mirror.terrain)
-        self.scene.build(self.mirror.body_sizes())
-        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
-        if restart:
-            self._start_recording(client)
+        self.page.restart(self.mirror, self.push_impulse)
+        if recording is not None:
+            self.recorder.start(recording.client)
 
     def _set_push_impulse(self, impulse: float) -> None:
-        try:
-            value = float(impulse)
-        except (TypeError, ValueError):
-            value = math.nan
-        self.push_impulse = min(max(value, 0.0), PUSH_MAX) if math.isfinite(value) else PUSH_IMPULSE
-        self.controls.show_push(self.push_impulse, total_mass(self.mirror.params))
+        self.push_impulse = push_impulse(impulse)
+        self.page.show_push(self.push_impulse, self.mirror.params)
 
     def _push(self, impulse: float) -> None:
         self._commands.append(Push(impulse))
         self.runs.push(impulse, total_mass(self.mirror.params))
 
     def _load(self, variant: str, values: dict[str, Value]) -> None:
-        missing = _engine_missing(str(values.get("engine", Params().sim.engine)))
-        if missing:  # A setup for an engine this server lacks: the rest of it on pymunk, its gains the thesis's.
-            values = {name: value for name, value in values.items() if name not in _with_engine(variant)}
-        self._use(resolve({"variant": variant, **values}), None)
-        if missing:
-            self.notice = f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
+        base, notice = loaded(variant, values)
+        self._use(base, None)
+        if notice:
+            self.notice = notice
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
         self.clock.clear()
-        self.controls.show_paused(self.paused)
+        self.page.controls.show_paused(self.paused)
 
     def _step_once(self) -> None:
         if self.paused and not (self.mirror.fall or self.error):
             self._commands.append(Run(1))
 
     def _choose(self, variant: str | None, preset: str | None, engine: str | None) -> None:
-        switch = engine is not None and variant is None and preset is None
-        engine = engine or self._base.sim.engine
+        if engine is not None and variant is None and preset is None and self._changes:
+            self._apply_changes()  # A slider moved in the same frame is part of the run taken to the engine.
         try:
-            if preset:
-                base = params_for_preset(preset, engine)
-            elif switch:  # This run on another engine: its values, but the gains, which go with the motor.
-                if self._changes:  # A slider moved in the same frame is part of the run.
-                    self._apply_changes()
-                bound = _with_engine(self._base.variant)
-                kept = {name: value for name, value in self.setup()[1].items() if name not in bound}
-                base, preset = resolve({"variant": self._base.variant, **kept, "engine": engine}), self._preset
-            else:
-                base = resolve({"variant": variant or self._base.variant, "engine": engine})
+            base, preset = chosen(self._base, self.setup()[1], self._preset, variant, preset, engine)
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
             self.notice = f"Ignored: {error}"
             self._show_values(self._preset)
@@ -404,13 +345,13 @@ class Session:
 
     def _use(self, base: Params, preset: str | None) -> None:
         """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
-        if missing := _engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
+        if missing := engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
             self.notice = f"Ignored: {missing}"
             self._show_values(self._preset)
             return
         self._base, self._preset = base, preset
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
-        self._off_panel = off_panel(base)
+        self._off_panel = off_panel(base, PARAMS)
         with self._changes_lock:
             self._changes.clear()
         self._show_values(preset)
@@ -418,34 +359,7 @@ class Session:
 
     def _show_values(self, preset: str | None) -> None:
         """Move the panel to the values, robot version and engine in use."""
-        self.controls.show_values(self._values, self._base, preset)
-
-    def _toggle_record(self, client: viser.ClientHandle | None) -> None:
-        if self.recording is not None:
-            self._stop_recording(client)
-        elif self._delivery.busy:  # One recording's files at a time: a click storm queues no more.
-            self.notice = "The last recording's files are still on their way: press Record again in a moment."
-        else:
-            self._start_recording(client)
-
-    def _start_recording(self, client: viser.ClientHandle | None) -> None:
-        replay = replay_serializer(self._server, self.owner)
-        if self.owner is not None:
-            self.scene.resend()  # A per-browser connection keeps no scene history to start from.
-            self._dirty = True
-        session = "shared" if self.owner is None else f"c{self.owner.client_id}"
-        self.recording = Recording(replay, client or self.owner, session)
-        self.controls.show_recording(0.0)
-
-    def _stop_recording(self, client: viser.ClientHandle | None, limit: str | None = None) -> None:
-        recording, self.recording = self.recording, None
-        self.controls.show_recording(None)
-        if recording is not None and recording.seconds < MIN_SECONDS:  # A double click, or a click storm.
-            self.notice = f"Recording dropped: shorter than {MIN_SECONDS:g} s."
-        elif recording is not None:
-            if limit is not None:
-                self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
-            self._delivery.send(recording, client or recording.client, self.mirror.params, limit, lambda: self.closed)
+        self.page.controls.show_values(self._values, self._base, preset)
 
     def _after_fall(self, now: float) -> None:
         if self.mirror.fall is None:
@@ -456,99 +370,30 @@ class Session:
             self._reset()
 
     def _draw_frame(self, now: float) -> None:
-        view = self.mirror.view
-        if view is not None and self.error is None and (self._dirty or self._drawn != self.mirror.time):
-            if all(map(math.isfinite, view.overlay.hip)):
-                if self.recording is not None:
-                    self.recording.frame(self.mirror.time)
-                landings = [(step.x_target, step.x_touchdown) for step in self.mirror.steps]
-                self.scene.draw(self.mirror.time, view.poses, view.overlay, self.follow, view.lipm_path, landings)
-            self._drawn, self._dirty = self.mirror.time, False
-        self.plots.refresh(now)
-        self.analysis.update(self.mirror.steps, self.mirror.params)
-        self.atlas.update(self.mirror.params.get)
+        self.page.draw(now, self.mirror, self.follow, self.recorder.recording, broken=self.error is not None)
         if now >= self._next_status:
             self._next_status = now + STATUS_PERIOD
-            status = self._show_status()
-            if self.controls.describer.on:
-                self.controls.describer.update(now, status, self.runs)
+            self._show_status(now)
 
-    def _show_status(self) -> Status:
-        """Show the run's status; the status shown."""
-        status = self.status()
-        text = status_text(status)
-        if text != self._status:
-            self._status = text
-            self.controls.status.content = text
-        v_d = self.mirror.params.gait.v_d
-        caption = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.mirror.params)}."
-        if caption != self.plots.caption.content:
-            self.plots.caption.content = caption
-        if self.recording is not None:
-            self.controls.show_recording(self.recording.seconds)
-        return status
+    def _show_status(self, now: float | None = None) -> None:
+        """Show the run's status (and, at wall time ``now``, describe it in words if that is on)."""
+        self.page.show_status(self.status(), self.mirror.params, self.recorder.seconds, self.runs, now)
 
     def status(self) -> Status:
         """A snapshot of the run for the status panel."""
-        sim, tick = self.mirror, self.mirror.last_tick
-        energy = None
-        if tick is not None and sim.view is not None:
-            energy = hip_energy(tick.x_hip, tick.vx_hip, sim.view.stance_x, sim.params)
-        return Status(
-            time=sim.time,
-            steps=sim.step_count,
-            distance=tick.x_com - sim.start_x if tick is not None else 0.0,
+        return run_status(
+            self.mirror,
             paused=self.paused,
             real_time_factor=self.clock.real_time_factor,
             speed=self.speed,
             overload=self._capacity.message() if self._capacity is not None else None,
             lost=self.clock.dropped if self._losing else 0.0,
-            v_d=sim.params.gait.v_d,
-            v_d_meaning=v_d_meaning(sim.params),
-            terrain=None if sim.terrain.flat else sim.terrain.spec,
-            climb=sim.climb(),
-            last_step=(sim.steps[-1].v_mean, sim.steps[-1].v_touchdown) if sim.steps else None,
-            energy=energy,
-            fall=sim.fall,
             auto_reset=self.auto_reset,
             error=self.error,
-            pending=tuple(
-                _assignment(name, self._values[name])
-                for name in PARAMS
-                if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
-            ),
+            pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
             notice=self.notice,
-            engine=engine_line(sim.params),
-            limits=limits(sim.params),
         )
 
     def status_text(self) -> str:
         """The status panel's Markdown (`app.page.status.status_text` of `status()`)."""
         return status_text(self.status())
-
-
-def off_panel(params: Params) -> dict[str, Value]:
-    """The values of ``params`` that no panel input shows and that differ from its robot version's
-    defaults on its engine (`off_defaults`): what a link set beyond the panel, which a setup carries on."""
-    hidden = {name: params.get(name) for name in PARAM_SPECS if name not in {*PARAMS, "variant"}}
-    return {name: value for name, value in off_defaults(params.variant, hidden).items() if name != "engine"}
-
-
-def _with_engine(variant: str) -> set[str]:
-    """The values that go with the physics engine: it, its motor and step rate, and the gains."""
-    return {"engine", "motor", "dt", "substeps", *thesis_gains(variant)}
-
-
-def _engine_missing(engine: str) -> str | None:
-    """Why ``engine`` cannot run on this server (the install line of its missing extra), else None."""
-    try:
-        simulation_class(engine)
-    except EngineMissingError as error:
-        return str(error)
-    return None
-
-
-def _assignment(name: str, value: Value) -> str:
-    """``symbol = value`` of a parameter (its name where it has no symbol)."""
-    symbol = PARAM_SPECS[name].symbol
-    return f"{name if symbol == '-' else symbol} = {value:g}" if isinstance(value, float) else f"{name} = {value}"

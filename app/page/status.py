@@ -2,10 +2,14 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from html import escape
 
-from biped.params import MOTOR_GAIN_UNITS, Params
+from app.sim.mirror import SimMirror
+from biped.analysis import hip_energy, v_d_meaning
+from biped.params import MOTOR_GAIN_UNITS, PARAM_SPECS, Params
+from biped.reach import limits
 from biped.sim_core import Fall
 
 MOTOR_TEXT = {
@@ -48,6 +52,64 @@ class Status:
     def mean_velocity(self) -> float:
         """Mean forward CoM velocity since the start (m/s)."""
         return self.distance / self.time if self.time > 0 else 0.0
+
+
+def run_status(
+    mirror: SimMirror,
+    *,
+    paused: bool,
+    real_time_factor: float | None,
+    speed: float,
+    overload: str | None,
+    lost: float,
+    auto_reset: bool,
+    error: str | None,
+    pending: tuple[str, ...],
+    notice: str | None,
+) -> Status:
+    """The status of the run ``mirror`` shows, with what the session adds to it."""
+    tick, params = mirror.last_tick, mirror.params
+    energy = None
+    if tick is not None and mirror.view is not None:
+        energy = hip_energy(tick.x_hip, tick.vx_hip, mirror.view.stance_x, params)
+    return Status(
+        time=mirror.time,
+        steps=mirror.step_count,
+        distance=tick.x_com - mirror.start_x if tick is not None else 0.0,
+        paused=paused,
+        real_time_factor=real_time_factor,
+        speed=speed,
+        overload=overload,
+        lost=lost,
+        v_d=params.gait.v_d,
+        v_d_meaning=v_d_meaning(params),
+        terrain=None if mirror.terrain.flat else mirror.terrain.spec,
+        climb=mirror.climb(),
+        last_step=(mirror.steps[-1].v_mean, mirror.steps[-1].v_touchdown) if mirror.steps else None,
+        energy=energy,
+        fall=mirror.fall,
+        auto_reset=auto_reset,
+        error=error,
+        pending=pending,
+        notice=notice,
+        engine=engine_line(params),
+        limits=limits(params),
+    )
+
+
+def pending_settings(values: Mapping[str, float | str], running: Params) -> tuple[str, ...]:
+    """``symbol = value`` of each panel value that applies at the next Reset and differs from the run's."""
+    return tuple(
+        _assignment(name, value)
+        for name, value in values.items()
+        if PARAM_SPECS[name].applies == "reset" and value != running.get(name)
+    )
+
+
+def _assignment(name: str, value: float | str) -> str:
+    """``symbol = value`` of a parameter (its name where it has no symbol)."""
+    symbol = PARAM_SPECS[name].symbol
+    return f"{name if symbol == '-' else symbol} = {value:g}" if isinstance(value, float) else f"{name} = {value}"
 
 
 def engine_line(params: Params) -> str | None:

@@ -1,0 +1,18 @@
+"""The parameters on a robot's panel, by folder (no viser: the links, the atlas and the class read it too)."""
+
+Value = float | str
+"""A parameter's value: a number (SI units) or a choice."""
+FOLDERS = {
+    "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
+    "Posture and filter": ("theta_d", "kp_posture", "kd_posture", "a"),
+    "Hip gains": ("kp_hip", "kd_hip"),
+    "Knee gains": ("kp_knee", "kd_knee"),
+    "Ankle gains": ("kp_ankle", "kd_ankle"),
+    "Leg exchange": ("handover", "posture_reset", "exchange"),
+    "Terrain": ("terrain", "slope_deg", "stair_rise", "stair_run", "rough_amp", "rough_seed"),
+}
+"""The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
+choices, units and texts come from PARAM_SPECS."""
+PARAMS = tuple(name for names in FOLDERS.values() for name in names)
+FOLDER_OF = {name: folder for folder, names in FOLDERS.items() for name in names}
+"""The panel folder (title) of each parameter on it."""
