@@ -142,10 +142,10 @@ def test_the_teacher_sees_three_students_and_sends_them_a_setup(app: App, open_p
     wait_until(lambda: not any(s.paused for _, s in tabs), 10, "every tab playing")
     app.teacher.folders["Gait (LIPM)"].value = "locked"
     teacher.get_by_role("button", name="Apply to all").click()
-    wait_until(lambda: all(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d locked on every tab")
+    wait_until(lambda: all(s.page.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d locked on every tab")
     app.teacher.folders["Gait (LIPM)"].value = "shown"
     teacher.get_by_role("button", name="Apply to all").click()
-    wait_until(lambda: not any(s.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d free again")
+    wait_until(lambda: not any(s.page.controls.inputs["v_d"].disabled for _, s in tabs), 10, "v_d free again")
     keep_screenshot(teacher.screenshot(), "screenshot-teacher.png")
     teacher.get_by_role("tab", name="Join").click()
     teacher.get_by_text("Join the class").wait_for()
