@@ -55,9 +55,9 @@ class App:
         self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
-        self.engine = WorkerPool(default_workers() if workers is None else workers)
+        self.workers = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, behind=lambda: behind(self.server))
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=lambda: behind(self.server))
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()

@@ -100,7 +100,7 @@ def settled_memory(app: App) -> dict:
         "rss_mib_untrimmed": round(untrimmed, 1),
         "heap_in_use_mib": None if heap is None else round(heap, 1),
         "python_blocks": sys.getallocatedblocks(),
-        "worker_rss_mib": round(sum(rss_mib(pid) for pid in app.engine.pids), 1),
+        "worker_rss_mib": round(sum(rss_mib(pid) for pid in app.workers.pids), 1),
     }
 
 
@@ -155,7 +155,7 @@ async def churn(app: App, cycles: int, record_dir: Path) -> dict:
     times = [s.sim.time for s in left]
     await asyncio.sleep(1.0)
     still_running = sum(s.sim.time != t or not s.closed for s, t in zip(left, times))
-    held_with_witness = app.engine.simulations  # The worker's count: the witness's simulation alone.
+    held_with_witness = app.workers.simulations  # The worker's count: the witness's simulation alone.
     not_freed = len(left)
     del left
     before = witness.sim_time or 0.0
@@ -182,9 +182,9 @@ async def churn(app: App, cycles: int, record_dir: Path) -> dict:
         "new_threads": sorted(set(end["names"]) - set(start["names"])),
         "viser_pool_start": start["pool"],
         "viser_pool_end": end["pool"],
-        "worker_restarts": app.engine.restarts,
+        "worker_restarts": app.workers.restarts,
         "worker_simulations_with_witness": held_with_witness,
-        "worker_simulations_end": app.engine.simulations,
+        "worker_simulations_end": app.workers.simulations,
         **{f"{key}_{when}": figures[key] for key in MEMORY for when, figures in (("start", start), ("end", end))},
     }
 

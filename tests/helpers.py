@@ -17,7 +17,7 @@ from playwright import sync_api
 from app.classroom.scenario import Scenario
 from app.page.session import Session
 from app.sim.loop import RealTimeLoop
-from app.sim.workers import LocalEngine
+from app.sim.workers import InProcessRunner
 from biped.lipm import lipm_state
 from biped.params import Params, resolve
 
@@ -92,15 +92,15 @@ class Frames:
     def __init__(self, session: Session) -> None:
         self.session = session
         self.now = 100.0
-        self.engine = LocalEngine()
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, clock=lambda: self.now)
+        self.runner = InProcessRunner()
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.runner, clock=lambda: self.now)
         self.loop.add(session.key, session)
         self.loop.run_once()  # Starts the simulation at time 0.
 
     def run(self, seconds: float, frame: float = FRAME) -> None:
         """Run the frames of ``seconds`` of wall time, then one that takes their last results.
 
-        A frame receives what the engine ran for the frame before, so the last one
+        A frame receives what the runner ran for the frame before, so the last one
         (of no wall time: it runs no ticks) lets ``session.sim`` show all ``seconds``.
         """
         for _ in range(round(seconds / frame)):

@@ -22,7 +22,7 @@ from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PRED
 from app.page.session import AUTO_RESET_AFTER, LOST_RECENT, Session
 from app.page.status import status_text
 from app.sim.loop import MAX_LAG, RealTimeLoop, SimClock
-from app.sim.workers import LocalEngine
+from app.sim.workers import InProcessRunner
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
 from biped.report import VELOCITY_TITLE
@@ -319,9 +319,9 @@ def test_recording_delivers_csv_report_and_3d_replay(session: Session, files: Th
 
 def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], Session]) -> None:
     broken, healthy = make_session(), make_session()
-    engine = LocalEngine()
+    runner = InProcessRunner()
     clock = iter(100.0 + i * FRAME for i in range(1000))
-    loop: RealTimeLoop[Session] = RealTimeLoop(engine, clock=lambda: next(clock))
+    loop: RealTimeLoop[Session] = RealTimeLoop(runner, clock=lambda: next(clock))
     loop.add("broken", broken)
     loop.add("healthy", healthy)
     loop.run_once()
@@ -329,7 +329,7 @@ def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], S
     def explode() -> None:
         raise RuntimeError("physics exploded")
 
-    simulation = engine.host.simulation(broken.key)
+    simulation = runner.host.simulation(broken.key)
     assert simulation is not None
     simulation.step = explode  # type: ignore[method-assign]
     for _ in range(30):
@@ -344,14 +344,14 @@ def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], S
 
 
 def test_a_closed_session_frees_its_simulation(make_session: Callable[[], Session]) -> None:
-    session, engine = make_session(), LocalEngine()
-    loop: RealTimeLoop[Session] = RealTimeLoop(engine, clock=lambda: 0.0)
+    session, runner = make_session(), InProcessRunner()
+    loop: RealTimeLoop[Session] = RealTimeLoop(runner, clock=lambda: 0.0)
     loop.add("tab", session)
     loop.run_once()
-    assert len(engine.host) == 1
+    assert len(runner.host) == 1
     loop.remove("tab")
     loop.run_once()
-    assert len(engine.host) == 0
+    assert len(runner.host) == 0
 
 
 def test_bad_arguments_exit_2_with_a_message() -> None:

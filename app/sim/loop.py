@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from typing import Generic, Protocol, TypeVar
 
 from app.sim.host import Batch, Close, Command, Result
-from app.sim.workers import Engine, LocalEngine
+from app.sim.workers import BatchRunner, InProcessRunner
 
 FRAME_HZ, TARGET_FRAME_HZ, MIN_FRAME_HZ = 30.0, 28.0, 8.0
 """Scene frames per second: every session is advanced and drawn once a frame. The loop
@@ -119,7 +119,7 @@ class Steppable(Protocol):
     """What the loop drives: a session that asks for simulation work, then draws what came back."""
 
     key: int
-    """The engine's key for this session's simulation, unique in the process."""
+    """The key of this session's simulation in the batches, unique in the process."""
     browser: bool
     """True if it draws for a browser page of its own (a tab, the teacher's page); a ghost draws into its owner's."""
 
@@ -127,7 +127,7 @@ class Steppable(Protocol):
         """Run queued actions; the commands for this session's simulation this frame."""
 
     def receive(self, result: Result | None) -> None:
-        """Take the engine's answer to the commands (None: none came)."""
+        """Take the runner's answer to the commands (None: none came)."""
 
     def draw(self, now: float) -> None:
         """Show the state received last."""
@@ -141,16 +141,16 @@ T = TypeVar("T")
 
 
 class RealTimeLoop(Generic[S]):
-    """Owns the frame schedule: every frame, one batch of every session's commands goes to the engine.
+    """Owns the frame schedule: every frame, one batch of every session's commands goes to the runner.
 
-    While the engine steps the simulations (in a worker process for the server) this
+    While the runner steps the simulations (in worker processes for the server) this
     thread draws the frame before, so drawing shows each simulation one frame late and
     the two run on two cores.
     """
 
     def __init__(
         self,
-        engine: Engine | None = None,
+        runner: BatchRunner | None = None,
         frame_hz: float = FRAME_HZ,
         min_frame_hz: float = MIN_FRAME_HZ,
         target_frame_hz: float = TARGET_FRAME_HZ,
@@ -162,7 +162,7 @@ class RealTimeLoop(Generic[S]):
         """``cpu_clock``: this process's CPU time (all threads: the frame's work includes what
         viser's sender spends on it); ``behind``: how many tabs have not yet been sent what was
         drawn for them."""
-        self.engine: Engine = engine or LocalEngine()
+        self.runner: BatchRunner = runner or InProcessRunner()
         self._behind = behind
         self._hold = 1.0  # how much longer than its work asks the period is, while the sender lags
         self.period = self._fastest = 1.0 / frame_hz
@@ -190,7 +190,7 @@ class RealTimeLoop(Generic[S]):
             self._sessions[key] = session
 
     def remove(self, key: object) -> S | None:
-        """Stop driving a session; the engine frees its simulation with the next batch."""
+        """Stop driving a session; the runner frees its simulation with the next batch."""
         with self._lock:
             session = self._sessions.pop(key, None)
             if session is not None:
@@ -205,7 +205,7 @@ class RealTimeLoop(Generic[S]):
     def run_once(self) -> None:
         """One frame: take the results of the last frame's commands, send this frame's, draw meanwhile.
 
-        The engine steps the simulations from one frame's submit to the next frame's
+        The runner steps the simulations from one frame's submit to the next frame's
         collect (through the drawing and the pause between frames), and what is drawn
         is what came back, so the scene shows each simulation one frame late.
         """
@@ -216,13 +216,13 @@ class RealTimeLoop(Generic[S]):
             sessions, closed, self._closed = dict(self._sessions), self._closed, []
         tabs = sum(session.browser for session in sessions.values())
         lagging = self._behind() > BEHIND * tabs
-        results = self.engine.collect()
+        results = self.runner.collect()
         for session in sessions.values():
             self._guard(session, session.receive, results.get(session.key))
         batch: Batch = dict.fromkeys(closed, (Close(),))
         for session in sessions.values():
             batch[session.key] = self._guard(session, session.prepare, now, wall_dt) or ()
-        self.engine.submit(batch)
+        self.runner.submit(batch)
         for session in sessions.values():
             self._guard(session, session.draw, now)
         self._keep_pace(now, wall_dt, tabs)
@@ -266,8 +266,8 @@ class RealTimeLoop(Generic[S]):
         self._thread.start()
 
     def stop(self) -> None:
-        """Stop the frames and the engine (the worker process exits)."""
+        """Stop the frames and the runner (the worker processes exit)."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
-        self.engine.close()
+        self.runner.close()

@@ -1,4 +1,4 @@
-"""Where the loop's command batches run: a worker process (the server) or this process (tests).
+"""Where the loop's command batches run: worker processes (the server) or this process (tests).
 
 Both take a batch with :meth:`submit` and hand its results out with :meth:`collect`,
 so the loop can draw the last frame while the worker steps the next one: on a
@@ -22,9 +22,11 @@ WORKER_STOP_SECONDS = 5.0
 """How long a stopping server waits for its worker to exit before killing it."""
 
 
-class Engine(Protocol):
+class BatchRunner(Protocol):
+    """Where the loop's command batches run: :class:`WorkerPool` (the server) or :class:`InProcessRunner` (tests)."""
+
     simulations: int
-    """Simulations the engine held after the last batch collected."""
+    """Simulations held after the last batch collected."""
 
     def submit(self, batch: Batch) -> None:
         """Start running ``batch`` (at most one is outstanding)."""
@@ -35,7 +37,7 @@ class Engine(Protocol):
     def close(self) -> None: ...
 
 
-class LocalEngine:
+class InProcessRunner:
     """Runs batches at once, in this process: deterministic frames for tests, no second process."""
 
     def __init__(self) -> None:
@@ -55,7 +57,7 @@ class LocalEngine:
         self._results = {}
 
 
-class WorkerEngine:
+class WorkerRunner:
     """Runs batches in a worker process (``python -m app.sim.worker``), started again if it dies.
 
     The worker imports no viser and holds every session's simulation; it exits when
@@ -141,8 +143,8 @@ class WorkerPool:
     """
 
     def __init__(self, workers: int) -> None:
-        self.workers = [WorkerEngine() for _ in range(max(1, workers))]
-        self._home: dict[int, WorkerEngine] = {}
+        self.workers = [WorkerRunner() for _ in range(max(1, workers))]
+        self._home: dict[int, WorkerRunner] = {}
         self.simulations = 0
 
     @property
@@ -160,7 +162,7 @@ class WorkerPool:
         return [homes.count(worker) for worker in self.workers]
 
     def submit(self, batch: Batch) -> None:
-        parts: dict[WorkerEngine, Batch] = {}
+        parts: dict[WorkerRunner, Batch] = {}
         for key, commands in batch.items():
             worker = self._home.get(key)
             if worker is None:

@@ -1,4 +1,4 @@
-"""The engines that run the sessions' simulations: in this process, or in the server's worker process."""
+"""Where the loop's command batches run: in this process, or in the server's worker processes."""
 
 from __future__ import annotations
 
@@ -11,7 +11,7 @@ import pytest
 
 from app.sim.host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
 from app.sim.worker import READY
-from app.sim.workers import LocalEngine, WorkerEngine, WorkerPool, default_workers
+from app.sim.workers import InProcessRunner, WorkerPool, WorkerRunner, default_workers
 from biped.params import Params, with_overrides
 
 PARAMS = Params()
@@ -28,7 +28,7 @@ def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
         {1: (Reset(PARAMS), Run(50)), 2: (Reset(PARAMS),)},
         {1: (SetParams(faster), Run(20), Push(0.2), Run(30)), 2: (Run(5),)},
     ]
-    local, worker = LocalEngine(), WorkerEngine()
+    local, worker = InProcessRunner(), WorkerRunner()
     try:
         for batch in batches:
             local.submit(batch)
@@ -40,7 +40,7 @@ def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
 
 
 def test_a_pool_puts_each_new_session_on_the_least_loaded_worker_and_runs_them_the_same() -> None:
-    local, pool = LocalEngine(), WorkerPool(2)
+    local, pool = InProcessRunner(), WorkerPool(2)
     try:
         batches = [
             {key: (Reset(PARAMS), Run(10 * key)) for key in (1, 2, 3)},
@@ -76,19 +76,19 @@ def test_a_frame_says_what_the_batch_did() -> None:
 
 
 def test_a_killed_worker_is_replaced_and_reset_brings_the_robot_back() -> None:
-    engine = WorkerEngine()
+    runner = WorkerRunner()
     try:
-        engine.submit({1: (Reset(PARAMS), Run(10))})
-        assert frame(engine.collect()[1]).time == pytest.approx(0.1)
-        engine._process.kill()
-        engine._process.wait()
-        engine.submit({1: (Run(10),)})
-        lost = engine.collect()[1]
-        assert isinstance(lost, Failure) and "restarted" in lost.error and engine.restarts == 1
-        engine.submit({1: (Reset(PARAMS), Run(10))})
-        assert frame(engine.collect()[1]).time == pytest.approx(0.1)
+        runner.submit({1: (Reset(PARAMS), Run(10))})
+        assert frame(runner.collect()[1]).time == pytest.approx(0.1)
+        runner._process.kill()
+        runner._process.wait()
+        runner.submit({1: (Run(10),)})
+        lost = runner.collect()[1]
+        assert isinstance(lost, Failure) and "restarted" in lost.error and runner.restarts == 1
+        runner.submit({1: (Reset(PARAMS), Run(10))})
+        assert frame(runner.collect()[1]).time == pytest.approx(0.1)
     finally:
-        engine.close()
+        runner.close()
 
 
 def test_the_worker_process_imports_no_viser() -> None:
