@@ -16,7 +16,7 @@ from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
 from app.sim.loop import RealTimeLoop
-from app.sim.memory import releaser
+from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool, default_workers
 from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
 
@@ -66,7 +66,8 @@ class App:
         a class connecting at once would otherwise share the interpreter among them all and stall the
         loop (every running robot) until the last panel is built."""
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
-        self._releaser = releaser(self._files)
+        self.releaser = Releaser(self._files)
+        """Frees memory on the file worker after tabs close and recordings are delivered: one for all."""
         self._record_dir = record_dir
         self.server.on_client_connect(self._look_from_the_side)
         self.classroom = Classroom(self.server, self.loop, self.class_url)
@@ -81,6 +82,7 @@ class App:
                 self.server.scene,
                 owner=None,
                 files=self._files,
+                releaser=self.releaser,
                 record_dir=record_dir,
                 capacity=self.loop.capacity,
             )
@@ -130,7 +132,14 @@ class App:
                     return  # The tab closed while it waited for its turn.
                 accept_values_only(client.gui)
                 session = Session(
-                    self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
+                    self.server,
+                    client.gui,
+                    client.scene,
+                    client,
+                    self._files,
+                    self.releaser,
+                    self._record_dir,
+                    self.loop.capacity,
                 )
                 self.classroom.join(client, session)
         except Exception as error:
@@ -151,7 +160,7 @@ class App:
         if session is not None:
             session.close()
             with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
-                self._releaser.request()
+                self.releaser.request()
 
     def stop(self) -> None:
         """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""

@@ -15,11 +15,12 @@ import pytest
 import viser
 from helpers import Frames
 
-from app.page import access
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import access
 from app.page.describe import STEP_PERIOD, TEXTS
 from app.page.images import image_html, png
 from app.page.session import Session
+from app.sim.memory import Releaser
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -27,7 +28,7 @@ ROOT = Path(__file__).resolve().parent.parent
 @pytest.fixture
 def session(server: viser.ViserServer) -> Iterator[Session]:
     with ThreadPoolExecutor(max_workers=1) as files:
-        yield Session(server, server.gui, server.scene, owner=None, files=files)
+        yield Session(server, server.gui, server.scene, owner=None, files=files, releaser=Releaser(files))
 
 
 def said(frames: Frames, seconds: float, log: list[tuple[float, str]]) -> None:

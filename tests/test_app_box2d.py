@@ -9,12 +9,13 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d, scenario_params
 
-from app.page import atlas
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import atlas
 from app.page.controls import slider_step
 from app.page.session import Session
 from app.sim.host import Frame, Reset, Run, SimHost
+from app.sim.memory import Releaser
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
 from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, PRESETS, Params, resolve, thesis_gains
 from biped.simulation import Simulation
@@ -23,7 +24,7 @@ from biped.simulation import Simulation
 @pytest.fixture
 def session(server: viser.ViserServer) -> Iterator[Session]:
     with ThreadPoolExecutor(max_workers=1) as files:
-        yield Session(server, server.gui, server.scene, owner=None, files=files)
+        yield Session(server, server.gui, server.scene, owner=None, files=files, releaser=Releaser(files))
 
 
 @needs_box2d

@@ -21,9 +21,9 @@ from headless import Tab
 from helpers import FRAME, Downloads, Frames
 
 import app.__main__ as cli
+from app.classroom.ghost import NONE, GhostTab
 from app.page import recording
 from app.page import session as session_module
-from app.classroom.ghost import NONE, GhostTab
 from app.page.analysis import STEPS_SHOWN
 from app.page.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
 from app.page.session import Session
@@ -73,15 +73,18 @@ def files() -> Iterator[ThreadPoolExecutor]:
         yield executor
 
 
-def recorded(server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path) -> Session:
-    return Session(server, server.gui, server.scene, None, files, record_dir)
+def recorded(
+    server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path | None, releaser: Releaser | None = None
+) -> Session:
+    return Session(server, server.gui, server.scene, None, files, releaser or Releaser(files), record_dir)
 
 
 def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
     server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(recording, "MAX_SECONDS", 0.5)
-    session = recorded(server, files, tmp_path / "new" / "recordings")
+    releaser = Releaser(files)
+    session = recorded(server, files, tmp_path / "new" / "recordings", releaser)
     frames = Frames(session)
     for _ in range(2):
         session.toggle_record(Downloads())  # type: ignore[arg-type]
@@ -94,6 +97,8 @@ def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
     assert len(kept) == 8 and not [name for name in kept if name.startswith(".")]
     assert len({name.rsplit("-", 1)[0] for name in kept}) == 2  # Two stems: nothing overwritten.
     assert "kept on the server" in session.status_text()
+    files.submit(lambda: None).result(timeout=60)  # After the last delivery's request for a release.
+    assert releaser.runs >= 1  # The deliveries gave their memory back through the Releaser they were given.
 
 
 def test_a_recording_past_its_size_limit_stops(

@@ -22,6 +22,7 @@ from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PRED
 from app.page.session import AUTO_RESET_AFTER, LOST_RECENT, Session
 from app.page.status import status_text
 from app.sim.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.sim.memory import Releaser
 from app.sim.workers import InProcessRunner
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
@@ -46,7 +47,9 @@ def make_session(files: ThreadPoolExecutor) -> Iterator[Callable[[], Session]]:
 
     def make() -> Session:
         servers.append(viser.ViserServer(host="127.0.0.1", port=0, verbose=False))
-        return Session(servers[-1], servers[-1].gui, servers[-1].scene, owner=None, files=files)
+        return Session(
+            servers[-1], servers[-1].gui, servers[-1].scene, owner=None, files=files, releaser=Releaser(files)
+        )
 
     yield make
     for server in servers:

@@ -141,7 +141,7 @@ class TeacherPage:
         self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
         set_up_page(self.server)
         self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
-                               record_dir=record_dir)  # fmt: skip
+                               releaser=app.releaser, record_dir=record_dir)  # fmt: skip
         self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
         self.layout = Layout(self.server.gui, self.session.plots, self.session.side, self.session.call_soon)
         panel = self.server.gui.add_panel()

@@ -17,16 +17,19 @@ from pathlib import Path
 import viser
 
 from app.page.recording import Recording, keep
-from app.sim.memory import releaser
+from app.sim.memory import Releaser
 from biped.params import Params
 
 
 class Delivery:
     """Hands recordings' files over off the loop thread; `report(line)` receives each outcome."""
 
-    def __init__(self, files: Executor, record_dir: Path | None, report: Callable[[str], None]) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
-        self._files, self._record_dir, self._report = files, record_dir, report
+    def __init__(
+        self, files: Executor, releaser: Releaser, record_dir: Path | None, report: Callable[[str], None]
+    ) -> None:
+        """``releaser``: the server's, asked to free memory after each delivery; ``record_dir``: where the server
+        keeps a copy of every recording (None: nowhere)."""
+        self._files, self._releaser, self._record_dir, self._report = files, releaser, record_dir, report
         self._pending = 0
         self._lock = threading.Lock()
 
@@ -65,7 +68,7 @@ class Delivery:
                 with self._lock:
                     self._pending -= 1
                 with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
-                    releaser(self._files).request()  # A recording and its files are tens of MB: give them back.
+                    self._releaser.request()  # A recording and its files are tens of MB: give them back.
 
         with self._lock:
             self._pending += 1

@@ -34,6 +34,7 @@ from app.page.scene import RobotScene
 from app.page.status import Status, engine_line, status_text
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
+from app.sim.memory import Releaser
 from app.sim.mirror import SimView
 from app.sim.runs import RunLog
 from app.viser_internals import replay_serializer
@@ -77,16 +78,18 @@ class Session:
         scene: viser.SceneApi,
         owner: viser.ClientHandle | None,
         files: Executor,
+        releaser: Releaser,
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
     ) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere);
+        """``releaser``: the server's (on ``files``), which its recordings' deliveries share; ``record_dir``:
+        where the server keeps a copy of every recording (None: nowhere);
         ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._server = server
         self._capacity = capacity
         self.key = next(_KEYS)
         self.owner = owner
-        self._delivery = Delivery(files, record_dir, self._report)
+        self._delivery = Delivery(files, releaser, record_dir, self._report)
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()

@@ -6,7 +6,6 @@ import contextlib
 import ctypes
 import gc
 import threading
-import weakref
 from concurrent.futures import Executor
 
 
@@ -27,6 +26,7 @@ class Releaser:
 
     A collection walks the whole heap and holds every thread up while it does: a class
     leaving (or reloading) at once would otherwise stall every other tab once per tab.
+    The server makes one and passes it to every session, whose recordings' deliveries share it.
     """
 
     def __init__(self, executor: Executor) -> None:
@@ -48,19 +48,6 @@ class Releaser:
             self._queued = False
         self.runs += 1
         release_memory()
-
-
-_RELEASERS: weakref.WeakKeyDictionary[Executor, Releaser] = weakref.WeakKeyDictionary()
-_RELEASERS_LOCK = threading.Lock()
-
-
-def releaser(executor: Executor) -> Releaser:
-    """The one Releaser of ``executor``: the server's requests and every delivery's share its runs."""
-    with _RELEASERS_LOCK:
-        found = _RELEASERS.get(executor)
-        if found is None:
-            found = _RELEASERS[executor] = Releaser(executor)
-        return found
 
 
 COLLECTION_THRESHOLDS = (100_000, 50, 1000)
