@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
-import socket
+import itertools
+import os
+import signal
 import subprocess
 import sys
-from multiprocessing.connection import Connection
+from pathlib import Path
 
 import pytest
 
+from app.sim import workers
 from app.sim.host import Close, Failure, Frame, Push, Reset, Run, SetParams, SimHost
-from app.sim.worker import READY
 from app.sim.workers import InProcessRunner, WorkerPool, WorkerRunner, default_workers
 from biped.params import Params, with_overrides
 
@@ -36,7 +38,7 @@ def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
             assert worker.collect() == local.collect()
     finally:
         worker.close()
-    assert worker._process.returncode == 0  # It exits when the server closes its socket.
+    assert worker._process.exitcode == 0  # It exits when the server closes its pipe.
 
 
 def test_a_pool_puts_each_new_session_on_the_least_loaded_worker_and_runs_them_the_same() -> None:
@@ -54,6 +56,7 @@ def test_a_pool_puts_each_new_session_on_the_least_loaded_worker_and_runs_them_t
             assert pool.collect() == local.collect()
             loads.append(pool.load())
         assert loads == [[2, 1], [1, 1], [2, 1]] and pool.simulations == 3
+        assert len(set(pool.pids)) == 2 and os.getpid() not in pool.pids and pool.restarts == 0
     finally:
         pool.close()
     assert default_workers() >= 1
@@ -80,34 +83,64 @@ def test_a_killed_worker_is_replaced_and_reset_brings_the_robot_back() -> None:
     try:
         runner.submit({1: (Reset(PARAMS), Run(10))})
         assert frame(runner.collect()[1]).time == pytest.approx(0.1)
-        runner._process.kill()
-        runner._process.wait()
+        killed = runner.pid
+        os.kill(killed, signal.SIGKILL)
+        runner._process.join()
         runner.submit({1: (Run(10),)})
         lost = runner.collect()[1]
-        assert isinstance(lost, Failure) and "restarted" in lost.error and runner.restarts == 1
+        assert isinstance(lost, Failure) and lost.error == (
+            f"the simulation process stopped (exit code {-signal.SIGKILL}) and was restarted"
+        )
+        assert runner.restarts == 1 and runner.simulations == 0 and runner.pid != killed
         runner.submit({1: (Reset(PARAMS), Run(10))})
-        assert frame(runner.collect()[1]).time == pytest.approx(0.1)
+        assert frame(runner.collect()[1]).time == pytest.approx(0.1) and runner.simulations == 1
     finally:
         runner.close()
 
 
-def test_the_worker_process_imports_no_viser() -> None:
-    code = "import sys, app.sim.worker; print(sorted(m for m in sys.modules if m.split('.')[0] == 'viser'))"
-    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, check=True)
-    assert result.stdout.strip() == "[]"
+def test_a_worker_that_does_not_stop_in_time_is_killed(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(workers, "WORKER_STOP_SECONDS", 0.2)
+    runner = WorkerRunner()
+    os.kill(runner.pid, signal.SIGSTOP)  # It cannot see its pipe close.
+    runner.close()
+    assert runner._process.exitcode == -signal.SIGKILL
 
 
-def test_a_worker_whose_server_closes_mid_batch_exits_quietly() -> None:
-    ours, theirs = socket.socketpair()
-    with theirs:
-        worker = subprocess.Popen(
-            [sys.executable, "-m", "app.sim.worker", str(theirs.fileno())],
-            pass_fds=(theirs.fileno(),),
-            stderr=subprocess.PIPE,
-        )
-    connection = Connection(ours.detach())
-    assert connection.recv() == READY
-    connection.send({1: (Reset(PARAMS), Run(500))})
-    connection.close()  # The server stops while the worker runs the batch.
-    _, stderr = worker.communicate(timeout=60)
-    assert worker.returncode == 0 and b"Traceback" not in stderr, stderr.decode()
+def test_a_worker_whose_server_closes_mid_batch_exits_quietly(capfd: pytest.CaptureFixture[str]) -> None:
+    runner = WorkerRunner()
+    runner.submit({1: (Reset(PARAMS), Run(500))})
+    runner.close()  # The server stops while the worker runs the batch.
+    assert runner._process.exitcode == 0
+    assert "Traceback" not in capfd.readouterr().err  # The worker writes to this process's stderr.
+
+
+SITECUSTOMIZE = """
+import atexit, os, sys
+atexit.register(lambda: open(os.path.join({folder!r}, str(os.getpid())), "w").write("\\n".join(sorted(sys.modules))))
+"""
+"""Run by every Python process started with it on PYTHONPATH: at exit, it writes the modules it imported."""
+
+
+def test_the_server_s_worker_imports_neither_viser_nor_the_server(tmp_path: Path) -> None:
+    """multiprocessing's spawn runs the parent's main module again in the child, unless it is a package's
+    ``__main__`` as ``python -m app``'s is: the worker must not import the server, let alone start one."""
+    (tmp_path / "site").mkdir()
+    (tmp_path / "modules").mkdir()
+    (tmp_path / "site" / "sitecustomize.py").write_text(SITECUSTOMIZE.format(folder=str(tmp_path / "modules")))
+    path = os.pathsep.join(filter(None, (str(tmp_path / "site"), os.environ.get("PYTHONPATH"))))
+    command = [sys.executable, "-m", "app", "--port", "0", "--teacher-port", "0", "--workers", "1"]
+    command += ["--record-dir", str(tmp_path / "recordings")]
+    env = {**os.environ, "PYTHONPATH": path}
+    with subprocess.Popen(command, stdout=subprocess.PIPE, text=True, env=env) as server:
+        try:
+            assert server.stdout is not None
+            printed = list(itertools.takewhile(lambda line: not line.startswith("Press Ctrl-C"), server.stdout))
+        finally:
+            server.terminate()  # As Ctrl-C: the server stops its worker, which exits.
+            server.wait(timeout=60)
+    assert server.returncode == 0 and sum("Biped Lab is running at" in line for line in printed) == 1, printed
+    imported = {int(file.name): file.read_text().split() for file in (tmp_path / "modules").iterdir()}
+    worker = [modules for pid, modules in imported.items() if pid != server.pid and "app.sim.worker" in modules]
+    assert len(worker) == 1 and "viser" in imported[server.pid], sorted(imported)
+    ours = {name for name in worker[0] if name.split(".")[0] in ("app", "viser")}
+    assert ours == {"app", "app.sim", "app.sim.host", "app.sim.memory", "app.sim.worker"}

@@ -1,15 +1,14 @@
-"""The server's worker process: ``python -m app.sim.worker FD`` serves a SimHost over the socket FD.
+"""The server's worker process: serves a SimHost over its end of a pipe from :class:`app.sim.workers.WorkerRunner`.
 
 Each batch is answered with its results and the number of simulations the worker
 holds. It imports ``biped``, :mod:`app.sim.host` and :mod:`app.sim.memory` only (no viser), and exits when
-the server closes its end of the socket, so it never outlives the server.
+the server closes its end of the pipe, so it never outlives the server.
 """
 
 from __future__ import annotations
 
+import contextlib
 import signal
-import socket
-import sys
 from multiprocessing.connection import Connection
 
 from app.sim.host import Close, SimHost
@@ -23,24 +22,17 @@ READY = "ready"
 def serve(connection: Connection) -> None:
     """Say READY once the servo is compiled, then answer batches until the other end closes the connection."""
     servo_kernel.compile_now()
-    connection.send(READY)
     host = SimHost()
-    while True:
-        try:
+    with contextlib.suppress(EOFError, OSError):  # The server closed its end, perhaps while a batch ran.
+        connection.send(READY)
+        while True:
             batch = connection.recv()
-            results = host.handle(batch)
-            connection.send((results, len(host)))
-        except (EOFError, OSError):  # The server closed its end, perhaps while this batch ran.
-            return
-        if any(Close() in commands for commands in batch.values()):
-            release_memory()  # After the answer: the loop draws meanwhile.
+            connection.send((host.handle(batch), len(host)))
+            if any(Close() in commands for commands in batch.values()):
+                release_memory()  # After the answer: the loop draws meanwhile.
 
 
-def main(argv: list[str]) -> None:
-    """Serve the socket whose descriptor is ``argv[0]``; Ctrl-C is the server's to handle."""
+def main(connection: Connection) -> None:
+    """The worker process's target: serve ``connection``; Ctrl-C is the server's to handle."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
-    serve(Connection(socket.socket(fileno=int(argv[0])).detach()))
-
-
-if __name__ == "__main__":
-    main(sys.argv[1:])
+    serve(connection)

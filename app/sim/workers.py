@@ -8,18 +8,19 @@ multi-core machine the simulations and the drawing and sending then run in paral
 from __future__ import annotations
 
 import contextlib
+import multiprocessing
 import os
-import socket
-import subprocess
-import sys
 from multiprocessing.connection import Connection
-from pathlib import Path
+from multiprocessing.context import SpawnProcess
 from typing import Protocol
 
 from app.sim.host import Batch, Close, Failure, Result, SimHost
+from app.sim.worker import main as worker_main
 
 WORKER_STOP_SECONDS = 5.0
 """How long a stopping server waits for its worker to exit before killing it."""
+_SPAWN = multiprocessing.get_context("spawn")
+"""Workers are spawned, not forked: a fork would copy the server's threads' locks (the loop's, viser's) as held."""
 
 
 class BatchRunner(Protocol):
@@ -58,10 +59,10 @@ class InProcessRunner:
 
 
 class WorkerRunner:
-    """Runs batches in a worker process (``python -m app.sim.worker``), started again if it dies.
+    """Runs batches in a worker process (:mod:`app.sim.worker`, spawned by multiprocessing), started again if it dies.
 
-    The worker imports no viser and holds every session's simulation; it exits when
-    this end of its socket closes, so it never outlives the server.
+    The worker imports no viser and holds its sessions' simulations; it exits when
+    this end of its pipe closes, so it never outlives the server.
     """
 
     def __init__(self) -> None:
@@ -72,7 +73,9 @@ class WorkerRunner:
 
     @property
     def pid(self) -> int:
-        return self._process.pid
+        pid = self._process.pid
+        assert pid is not None  # Started in _start.
+        return pid
 
     def submit(self, batch: Batch) -> None:
         self._pending = batch
@@ -91,18 +94,18 @@ class WorkerRunner:
 
     def close(self) -> None:
         self._connection.close()
-        try:
-            self._process.wait(timeout=WORKER_STOP_SECONDS)
-        except subprocess.TimeoutExpired:
+        self._process.join(WORKER_STOP_SECONDS)
+        if self._process.exitcode is None:
             self._process.kill()
-            self._process.wait()
+            self._process.join()
 
     def _restart(self, batch: Batch) -> dict[int, Result]:
         """Start a fresh worker; every session in ``batch`` lost its simulation and is told so."""
         with contextlib.suppress(OSError):
             self._connection.close()
         self._process.kill()
-        code = self._process.wait()
+        self._process.join()
+        code = self._process.exitcode
         self._process, self._connection = self._start()
         self.restarts += 1
         self.simulations = 0
@@ -110,20 +113,14 @@ class WorkerRunner:
         return dict.fromkeys(batch, failure)
 
     @staticmethod
-    def _start() -> tuple[subprocess.Popen[bytes], Connection]:
-        ours, theirs = socket.socketpair()
-        root = str(Path(__file__).resolve().parents[2])  # Where `app` is found, installed or not.
-        path = os.pathsep.join(filter(None, (root, os.environ.get("PYTHONPATH"))))
-        with theirs:
-            process = subprocess.Popen(
-                [sys.executable, "-m", "app.sim.worker", str(theirs.fileno())],
-                pass_fds=(theirs.fileno(),),
-                env={**os.environ, "PYTHONPATH": path},
-            )
-        connection = Connection(ours.detach())
+    def _start() -> tuple[SpawnProcess, Connection]:
+        ours, theirs = _SPAWN.Pipe()
+        process = _SPAWN.Process(target=worker_main, args=(theirs,), name="biped-lab-worker", daemon=True)
+        process.start()
+        theirs.close()  # The worker holds the only other end: its exit closes the pipe.
         with contextlib.suppress(EOFError, OSError):  # A worker that died at once: collect() restarts it.
-            connection.recv()  # READY: its servo is compiled, so no tab's first frames wait for numba.
-        return process, connection
+            ours.recv()  # READY: its servo is compiled, so no tab's first frames wait for numba.
+        return process, ours
 
 
 def default_workers() -> int:
