@@ -17,7 +17,7 @@ from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
 from app.sim.loop import Capacity, RealTimeLoop
-from app.sim.memory import releaser
+from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool, default_workers
 from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
 
@@ -58,9 +58,9 @@ class App:
         self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
-        self.engine = WorkerPool(default_workers() if workers is None else workers)
+        self.workers = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, behind=lambda: behind(self.server))
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=lambda: behind(self.server))
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()
@@ -69,7 +69,8 @@ class App:
         a class connecting at once would otherwise share the interpreter among them all and stall the
         loop (every running robot) until the last panel is built."""
         self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
-        self._releaser = releaser(self._files)
+        self.releaser = Releaser(self._files)
+        """Frees memory on the file worker after tabs close and recordings are delivered: one for all."""
         self._record_dir = record_dir
         self._atlases = Atlases(atlas)
         self.server.on_client_connect(self._look_from_the_side)
@@ -108,7 +109,9 @@ class App:
         """A new robot on ``server``'s page (``owner``'s tab, or None: everyone's)."""
         gui, scene = (server.gui, server.scene) if owner is None else (owner.gui, owner.scene)
         key = self.loop.new_key()
-        return Session(server, gui, scene, owner, self._files, key, self._atlases, self._record_dir, capacity)
+        return Session(
+            server, gui, scene, owner, self._files, self.releaser, key, self._atlases, self._record_dir, capacity
+        )
 
     def _teacher_robot(self, server: viser.ViserServer) -> Session:
         session = self._session(server, None, None)
@@ -157,7 +160,7 @@ class App:
         if session is not None:
             session.close()
             with contextlib.suppress(RuntimeError):  # The server is stopping: the file worker is shut down.
-                self._releaser.request()
+                self.releaser.request()
 
     def stop(self) -> None:
         """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""

@@ -21,7 +21,8 @@ from app.classroom.scenario import Scenario
 from app.page.atlas import Atlases
 from app.page.session import Session
 from app.sim.loop import RealTimeLoop
-from app.sim.workers import LocalEngine
+from app.sim.memory import Releaser
+from app.sim.workers import InProcessRunner
 from biped.lipm import lipm_state
 from biped.params import Params, resolve
 
@@ -76,9 +77,12 @@ ATLASES = Atlases()
 """The shipped atlases, read once for every test's sessions."""
 
 
-def page_session(server: viser.ViserServer, files: Executor, record_dir: Path | None = None) -> Session:
+def page_session(
+    server: viser.ViserServer, files: Executor, record_dir: Path | None = None, releaser: Releaser | None = None
+) -> Session:
     """A session drawing into ``server``'s shared page (no browser needed), with a key of its own."""
-    return Session(server, server.gui, server.scene, None, files, next(_SESSION_KEYS), ATLASES, record_dir)
+    releaser = releaser or Releaser(files)
+    return Session(server, server.gui, server.scene, None, files, releaser, next(_SESSION_KEYS), ATLASES, record_dir)
 
 
 def wait_until(
@@ -106,15 +110,15 @@ class Frames:
     def __init__(self, session: Session) -> None:
         self.session = session
         self.now = 100.0
-        self.engine = LocalEngine()
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.engine, clock=lambda: self.now)
+        self.runner = InProcessRunner()
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.runner, clock=lambda: self.now)
         self.loop.add(session.key, session)
         self.loop.run_once()  # Starts the simulation at time 0.
 
     def run(self, seconds: float, frame: float = FRAME) -> None:
         """Run the frames of ``seconds`` of wall time, then one that takes their last results.
 
-        A frame receives what the engine ran for the frame before, so the last one
+        A frame receives what the runner ran for the frame before, so the last one
         (of no wall time: it runs no ticks) lets ``session.mirror`` show all ``seconds``.
         """
         for _ in range(round(seconds / frame)):

@@ -74,15 +74,18 @@ def files() -> Iterator[ThreadPoolExecutor]:
         yield executor
 
 
-def recorded(server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path) -> Session:
-    return page_session(server, files, record_dir)
+def recorded(
+    server: viser.ViserServer, files: ThreadPoolExecutor, record_dir: Path | None, releaser: Releaser | None = None
+) -> Session:
+    return page_session(server, files, record_dir, releaser)
 
 
 def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
     server: viser.ViserServer, files: ThreadPoolExecutor, tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
     monkeypatch.setattr(recording, "MAX_SECONDS", 0.5)
-    session = recorded(server, files, tmp_path / "new" / "recordings")
+    releaser = Releaser(files)
+    session = recorded(server, files, tmp_path / "new" / "recordings", releaser)
     frames = Frames(session)
     for _ in range(2):
         session.toggle_record(Downloads())  # type: ignore[arg-type]
@@ -95,6 +98,8 @@ def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
     assert len(kept) == 8 and not [name for name in kept if name.startswith(".")]
     assert len({name.rsplit("-", 1)[0] for name in kept}) == 2  # Two stems: nothing overwritten.
     assert "kept on the server" in session.status_text()
+    files.submit(lambda: None).result(timeout=60)  # After the last delivery's request for a release.
+    assert releaser.runs >= 1  # The deliveries gave their memory back through the Releaser they were given.
 
 
 def test_a_recording_past_its_size_limit_stops(

@@ -2,7 +2,7 @@
 
 GUI callbacks (viser's thread pool) never touch the session's state: they call the
 command methods below, which only store a slider value or queue an action. The
-simulation itself runs in the loop's engine (the server's worker process): each
+simulation itself runs in the loop's batch runner (the server's worker processes): each
 frame the session sends it commands (:meth:`Session.prepare`), draws what it has
 (:meth:`Session.draw`) and takes the resulting frame (:meth:`Session.receive`).
 """
@@ -34,6 +34,7 @@ from app.page.robot_page import RobotPage
 from app.page.status import Status, pending_settings, run_status, status_text
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
+from app.sim.memory import Releaser
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
 from biped.params import ParamError, Params, params_for_variant, with_overrides
@@ -61,13 +62,15 @@ class Session:
         scene: viser.SceneApi,
         owner: viser.ClientHandle | None,
         files: Executor,
+        releaser: Releaser,
         key: int,
         atlases: Atlases,
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
     ) -> None:
-        """``key``: the loop's key for this session's simulation; ``atlases``: what the Atlas tab shows;
-        ``record_dir``: where the server keeps a copy of every recording (None: nowhere);
+        """``releaser``: the server's (on ``files``), which its recordings' deliveries share; ``key``: the loop's
+        key for this session's simulation; ``atlases``: what the Atlas tab shows; ``record_dir``: where the
+        server keeps a copy of every recording (None: nowhere);
         ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._capacity = capacity
         self.key = key
@@ -83,7 +86,7 @@ class Session:
         self._off_panel: dict[str, Value] = {}
         self._preset: str | None = None
         self.mirror = SimMirror(self._base, STEPS_SHOWN)
-        """The state of the simulation's last frame (it runs in the loop's engine)."""
+        """The state of the simulation's last frame (it runs in the loop's batch runner)."""
         self.clock = SimClock(self._base.sim.control_dt)
         self._lost_at, self._losing = -math.inf, False  # when the run last lost time; whether recently
         self.paused = False
@@ -101,7 +104,7 @@ class Session:
         """What the current run did, for the lesson's checks and the class."""
         self.page = RobotPage(gui, scene, self, self._values, self.mirror, files, atlases)
         self.page.show_push(self.push_impulse, self.mirror.params)
-        delivery = Delivery(files, record_dir, self._report)
+        delivery = Delivery(files, releaser, record_dir, self._report)
         self.recorder = Recorder(server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend)
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
