@@ -68,9 +68,8 @@ class Session:
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
     ) -> None:
-        """``releaser``: the server's (on ``files``), which its recordings' deliveries share; ``key``: the loop's
-        key for this session's simulation; ``atlases``: what the Atlas tab shows; ``record_dir``: where the
-        server keeps a copy of every recording (None: nowhere);
+        """``releaser``: the server's, which deliveries share; ``key``: the loop's for this simulation; ``atlases``:
+        the Atlas tab's; ``record_dir``: where the server keeps a copy of every recording (None: nowhere);
         ``capacity``: the loop's, shown in the status when the server cannot keep up."""
         self._capacity = capacity
         self.key = key
@@ -323,8 +322,7 @@ class Session:
     def _load(self, variant: str, values: dict[str, Value]) -> None:
         base, notice = loaded(variant, values)
         self._use(base, None)
-        if notice:
-            self.notice = notice
+        self.notice = notice or self.notice
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
