@@ -1,4 +1,4 @@
-"""The viser 1.1 internals the app uses, in one place (pinned in pyproject; tests/test_app_internals.py).
+"""The viser 1.1 internals the app uses, in one place (pinned in pyproject; tests/app/test_viser_internals.py).
 
 viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same

@@ -2,22 +2,20 @@
 
 The browser tests drive Debian's /usr/bin/chromium (never a downloaded browser): they skip
 without it, except in CI (CI=true), where they must run. The load benchmarks' headless
-client (benchmarks/headless.py) is importable as `headless`.
+client (benchmarks/headless.py) is importable as `headless`. Every test that takes the
+`browser` fixture, directly or through another, is marked `browser`.
 """
 
 from __future__ import annotations
 
 import os
-import sys
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
 import viser
 from helpers import CHROMIUM, CHROMIUM_ARGS
 from playwright import sync_api
 
-sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 
 
 @pytest.fixture
@@ -39,3 +37,10 @@ def browser() -> Iterator[sync_api.Browser]:
         browser = playwright.chromium.launch(executable_path=str(CHROMIUM), headless=True, args=CHROMIUM_ARGS)
         yield browser
         browser.close()
+
+
+def pytest_collection_modifyitems(items: list[pytest.Item]) -> None:
+    """Mark the tests that drive the browser, so that `-m "not browser"` leaves them out."""
+    for item in items:
+        if "browser" in getattr(item, "fixturenames", ()):
+            item.add_marker(pytest.mark.browser)

@@ -72,6 +72,8 @@ LINE_PIXELS = 100
 """Coloured pixels a chart needs to count as drawing lines (a few points of curve)."""
 
 
+ROOT = Path(__file__).resolve().parent.parent
+"""The repository."""
 _SESSION_KEYS = itertools.count(1_000_000)  # apart from the keys a loop gives (its ghosts')
 ATLASES = Atlases()
 """The shipped atlases, read once for every test's sessions."""
@@ -137,7 +139,7 @@ class Downloads:
         self.files[name] = content
 
 
-DOCS = Path(__file__).resolve().parent.parent / "docs"
+DOCS = ROOT / "docs"
 
 
 def keep_screenshot(png: bytes, name: str) -> Path:

@@ -1,6 +1,6 @@
 """The classroom in headless Chromium: scenario links, the teacher's page, phones, exercises and the ghost.
 
-Like tests/test_app_browser.py: the app runs in this process (with its teacher page
+Like tests/app/page/test_page_browser.py: the app runs in this process (with its teacher page
 on 127.0.0.1), Debian's /usr/bin/chromium is driven by Playwright, and each test
 looks at the sessions behind the tabs it opens.
 """

@@ -3,11 +3,11 @@
 import math
 import subprocess
 import sys
-from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
-SCRIPT = Path(__file__).resolve().parent.parent / "scripts" / "tune_box2d_gains.py"
+SCRIPT = ROOT / "scripts" / "tune_box2d_gains.py"
 sys.path.insert(0, str(SCRIPT.parent))
 
 import tune_box2d_gains as tune  # noqa: E402

@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import viser
 from headless import Tab
-from helpers import FRAME, Downloads, Frames, page_session
+from helpers import FRAME, ROOT, Downloads, Frames, page_session
 
 import app.__main__ as cli
 from app.classroom.ghost import NONE, GhostTab
@@ -31,7 +31,7 @@ from app.page.session import Session
 from app.server import App
 from app.sim.memory import Releaser
 
-BENCHMARKS = Path(__file__).resolve().parent.parent / "benchmarks"
+BENCHMARKS = ROOT / "benchmarks"
 
 
 def run_script(name: str, *args: str, timeout: float = 240) -> dict:

@@ -8,20 +8,17 @@ import itertools
 import re
 from collections.abc import Iterator
 from concurrent.futures import ThreadPoolExecutor
-from pathlib import Path
 
 import numpy as np
 import pytest
 import viser
-from helpers import Frames, page_session
+from helpers import ROOT, Frames, page_session
 
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
 from app.page import access
 from app.page.describe import STEP_PERIOD, TEXTS
 from app.page.images import image_html, png
 from app.page.session import Session
-
-ROOT = Path(__file__).resolve().parent.parent
 
 
 @pytest.fixture

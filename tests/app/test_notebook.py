@@ -14,7 +14,7 @@ from pathlib import Path
 
 import nbformat
 import pytest
-from helpers import CHART_PIXELS, LINE_PIXELS, wait_until
+from helpers import CHART_PIXELS, LINE_PIXELS, ROOT, wait_until
 from nbclient import NotebookClient
 from nbconvert import HTMLExporter
 from playwright import sync_api
@@ -25,7 +25,7 @@ SCENE = """() => ({
   triangles: window.__viserTestpoints?.rendererInfo.render.triangles ?? 0,
 })"""
 """What viser's client exposes of its scene: the robot's node, the frames WebGL drew, the last frame's triangles."""
-NOTEBOOK = Path(__file__).resolve().parent.parent / "docs" / "notebooks" / "walking.ipynb"
+NOTEBOOK = ROOT / "docs" / "notebooks" / "walking.ipynb"
 
 
 @pytest.fixture(scope="module")

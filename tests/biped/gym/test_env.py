@@ -7,13 +7,12 @@ import subprocess
 import sys
 import urllib.request
 import warnings
-from pathlib import Path
 
 import gymnasium
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from helpers import needs_box2d
+from helpers import ROOT, needs_box2d
 
 import biped.gym
 from biped.gym import LipmPolicy, RandomPolicy
@@ -151,7 +150,7 @@ def test_rgb_frames_load_no_web_code_and_a_missing_extra_says_how_to_install_it(
 
 @needs_box2d
 def test_the_speed_benchmark_prints_both_envs_side_by_side() -> None:
-    script = Path(__file__).resolve().parent.parent / "benchmarks" / "gym_speed.py"
+    script = ROOT / "benchmarks" / "gym_speed.py"
     args = [sys.executable, str(script), "--seconds", "0.3", "--rounds", "1"]
     out = subprocess.run(args, capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr

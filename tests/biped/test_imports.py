@@ -5,7 +5,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-BIPED = Path(__file__).resolve().parent.parent / "biped"
+from helpers import ROOT
+
+BIPED = ROOT / "biped"
 
 
 def imported_modules(path: Path) -> set[str]:

@@ -4,7 +4,7 @@ in words, and the keyboard.
 axe-core comes bundled with axe-playwright-python and is injected into the page (nothing is
 fetched). A violation passes only if docs/accessibility.md lists its rule and an element it
 matches among viser's own ("What only viser can fix"); every entry there must still be shown
-by some page, so the list stays true. Like tests/test_classroom_browser.py, the app runs in
+by some page, so the list stays true. Like tests/app/classroom/test_classroom_browser.py, the app runs in
 this process with its teacher's page, and each test looks at the sessions behind its tabs.
 """
 
@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 from axe_playwright_python.sync_playwright import Axe
-from helpers import wait_until
+from helpers import ROOT, wait_until
 from playwright import sync_api
 
 from app.classroom.scenario import Scenario, scenario_link
@@ -30,7 +30,7 @@ from app.server import App
 
 WCAG = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
 """axe's tags of the WCAG 2.0 and 2.1 level A and AA rules."""
-DOC = Path(__file__).resolve().parent.parent / "docs" / "accessibility.md"
+DOC = ROOT / "docs" / "accessibility.md"
 DESKTOP, SMALL, PHONE = {"width": 1280, "height": 800}, {"width": 1000, "height": 700}, {"width": 390, "height": 844}
 """The pages scanned at a laptop's size and a phone's; the others smaller (software WebGL costs CPU per pixel)."""
 STUDENT_TABS = {

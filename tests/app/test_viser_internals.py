@@ -5,7 +5,6 @@ from __future__ import annotations
 import asyncio
 import importlib.metadata
 import re
-from pathlib import Path
 
 import msgspec
 import numpy as np
@@ -14,7 +13,7 @@ import viser.infra
 import viser.uplot
 import websockets
 import websockets.sync.client
-from helpers import wait_until
+from helpers import ROOT, wait_until
 from viser import _icons, _messages  # the modules the app's internals use
 
 from app.page.ground import Ground
@@ -163,7 +162,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
 
 
 def test_every_icon_the_pages_show_is_read_at_start_up() -> None:
-    app_dir = Path(__file__).resolve().parent.parent / "app"
+    app_dir = ROOT / "app"
     used = {
         name for path in app_dir.glob("*.py") for name in re.findall(r"viser\.Icon\.([A-Z_0-9]+)", path.read_text())
     }

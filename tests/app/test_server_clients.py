@@ -9,14 +9,14 @@ import threading
 import time
 import types
 from collections.abc import Iterator
-from pathlib import Path
 
 import pytest
+from helpers import ROOT
 
 import app.server as server_module
 from app.server import App
 
-BENCHMARK = Path(__file__).resolve().parent.parent / "benchmarks" / "load_clients.py"
+BENCHMARK = ROOT / "benchmarks" / "load_clients.py"
 
 
 @pytest.fixture(scope="module")
