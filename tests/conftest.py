@@ -17,7 +17,6 @@ from helpers import CHROMIUM, CHROMIUM_ARGS
 from playwright import sync_api
 
 
-
 @pytest.fixture
 def server() -> Iterator[viser.ViserServer]:
     """A viser server on a free port of this machine, which needs no browser."""
