@@ -293,6 +293,7 @@ class TestTheTeachersPageAndTheKeyboard:
         wait_until(lambda: session.runs.number > run, 10, "R to reset again")
 
 
+@pytest.mark.browser  # It reads the scans of the browser tests above.
 def test_every_violation_documented_as_visers_is_still_shown() -> None:
     """Once viser fixes one, its row leaves docs/accessibility.md (needs every page's scan above)."""
     if set(SHOWN) != set(PAGES):

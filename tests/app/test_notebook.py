@@ -19,6 +19,8 @@ from nbclient import NotebookClient
 from nbconvert import HTMLExporter
 from playwright import sync_api
 
+pytestmark = pytest.mark.slow  # servers, processes or a cluster of their own
+
 SCENE = """() => ({
   robot: Object.keys(window.__viserSceneTree?.getState() ?? {}).includes("/robot/bodies"),
   frames: window.__viserTestpoints?.rendererInfo.render.frame ?? 0,

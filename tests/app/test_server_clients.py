@@ -16,6 +16,8 @@ from helpers import ROOT
 import app.server as server_module
 from app.server import App
 
+pytestmark = pytest.mark.slow  # servers, processes or a cluster of their own
+
 BENCHMARK = ROOT / "benchmarks" / "load_clients.py"
 
 

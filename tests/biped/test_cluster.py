@@ -17,6 +17,8 @@ from biped.params import Params
 from biped.sweep import WalkTask, run_walks, sweep
 from biped.track import push_recovery, track
 
+pytestmark = pytest.mark.slow  # servers, processes or a cluster of their own
+
 AXES = [("v_d", [0.4, 0.6, 0.8]), ("T_step", [0.35, 0.4])]
 GRID = ["--param", "v_d=0.4:0.8:3", "--param", "T_step=0.35,0.4"]
 STEPS = 24  # past sweep.FROM_STEP, so every row has float results to compare

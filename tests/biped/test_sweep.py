@@ -52,6 +52,7 @@ def test_parallel_map_keeps_order_and_draws_progress() -> None:
     assert "3/3 walks" in out.getvalue()
 
 
+@pytest.mark.slow
 def test_a_tiny_grid_is_the_same_on_one_or_two_workers() -> None:
     axes = [("v_d", [0.4, 0.8]), ("strategy", ["thesis", "regression"])]
     rows = sweep(Params(), axes, steps=4, jobs=2)
@@ -62,6 +63,7 @@ def test_a_tiny_grid_is_the_same_on_one_or_two_workers() -> None:
     assert header == ["v_d", "strategy", *RESULT_FIELDS]
 
 
+@pytest.mark.slow
 def test_cli_writes_the_heatmap_page_and_csv(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     html, table = tmp_path / "atlas.html", tmp_path / "atlas.csv"
     argv = ["sweep", "--param", "v_d=0.4:0.8:2", "--param", "T_step=0.35:0.4:2", "--steps", "3", "--jobs", "2"]
@@ -97,6 +99,7 @@ def test_cli_checks_the_output_folder_before_walking(tmp_path, capsys: pytest.Ca
     assert "walks" not in capsys.readouterr().err
 
 
+@pytest.mark.slow
 def test_resume_walks_only_the_missing_and_failed_cells(tmp_path, capsys: pytest.CaptureFixture[str]) -> None:
     grid = ["sweep", "--param", "v_d=0.4:0.8:3", "--param", "strategy=thesis,regression", "--steps", "3"]
     full, part = tmp_path / "full.csv", tmp_path / "part.csv"

@@ -43,6 +43,7 @@ def run_script(name: str, *args: str, timeout: float = 240) -> dict:
     return report
 
 
+@pytest.mark.slow
 def test_hostile_gui_updates_over_the_websocket_are_survived() -> None:
     report = run_script("fuzz_app.py", "--tabs", "2", "--inputs", "400", "--seed", "5")
     assert report["inputs_tried"] >= 400 and set(report["by_kind"]) >= {"Slider", "Dropdown", "Button"}
@@ -52,6 +53,7 @@ def test_hostile_gui_updates_over_the_websocket_are_survived() -> None:
     assert any(notice.startswith("Ignored:") for notice in report["notice_examples"])
 
 
+@pytest.mark.slow
 def test_tabs_that_come_and_go_leave_nothing_running_behind() -> None:
     report = run_script("churn.py", "--cycles", "30")
     assert report["sessions_left"] == report["closed_sessions_still_running"] == 0
@@ -61,6 +63,7 @@ def test_tabs_that_come_and_go_leave_nothing_running_behind() -> None:
     assert report["threads_end"] <= report["threads_start"] + 2
 
 
+@pytest.mark.slow
 def test_a_short_soak_reports_memory_rates_and_real_time() -> None:
     report = run_script("soak_app.py", "--minutes", "0.4", "--clients", "2", "--sample", "8")
     assert report["threads_end"] <= report["threads_start"] + 2  # viser's thread pool grows on demand
@@ -142,6 +145,7 @@ def test_an_unwritable_record_dir_is_reported_and_the_browser_still_gets_its_fil
     assert session.mirror.time > 0.5
 
 
+@pytest.mark.slow
 def test_a_browser_can_only_address_its_own_robot() -> None:
     app = App(host="127.0.0.1", port=0)
 
@@ -246,6 +250,7 @@ def test_a_click_storm_on_record_builds_no_files(
     assert server._websock_server._record_handles == []  # No dropped replay is fed for good.
 
 
+@pytest.mark.slow
 def test_a_reset_after_a_storm_of_input_holds_on_the_first_click() -> None:
     """Everything sent before Reset acts before it: no queued push or slider lands on the new run."""
     app = App(host="127.0.0.1", port=0, workers=1)

@@ -355,6 +355,7 @@ def test_a_closed_session_frees_its_simulation(make_session: Callable[[], Sessio
     assert len(runner.host) == 0
 
 
+@pytest.mark.slow
 def test_bad_arguments_exit_2_with_a_message() -> None:
     for args in (["--port", "70000"], ["--port", "eighty"], ["--host", "no.such.host.invalid"], ["--nope"]):
         result = subprocess.run([sys.executable, "-m", "app", *args], capture_output=True, text=True, timeout=30)
@@ -362,6 +363,7 @@ def test_bad_arguments_exit_2_with_a_message() -> None:
         assert "error:" in result.stderr.splitlines()[-1]
 
 
+@pytest.mark.slow
 def test_main_prints_the_url_it_listens_on() -> None:
     with subprocess.Popen(
         [sys.executable, "-m", "app", "--port", "0"], stdout=subprocess.PIPE, text=True

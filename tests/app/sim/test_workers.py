@@ -41,6 +41,7 @@ def test_the_worker_runs_the_same_simulations_bit_for_bit() -> None:
     assert worker._process.exitcode == 0  # It exits when the server closes its pipe.
 
 
+@pytest.mark.slow
 def test_a_pool_puts_each_new_session_on_the_least_loaded_worker_and_runs_them_the_same() -> None:
     local, pool = InProcessRunner(), WorkerPool(2)
     try:
@@ -78,6 +79,7 @@ def test_a_frame_says_what_the_batch_did() -> None:
     assert isinstance(host.handle({7: (Run(1),)})[7], Failure)
 
 
+@pytest.mark.slow
 def test_a_killed_worker_is_replaced_and_reset_brings_the_robot_back() -> None:
     runner = WorkerRunner()
     try:
@@ -121,6 +123,7 @@ atexit.register(lambda: open(os.path.join({folder!r}, str(os.getpid())), "w").wr
 """Run by every Python process started with it on PYTHONPATH: at exit, it writes the modules it imported."""
 
 
+@pytest.mark.slow
 def test_the_server_s_worker_imports_neither_viser_nor_the_server(tmp_path: Path) -> None:
     """multiprocessing's spawn runs the parent's main module again in the child, unless it is a package's
     ``__main__`` as ``python -m app``'s is: the worker must not import the server, let alone start one."""

@@ -148,6 +148,7 @@ def test_rgb_frames_load_no_web_code_and_a_missing_extra_says_how_to_install_it(
     assert out.stderr.strip().splitlines()[-1].endswith("biped.gym needs the gym extra: pip install 'biped-lab[gym]'")
 
 
+@pytest.mark.slow
 @needs_box2d
 def test_the_speed_benchmark_prints_both_envs_side_by_side() -> None:
     script = ROOT / "benchmarks" / "gym_speed.py"
