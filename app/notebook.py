@@ -1,4 +1,4 @@
-"""The lab inside a Jupyter notebook: `show_lab()` starts it in the kernel and shows it inline, live.
+"""The lab inside a Jupyter notebook: `lab = show_lab()` starts it in the kernel and shows it inline, live.
 
 The kernel runs the same `App` as `python -m app`: its viser server and real-time loop
 run in background threads and its simulations in a worker process, so the cell
@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import atexit
 import sys
-import threading
 
 from app.server import App
 from biped.extras import require
@@ -22,35 +21,23 @@ IFrame, display = _display.IFrame, _display.display
 
 
 FIRST_PORT = 8080  # the lab's first port to try; viser moves on to the next free one
-_lab: App | None = None
-_lock = threading.Lock()
 
 
 def start_lab(port: int = FIRST_PORT, workers: int = 1) -> App:
-    """The kernel's lab, started on the first call (one robot per browser tab) and kept until the kernel ends."""
-    global _lab
-    with _lock:
-        if _lab is None:
-            _lab = App(host="127.0.0.1", port=port, workers=workers, teacher_port=None)
-            atexit.register(stop_lab)
-        return _lab
+    """A lab in this kernel (one robot per browser tab), stopped when the kernel ends or by its ``stop()``."""
+    lab = App(host="127.0.0.1", port=port, workers=workers, teacher_port=None)
+    atexit.register(lab.stop)
+    return lab
 
 
-def stop_lab() -> None:
-    """Stop the kernel's lab (a later `show_lab` starts a new one)."""
-    global _lab
-    with _lock:
-        lab, _lab = _lab, None
-    if lab is not None:
-        lab.stop()
-
-
-def show_lab(height: int = 720, width: str | int = "100%", port: int = FIRST_PORT) -> None:
-    """Start the lab in this kernel (once) and show it in the cell's output: sliders, scene and charts, live."""
-    lab = start_lab(port)
+def show_lab(lab: App | None = None, height: int = 720, width: str | int = "100%", port: int = FIRST_PORT) -> App:
+    """Show ``lab`` (None: a new one, `start_lab`) in the cell's output, live: sliders, scene and charts; the lab,
+    to show again in another cell or to stop."""
+    lab = lab or start_lab(port)
     if "google.colab" in sys.modules:  # the browser cannot reach the kernel's 127.0.0.1: Colab proxies the port
         from google.colab import output
 
         output.serve_kernel_port_as_iframe(lab.port, height=str(height))
-        return
-    display(IFrame(lab.url(), width=width, height=height))
+    else:
+        display(IFrame(lab.url(), width=width, height=height))
+    return lab

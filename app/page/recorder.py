@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 
 import viser
@@ -28,6 +29,7 @@ class Recorder:
         self._server, self._owner, self._delivery = server, owner, delivery
         self._say, self._shown, self._resend = say, shown, resend
         self.recording: Recording | None = None
+        self._numbers = itertools.count(1)
 
     @property
     def seconds(self) -> float | None:
@@ -48,7 +50,7 @@ class Recorder:
         if self._owner is not None:
             self._resend()  # A per-browser connection keeps no scene history to start from.
         name = "shared" if self._owner is None else f"c{self._owner.client_id}"
-        self.recording = Recording(replay, client or self._owner, name)
+        self.recording = Recording(replay, client or self._owner, name, next(self._numbers))
         self._shown(0.0)
 
     def stop(

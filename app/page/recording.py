@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
 import time
 import weakref
 from dataclasses import dataclass
@@ -25,8 +24,6 @@ MAX_MEGABYTES = 64.0
 """Estimated memory a recording may hold before it stops by itself (many tabs share the server)."""
 TICK_BYTES, MESSAGE_BYTES = 1100, 500
 """Estimated bytes of one kept tick and of one recorded scene message (without its arrays), for MAX_MEGABYTES."""
-_NUMBERS = itertools.count(1)
-"""Numbers the recordings of this server process, so no two share a file name."""
 
 
 @dataclass(frozen=True)
@@ -38,7 +35,11 @@ class Download:
 class Recording:
     """Ticks and steps of a run from the moment Record was pressed, plus its 3D replay."""
 
-    def __init__(self, replay: viser.infra.StateSerializer, client: viser.ClientHandle | None, session: str) -> None:
+    def __init__(
+        self, replay: viser.infra.StateSerializer, client: viser.ClientHandle | None, session: str, number: int
+    ) -> None:
+        """``session``: the session's name in file names (unique in the server); ``number``: this recording's
+        among the session's."""
         self.client = client
         """The browser that started the recording: it gets the files unless another one stops it."""
         self.telemetry = Telemetry()
@@ -48,8 +49,8 @@ class Recording:
         weakref.finalize(self, unregister_replay, replay)
         self._replay_time: float | None = None
         self._buffers_seen, self._buffer_bytes = 0, 0
-        self.stem = f"biped-lab-{time.strftime('%Y%m%d-%H%M%S')}-{session}-{next(_NUMBERS):04d}"
-        """File name stem: start time, session id and a counter, so recordings never overwrite each other."""
+        self.stem = f"biped-lab-{time.strftime('%Y%m%d-%H%M%S')}-{session}-{number:04d}"
+        """File name stem: start time, session and number, so recordings never overwrite each other."""
 
     @property
     def seconds(self) -> float:
