@@ -16,8 +16,8 @@ import viser
 
 from app.page.layout import set_up_page
 from app.page.scene import RobotScene, side_view
+from biped.engines.core import Overlay, SimulationCore
 from biped.lipm import capture_point, time_constant
-from biped.sim_core import Overlay, SimulationCore
 
 FIRST_PORT = 8090  # the page's first port to try; viser moves on to the next free one
 

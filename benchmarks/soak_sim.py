@@ -14,8 +14,8 @@ import time
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+from biped.engines.pymunk import Simulation
 from biped.params import Params
-from biped.simulation import Simulation
 
 WINDOW_S = 60.0  # simulated seconds per real-time-factor sample
 

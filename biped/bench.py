@@ -8,9 +8,9 @@ from typing import Any
 
 from . import servo_kernel
 from .engines import make_simulation
+from .engines.core import SimulationCore
+from .engines.pymunk import Simulation
 from .params import Params
-from .sim_core import SimulationCore
-from .simulation import Simulation
 
 
 def _simulation(params: Params, compiled: bool = False) -> SimulationCore:

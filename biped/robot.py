@@ -1,6 +1,6 @@
 """The thesis's planar biped as data: segments, joints and the initial pose.
 
-No physics here: `simulation` and `simulation_box2d` turn this into an engine's bodies. Thesis, section
+No physics here: `engines.pymunk` and `engines.box2d` turn this into an engine's bodies. Thesis, section
 "Robot Structure and Parameters": a square torso with the hips at its centre,
 thighs and shins of equal length joined by knees, and (in the later versions)
 feet joined to the shins by ankles, six revolute joints in all. The point-feet

@@ -7,7 +7,7 @@ same operations, in the same order, as `Controller.servo` with `torque_motor`
 (`biped.pd`), so both give the same run bit for bit.
 
 The kernel calls Chipmunk's C functions through addresses it is given (pymunk's
-cffi exports them; `biped.simulation` passes them in), so this module needs numba
+cffi exports them; `biped.engines.pymunk` passes them in), so this module needs numba
 but not pymunk. Without numba, `AVAILABLE` is False and the Python servo runs.
 """
 

@@ -14,10 +14,10 @@ from dataclasses import dataclass
 from typing import Any, TextIO
 
 from .engines import make_simulation
+from .engines.core import SimulationCore
 from .parallel import parallel_map
 from .params import STRATEGIES, Params
 from .robot import total_mass
-from .sim_core import SimulationCore
 from .sweep import WalkTask, run_walks
 
 TRACK_SPEEDS: tuple[float, ...] = (0.3, 0.45, 0.6, 0.75, 0.9, 1.0)  # m/s

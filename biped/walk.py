@@ -7,8 +7,8 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from .engines import make_simulation
+from .engines.core import SimulationCore
 from .params import Params
-from .sim_core import SimulationCore
 from .telemetry import SUMMARY_FROM_STEP, Telemetry, tracking
 
 

@@ -15,8 +15,8 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from biped.engines import make_simulation
+from biped.engines.pymunk import Simulation
 from biped.params import resolve
-from biped.simulation import Simulation
 
 WALKS = (
     ("pymunk", True, "feet-ankle-control"),

@@ -9,15 +9,15 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d, scenario_params
 
-from app.page import atlas
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import atlas
 from app.page.controls import slider_step
 from app.page.session import Session
 from app.sim.host import Frame, Reset, Run, SimHost
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
+from biped.engines.pymunk import Simulation
 from biped.params import BOX2D_SPEED_GAINS, PARAM_SPECS, PRESETS, Params, resolve, thesis_gains
-from biped.simulation import Simulation
 
 
 @pytest.fixture

@@ -16,9 +16,9 @@ from app.classroom.scenario import Scenario, parse_scenario, scenario_link, scen
 from app.classroom.teacher import class_figure, qr_image, table_html
 from app.sim.runs import RunLog
 from app.viser_internals import websocket_path
+from biped.engines.pymunk import Simulation
 from biped.params import Params, params_for_preset, params_for_variant, resolve, with_overrides
 from biped.robot import total_mass
-from biped.simulation import Simulation
 
 
 def test_a_link_round_trips_its_scenario() -> None:

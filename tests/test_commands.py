@@ -9,9 +9,9 @@ from helpers import needs_box2d
 from biped import servo_kernel
 from biped.commands import JointCommands
 from biped.engines import make_simulation
+from biped.engines.core import SimulationCore
+from biped.engines.pymunk import Simulation
 from biped.params import Params, resolve
-from biped.sim_core import SimulationCore
-from biped.simulation import Simulation
 from biped.telemetry import Tick
 
 

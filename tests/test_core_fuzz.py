@@ -5,8 +5,8 @@ import random
 
 import pytest
 
+from biped.engines.pymunk import Simulation
 from biped.params import PARAM_SPECS, Params, with_overrides
-from biped.simulation import Simulation
 
 
 def random_overrides(rng: random.Random) -> dict:

@@ -1,4 +1,4 @@
-"""The library (its sub-packages too) stays free of web code; only its simulation modules import a physics engine."""
+"""The library (its sub-packages too) stays free of web code; only its engine modules import a physics engine."""
 
 import ast
 import subprocess
@@ -24,14 +24,16 @@ def test_no_biped_module_imports_viser() -> None:
         assert "viser" not in imported_modules(path), path.name
 
 
-def test_only_the_simulation_imports_pymunk() -> None:
-    users = {p.name for p in BIPED.rglob("*.py") if "pymunk" in imported_modules(p)}
-    assert users == {"simulation.py"}
+def _importers(package: str) -> set[str]:
+    return {p.relative_to(BIPED).as_posix() for p in BIPED.rglob("*.py") if package in imported_modules(p)}
 
 
-def test_only_the_box2d_simulation_imports_box2d() -> None:
-    users = {p.name for p in BIPED.rglob("*.py") if "Box2D" in imported_modules(p)}
-    assert users == {"simulation_box2d.py"}
+def test_only_the_pymunk_engine_imports_pymunk() -> None:
+    assert _importers("pymunk") == {"engines/pymunk.py"}
+
+
+def test_only_the_box2d_engine_imports_box2d() -> None:
+    assert _importers("Box2D") == {"engines/box2d.py"}
 
 
 def test_running_a_walk_loads_no_viser() -> None:

@@ -5,8 +5,8 @@ from __future__ import annotations
 import pytest
 
 from biped import servo_kernel
+from biped.engines.pymunk import Simulation
 from biped.params import Params, params_for_preset, params_for_variant, with_overrides
-from biped.simulation import Simulation
 from biped.telemetry import Tick
 
 pytestmark = pytest.mark.skipif(not servo_kernel.AVAILABLE, reason="numba is a dependency; this checks the kernel")

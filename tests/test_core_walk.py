@@ -5,10 +5,10 @@ import math
 
 import pytest
 
+from biped.engines.pymunk import Simulation
 from biped.params import Params, params_for_variant, with_overrides
 from biped.report import html_report
 from biped.robot import JOINTS, total_mass
-from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, walk
 
 

@@ -6,9 +6,9 @@ import pytest
 
 from biped import track
 from biped.cli import main
+from biped.engines.pymunk import Simulation
 from biped.params import Params
 from biped.robot import total_mass
-from biped.simulation import Simulation
 from biped.track import PushTrial, largest_push, push_summary, push_trial, recovery
 from biped.walk import TimedPush, walk
 

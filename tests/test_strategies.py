@@ -9,11 +9,11 @@ import pytest
 
 from biped import pd, placement
 from biped.controller import Controller, Observation, axial_gain_scale, bisect
+from biped.engines.pymunk import Simulation
 from biped.laws import ANKLE, LAWS, PRELOADED_ANKLE, Regression, law_for
 from biped.lipm import lipm_state, lipm_state_cop
 from biped.params import STRATEGIES, Params, params_for_preset, resolve, with_overrides
 from biped.robot import sole_reach, total_mass
-from biped.simulation import Simulation
 from biped.walk import WALL_CLOCK_FIELDS, WalkResult, walk
 
 REGRESSION = LAWS["regression"]

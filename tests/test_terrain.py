@@ -8,8 +8,8 @@ from itertools import pairwise
 
 import pytest
 
+from biped.engines.pymunk import Simulation
 from biped.params import ParamError, Params, with_overrides
-from biped.simulation import Simulation
 from biped.terrain import GROUND_EXTENT, SPEC_FORMS, parse_terrain, terrain_profile, terrain_spec
 from biped.walk import walk
 

@@ -18,7 +18,7 @@ import viser
 
 from app.page.status import Status
 from app.sim.runs import PushRecord, RunLog
-from biped.sim_core import Fall
+from biped.engines.core import Fall
 from biped.track import RECOVERY_BAND, SETTLED_RUN, recovery
 
 TEXTS = {

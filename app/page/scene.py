@@ -22,7 +22,7 @@ import numpy as np
 import viser
 
 from app.viser_internals import place, update
-from biped.simulation import Overlay
+from biped.engines.core import Overlay
 from biped.terrain import Terrain
 
 Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane

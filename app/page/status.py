@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 from html import escape
 
+from biped.engines.core import Fall
 from biped.params import MOTOR_GAIN_UNITS, Params
-from biped.sim_core import Fall
 
 MOTOR_TEXT = {
     "torque": "the PD output as a torque",

@@ -12,8 +12,8 @@ import math
 from dataclasses import dataclass
 
 from biped.engines import make_simulation, simulation_class
+from biped.engines.core import Fall, Overlay, SimulationCore
 from biped.params import Params
-from biped.sim_core import Fall, Overlay, SimulationCore
 from biped.telemetry import StepRecord, Tick
 
 

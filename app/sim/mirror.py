@@ -5,9 +5,9 @@ from __future__ import annotations
 from collections import deque
 
 from app.sim.host import Frame, View
+from biped.engines.core import Fall
 from biped.params import Params
 from biped.robot import body_sizes
-from biped.simulation import Fall
 from biped.telemetry import StepRecord, Tick
 from biped.terrain import Terrain, terrain_profile
 

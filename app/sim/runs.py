@@ -6,8 +6,8 @@ from collections import deque
 from dataclasses import dataclass
 
 from app.sim.host import Frame
+from biped.engines.core import Fall
 from biped.params import Params
-from biped.simulation import Fall
 from biped.telemetry import StepRecord
 
 STEPS_KEPT = 400

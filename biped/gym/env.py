@@ -20,8 +20,8 @@ from gymnasium import spaces
 
 from ..commands import JointCommands
 from ..engines import make_simulation
+from ..engines.core import SimulationCore
 from ..params import ParamError, Params, resolve
-from ..sim_core import SimulationCore
 from ..terrain import parse_terrain
 from .layout import ACTIONS, EnvParams, driven_joints, observation_bounds, target_ranges, wrap
 

@@ -24,7 +24,7 @@ ACTIONS: tuple[str, ...] = ("torque", "pd")
 TARGET_RANGES: dict[str, tuple[float, float]] = {"hip": (-1.5, 1.5), "knee": (-2.9, 0.0), "ankle": (-1.5, 1.5)}
 """The joint angles (rad) that the PD-target action spans from -1 to 1; the knee's is its joint limit."""
 RATE_LIMIT = 100.0  # rad/s, the observation's bound on a joint or torso rate (clipped beyond)
-SPEED_LIMIT = 50.0  # m/s, the observation's bound on the CoM's velocity: `sim_core.MAX_SPEED`, a blow-up beyond
+SPEED_LIMIT = 50.0  # m/s, the observation's bound on the CoM's velocity: `engines.bodies.MAX_SPEED`, a blow-up beyond
 HEIGHT_LIMIT = 10.0  # m, the observation's bound on a ground height ahead
 
 

@@ -11,8 +11,8 @@ import math
 import numpy as np
 from PIL import Image, ImageDraw
 
+from ..engines.core import SimulationCore
 from ..robot import LEGS
-from ..sim_core import SimulationCore
 
 WIDTH, HEIGHT = 600, 400  # px
 SCALE = 160.0  # px per metre

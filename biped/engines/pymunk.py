@@ -1,7 +1,7 @@
 """The biped in pymunk: the only module of `biped` that imports pymunk.
 
 The control tick, telemetry, falls and overlay are the engine-independent
-`sim_core.SimulationCore`; this module builds the world in pymunk. Each physics
+`engines.core.SimulationCore`; this module builds the world in pymunk. Each physics
 step runs the controller's joint servo (PD on filtered velocity) and applies its
 output through the chosen motor model; with the torque model a tick's physics
 steps run in one compiled call (`biped.servo_kernel`), the Python servo being the
@@ -18,23 +18,19 @@ import numpy as np
 import pymunk
 from pymunk import batch
 
-from . import servo_kernel
-from .commands import JointCommands
-from .params import Params
-from .pd import SPEED_MOTORS, torque_motor
-from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
-from .sim_core import BLOW_UP, BodyState, Fall, Overlay, SimulationCore
-from .sim_core import KNEE_MIN as _KNEE_MIN
-from .sim_core import MAX_SPEED as _MAX_SPEED
-from .terrain import Terrain
+from .. import servo_kernel
+from ..commands import JointCommands
+from ..params import Params
+from ..pd import SPEED_MOTORS, torque_motor
+from ..robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
+from ..terrain import Terrain
+from .bodies import KNEE_MIN, MAX_SPEED, BodyState
+from .core import SimulationCore
 
 _GROUND, _FOOT, _PART = 1, 2, 3
 _RATES = batch.BodyFields.ANGLE | batch.BodyFields.ANGULAR_VELOCITY
 _TORQUE = batch.BodyFields.TORQUE
 _POSE = batch.BodyFields.ANGLE | batch.BodyFields.POSITION | batch.BodyFields.VELOCITY
-
-
-__all__ = ["BLOW_UP", "Fall", "Overlay", "Simulation"]
 
 
 class Simulation(SimulationCore):
@@ -150,7 +146,7 @@ class Simulation(SimulationCore):
         joints: list[pymunk.Constraint] = [
             pymunk.PivotJoint(torso, thigh, torso.position),
             pymunk.PivotJoint(thigh, shin, knee),
-            pymunk.RotaryLimitJoint(thigh, shin, _KNEE_MIN, 0.0),
+            pymunk.RotaryLimitJoint(thigh, shin, KNEE_MIN, 0.0),
         ]
         pairs = [(torso, thigh), (thigh, shin)]
         if has_feet(p):
@@ -229,7 +225,7 @@ class Simulation(SimulationCore):
             p.sim.dt,
             p.sim.substeps,
             on,
-            _MAX_SPEED,
+            MAX_SPEED,
             tau,
             state,
         )
@@ -243,7 +239,7 @@ class Simulation(SimulationCore):
         _, tau, state = self._kernel_io
         tau[:] = torques
         finite = servo_kernel.torque_tick(
-            *self._kernel_args, p.robot.tau_max, p.sim.dt, p.sim.substeps, self.fall is None, _MAX_SPEED, tau, state
+            *self._kernel_args, p.robot.tau_max, p.sim.dt, p.sim.substeps, self.fall is None, MAX_SPEED, tau, state
         )
         self._tau = tau.tolist()
         return state.tolist(), finite

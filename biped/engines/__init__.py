@@ -1,13 +1,14 @@
-"""The physics engines a simulation can run on, and the one place that picks between them.
+"""The physics engines a simulation can run on, side by side, and the one place that picks between them.
 
-pymunk is the default, the app's too; Box2D, the thesis's, is the optional
-`box2d` extra, imported only when asked for.
+`core` is what every engine shares (`SimulationCore`, `Fall`, `Overlay`); `pymunk` is the
+default engine, the app's too; `box2d`, the thesis's, is the optional `box2d` extra,
+imported only when asked for. Only those two modules import a physics engine.
 """
 
 from __future__ import annotations
 
-from .params import Params
-from .sim_core import SimulationCore
+from ..params import Params
+from .core import SimulationCore
 
 BOX2D_MISSING = "the box2d engine needs the extra: pip install -e '.[box2d]'"
 
@@ -20,13 +21,13 @@ def simulation_class(engine: str) -> type[SimulationCore]:
     """The Simulation class of `engine` ("pymunk" or "box2d"); raises EngineMissingError without its extra."""
     if engine == "box2d":
         try:
-            from .simulation_box2d import Simulation as Box2DSimulation
+            from .box2d import Simulation as Box2DSimulation
         except ModuleNotFoundError as error:
             if error.name != "Box2D":
                 raise
             raise EngineMissingError(BOX2D_MISSING) from None
         return Box2DSimulation
-    from .simulation import Simulation
+    from .pymunk import Simulation
 
     return Simulation
 

@@ -1,18 +1,13 @@
 """What every physics engine's simulation shares: the control tick, telemetry, falls and the overlay.
 
-Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one
-control tick of `substeps` fixed physics steps. An engine subclasses
-`SimulationCore` and supplies the world (and may run a tick's physics steps its
-own way, `_physics_tick`): `_build` (filling `_bodies` in
-`robot.segments` order and the foot-contact counts `_contacts`), `_servo_step`
-(one physics step under the controller's joint servo), `_read_bodies`,
-`_apply_push`, `_motor_torques` and `idle_physics`. The controller is the same
-object on every engine.
+Gymnasium's shape: `reset(params, seed)` rebuilds the world, `step()` advances one control
+tick of `substeps` fixed physics steps. An engine subclasses `SimulationCore` and supplies
+the world (`bodies.RobotBodies`), and may run a tick's physics steps its own way
+(`_physics_tick`). The controller is the same object on every engine.
 
-The joints are reached only through a servo source (`_servo`): the walking
-controller under `step`, or a policy's `JointCommands` under `step_commanded`
-(Gymnasium's `biped.gym`), each with `servo()` and the gains, targets and
-filtered rates the compiled servo reads.
+The joints are reached only through a servo source (`_servo`): the walking controller under
+`step`, or a policy's `JointCommands` under `step_commanded` (Gymnasium's `biped.gym`), each
+with `servo()` and the gains, targets and filtered rates the compiled servo reads.
 """
 
 from __future__ import annotations
@@ -23,24 +18,21 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .commands import JointCommands
-from .controller import Controller, Observation, StepPlan
-from .kinematics import segment_end
-from .lipm import capture_point
-from .params import Params, live_params
-from .robot import LEGS, body_sizes, segments, sole_centre
-from .telemetry import StepRecord, Telemetry, Tick
-from .terrain import Terrain, terrain_profile
+from ..commands import JointCommands
+from ..controller import Controller, Observation, StepPlan
+from ..kinematics import segment_end
+from ..lipm import capture_point
+from ..params import Params, live_params
+from ..robot import LEGS, sole_centre
+from ..telemetry import StepRecord, Telemetry, Tick
+from ..terrain import Terrain, terrain_profile
+from .bodies import BodyState, RobotBodies, finite
 
-KNEE_MIN = -2.9  # rad, the most a knee can fold
 MAX_PITCH = 1.0  # rad, torso lean counted as a fall
-MAX_SPEED = 50.0  # m/s, faster than this is a physics blow-up
 TOUCHDOWN_AFTER = 0.25  # share of T_step before a swing foot's contact counts as its touchdown (not its lift-off)
 LINE_MARGIN = 0.3  # m, how far the drawn constraint line reaches beyond the swing foot's start and target
 IDLE = [0.0] * 6  # motor commands once the robot has fallen
 BLOW_UP = "physics blow-up (non-finite or runaway state)"
-
-BodyState = tuple[float, ...]  # (angle, x, z, vx, vz) of one body
 
 
 @dataclass(frozen=True)
@@ -71,13 +63,9 @@ class Overlay:
     constraint_line: tuple[tuple[float, float], tuple[float, float]]  # the hip's line z = k x + z_c over the step
 
 
-class SimulationCore:
+class SimulationCore(RobotBodies):
     """One biped on the ground of its parameters (`biped.terrain`) under the walking controller,
     on the engine a subclass builds."""
-
-    _bodies: dict[str, object]  # engine bodies by segment name, torso first
-    _contacts: list[int]  # ground contacts of each leg's foot (or point-foot tip)
-    _part_contact: bool  # a part other than a foot has touched the ground
 
     def __init__(
         self, params: Params | None = None, seed: int = 0, max_ticks: int | None = None, max_steps: int | None = None
@@ -209,48 +197,6 @@ class SimulationCore:
         """What the walking controller measures now (world coordinates), as of the last finite tick."""
         return self._observe()
 
-    def foot_contacts(self) -> tuple[bool, bool]:
-        """Whether each leg's foot (or point-foot tip) touches the ground, LEGS order."""
-        return self._contacts[0] > 0, self._contacts[1] > 0
-
-    def body_states(self) -> list[BodyState]:
-        """(angle, x, z, vx, vz) of every body, the torso first, as of the last finite tick (not a copy)."""
-        return self._state
-
-    def joint_torques(self) -> list[float]:
-        """The torque each joint applied in the last physics step (N m, JOINTS order)."""
-        return self._motor_torques()
-
-    def com_state(self) -> tuple[float, float, float, float]:
-        """Whole-body CoM x, z (m) and velocity vx, vz (m/s), as of the last finite tick."""
-        x = z = vx = vz = 0.0
-        for (_, bx, bz, bvx, bvz), m in zip(self._state, self._mass_list):
-            x += m * bx
-            z += m * bz
-            vx += m * bvx
-            vz += m * bvz
-        return x / self._mass, z / self._mass, vx / self._mass, vz / self._mass
-
-    def joint_state(self) -> tuple[tuple[float, ...], tuple[float, ...], float, float]:
-        """(joint angles (rad), joint rates (rad/s), torso angle (rad), torso rate (rad/s)), rates unfiltered.
-
-        Joints in JOINTS order (0 for a joint the robot lacks), the torso's angle counter-clockwise;
-        angles as of the last finite tick, rates now.
-        """
-        angles = [body[0] for body in self._state]
-        angles.append(0.0)
-        rates = self._body_rates()
-        rates.append(0.0)
-        return self._across_joints(angles), self._across_joints(rates), angles[0], rates[0]
-
-    def poses(self) -> dict[str, tuple[float, float, float]]:
-        """World pose (x, z, angle) of every body by name, as of the last finite tick."""
-        return {name: (x, z, angle) for name, (angle, x, z, _, _) in zip(self._bodies, self._state)}
-
-    def body_sizes(self) -> dict[str, tuple[float, float]]:
-        """Box size (along body x, along body z) of every body by name (m)."""
-        return body_sizes(self.params)
-
     def overlay(self) -> Overlay:
         """Stance foot, LIPM pivot, hip, target footstep, planned swing path and capture point, for drawing.
 
@@ -293,45 +239,6 @@ class SimulationCore:
         """A tick's physics steps under a policy's `commands` (`_servo` is them): by default `_physics_tick`."""
         return self._physics_tick(p)
 
-    # -- what an engine supplies -------------------------------------------------------
-    def idle_physics(self, n: int) -> None:
-        """Advance `n` physics steps with the motors off and no controller (for benchmarks)."""
-        raise NotImplementedError
-
-    def _build(self) -> None:
-        """Build the world from `self.params` and `self.seed`."""
-        raise NotImplementedError
-
-    def _servo_step(self, p: Params) -> None:
-        """One physics step under the controller's joint servo."""
-        raise NotImplementedError
-
-    def _read_bodies(self) -> list[BodyState]:
-        """(angle, x, z, vx, vz) of every body in build order."""
-        raise NotImplementedError
-
-    def _apply_push(self, impulse: float) -> None:
-        """A horizontal impulse (N s) at the torso's centre."""
-        raise NotImplementedError
-
-    def _motor_torques(self) -> list[float]:
-        """The torque each joint applied in the last physics step (N m), JOINTS order."""
-        raise NotImplementedError
-
-    def _body_rates(self) -> list[float]:
-        """The angular velocity (rad/s) of every body in build order, now (a new list)."""
-        raise NotImplementedError
-
-    # -- shared bookkeeping ------------------------------------------------------------
-    def _index_bodies(self) -> None:
-        """Joint chain, masses and shin indices of the bodies `_build` made."""
-        names = list(self._bodies)
-        self._chain = joint_chain(names)
-        masses = {seg.name: seg.mass for seg in segments(self.params)}
-        self._mass_list = [masses[name] for name in names]
-        self._mass = sum(self._mass_list)
-        self._shins = [names.index(f"{leg}/shin") for leg in LEGS]
-
     def _servo_commands(self, angles: list[float], rates: list[float]) -> list[float]:
         """The joint servo's motor commands u (JOINTS order) from every body's angle and rate, the ground's last.
 
@@ -340,11 +247,6 @@ class SimulationCore:
         if self.fall is not None:
             return IDLE
         return self._servo.servo(self._across_joints(angles), self._across_joints(rates), rates[0])
-
-    def _across_joints(self, values: list[float]) -> tuple[float, ...]:
-        """Child less parent of a per-body value (the ground's last) for each joint, JOINTS order: joint angles
-        from body angles, joint rates from body rates."""
-        return tuple([values[child] - values[parent] for parent, child in self._chain])
 
     def _observe(self) -> Observation:
         state = self._state
@@ -430,25 +332,3 @@ class SimulationCore:
             reason = "torso tilted too far"
         if reason:
             self.fall = Fall(time=self.time, steps=self.step_count, reason=reason)
-
-
-def joint_chain(names: list[str]) -> list[tuple[int, int]]:
-    """(parent, child) body indices of the six joints in JOINTS order; (-1, -1) for no joint.
-
-    Index -1 is the ground, after the robot's bodies (its angle and rate are 0).
-    """
-    chain = []
-    for leg in LEGS:
-        t, s, f = (names.index(f"{leg}/{n}") if f"{leg}/{n}" in names else -1 for n in ("thigh", "shin", "foot"))
-        chain += [(0, t), (t, s), (s, f) if f >= 0 else (-1, -1)]
-    return chain
-
-
-def finite(state: list[BodyState]) -> bool:
-    """True when every body's pose and velocity is finite and no body runs away.
-
-    The compiled servo's `state_is_finite` is the same test.
-    """
-    return all(math.isfinite(v) for body in state for v in body) and all(
-        abs(body[3]) < MAX_SPEED and abs(body[4]) < MAX_SPEED for body in state
-    )

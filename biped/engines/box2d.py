@@ -1,29 +1,10 @@
 """The biped in Box2D, the engine the thesis ran on: the only module of `biped` that imports Box2D.
 
-The same robot, controller and telemetry as the pymunk simulation
-(`sim_core.SimulationCore`), built in Box2D (pybox2d, the engine behind
-Gymnasium's BipedalWalker). Needs the `box2d` extra.
-
-Decisions on the engine (where the thesis is silent, Gymnasium's BipedalWalker):
-- 180 velocity and 60 position iterations a step (BipedalWalker's); the step
-  rate is `dt`, Box2D's default parameters give BipedalWalker's 50 Hz with one
-  step a control tick, its speed motor and the gains tuned for it
-  (`params.profile_defaults`).
-- Friction as the thesis's table gives it: ground mu, robot parts mu_part;
-  Box2D mixes them as sqrt(mu mu_part).
-- Box2D wraps every polygon and edge in a skin b2_polygonRadius thick. Each
-  box is its segment's size less that skin, so its outline is the segment
-  (corners rounded; a part thinner than two skins keeps a core b2_linearSlop
-  thick, a little wider than it), with the segment's exact mass and moment of inertia; the
-  ground edge sits its skin less b2_linearSlop (the overlap Box2D lets contacts
-  keep) below z = 0, so the soles rest at z = 0 as in pymunk.
-- The robot's parts never collide with each other (a negative group index),
-  bodies never sleep, and every revolute joint has reference angle 0, so its
-  angle is phi_child - phi_parent as in `robot.JOINTS`.
-- BipedalWalker's motor models (`pd.SPEED_MOTORS`: its speed motor and its
-  torque-cap motor) give each joint's motor its speed target and torque cap; the
-  torque model applies the clipped PD output as equal and opposite torques on the
-  joint's two bodies.
+The same robot, controller and telemetry as the pymunk engine (`engines.core.SimulationCore`),
+built in Box2D (pybox2d, the engine behind Gymnasium's BipedalWalker). Needs the `box2d` extra.
+Where the thesis is silent, Gymnasium's BipedalWalker decides: its solver iterations, step
+rate and motor models; the skins, friction mixing and joints are docs/design.md's, "The Box2D
+back end".
 """
 
 from __future__ import annotations
@@ -31,10 +12,11 @@ from __future__ import annotations
 import Box2D
 from Box2D import b2
 
-from .params import Params
-from .pd import SPEED_MOTORS, torque_motor
-from .robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
-from .sim_core import KNEE_MIN, BodyState, SimulationCore
+from ..params import Params
+from ..pd import SPEED_MOTORS, torque_motor
+from ..robot import LEGS, ankles_held, has_feet, initial_pose, point_foot_radius, segments
+from .bodies import KNEE_MIN, BodyState
+from .core import SimulationCore
 
 VELOCITY_ITERATIONS, POSITION_ITERATIONS = 180, 60  # Gymnasium's BipedalWalker
 _NO_SELF_COLLISION = -1  # Box2D group index shared by the robot's fixtures
