@@ -183,7 +183,7 @@ class Controller:
         x_ref, v_ref = self.reference()
         self.speed_error = obs.hip_velocity[0] - v_ref
         theta, theta_dot = -obs.torso_angle, -self.rates[6]
-        self.posture += posture_rate(g.kp_posture, g.kd_posture, g.theta_d, theta, theta_dot) * dt
+        self.posture += posture_rate(g.kp_posture, g.kd_posture, params.posture.theta_d, theta, theta_dot) * dt
         self.torso_angle = obs.torso_angle
         self._set_targets(x_ref, self.phase, dt)
         if plan.law.axial_knee:
@@ -242,7 +242,7 @@ class Controller:
         "exchange" restarts it at each leg exchange (thesis l. 711), "never" hands it
         to the new stance hip (l. 503-506), "auto" is never for `thesis` (docs/design.md).
         """
-        mode = self.params.gains.posture_reset
+        mode = self.params.posture.posture_reset
         return (self.plan_.law.posture_reset if mode == "auto" else mode) == "exchange"
 
     def reference(self) -> tuple[float, float]:
@@ -686,7 +686,7 @@ class Controller:
         Also filters the torso's rate for the posture PD. Joints the robot lacks or
         holds rigid (the ankles of the first two thesis versions) get u = 0.
         """
-        a, rates = self.params.gains.a, self.rates
+        a, rates = self.params.filter.a, self.rates
         rates[6] = low_pass(rates[6], torso_rate, a)
         u = []
         for i, (kp, kd, q_d, qi, w) in enumerate(zip(self.kp, self.kd, self.q_des, q, qdot)):

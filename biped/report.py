@@ -59,7 +59,7 @@ def html_report(
 ) -> str:
     """One HTML page, plotly.js inlined: the run's figures, the per-step analysis, `extra`, the run's figures
     and its parameters; the same run gives the same page, byte for byte (no wall-clock time in it)."""
-    figures = [velocity_figure(telemetry), joint_figure(telemetry), torso_figure(telemetry, params.gains.theta_d)]
+    figures = [velocity_figure(telemetry), joint_figure(telemetry), torso_figure(telemetry, params.posture.theta_d)]
     figures += analysis_figures(telemetry.steps, params) + list(extra)
     divs = [
         fig.to_html(full_html=False, include_plotlyjs=(i == 0), div_id=f"figure-{i}") for i, fig in enumerate(figures)

@@ -24,7 +24,7 @@ from itertools import pairwise
 import numpy as np
 
 from .clamp import clamp
-from .params import ParamError, TerrainParams, parse_value
+from .params import GroundParams, ParamError, parse_value
 
 GROUND_EXTENT = (-100.0, 100_000.0)  # m, where the ground begins and ends
 FEATURE_LENGTH = 200.0  # m, length of a terrain's slope, stairs or rough stretch after the run-up
@@ -188,7 +188,7 @@ def _cross(o: tuple[float, float], a: tuple[float, float], b: tuple[float, float
     return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
 
 
-def terrain_profile(t: TerrainParams) -> Terrain:
+def terrain_profile(t: GroundParams) -> Terrain:
     """The ground of these terrain parameters; the same parameters give the same profile."""
     start, end = GROUND_EXTENT
     x_up, x_end = t.run_up, t.run_up + FEATURE_LENGTH
@@ -214,7 +214,7 @@ def terrain_profile(t: TerrainParams) -> Terrain:
     return Terrain(tuple(xs), tuple(zs), terrain_spec(t))
 
 
-def terrain_spec(t: TerrainParams) -> str:
+def terrain_spec(t: GroundParams) -> str:
     """The terrain as the CLI writes it: flat, slope:DEGREES, stairs:RISE_M:RUN_M or rough:AMPLITUDE_M:SEED."""
     return ":".join([t.terrain, *(f"{getattr(t, name):g}" for name in _SPEC_FIELDS[t.terrain])])
 

@@ -29,7 +29,7 @@ from app.viser_internals import (
     update,
     warm_up,
 )
-from biped.params import TerrainParams
+from biped.params import GroundParams
 from biped.terrain import terrain_profile
 
 
@@ -174,7 +174,7 @@ def test_every_icon_the_pages_show_is_read_at_start_up() -> None:
 
 
 def test_the_ground_moves_its_chunks_ahead_instead_of_building_new_ones(server: viser.ViserServer) -> None:
-    ground = Ground(server.scene, terrain_profile(TerrainParams()))
+    ground = Ground(server.scene, terrain_profile(GroundParams()))
     ground.cover(0.0)
     replay = server.get_scene_serializer()
     snapshot = len(replay._messages)

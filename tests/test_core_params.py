@@ -3,14 +3,19 @@
 import pytest
 
 from biped.params import (
+    BOX2D_SPEED_GAINS,
+    ENGINE_BOUND,
     PARAM_SPECS,
     PRESETS,
+    TORQUE_GAINS_POINT_FEET,
     VARIANTS,
     ParamError,
     Params,
     params_for_preset,
     params_for_variant,
+    resolve,
     thesis_gains,
+    travelling_values,
     with_overrides,
 )
 
@@ -21,7 +26,7 @@ def test_thesis_defaults() -> None:
     assert p.gait.T_m == pytest.approx(0.2) and p.gait.z_fm == pytest.approx(0.222)
     g = p.gains
     assert (g.kp_hip, g.kd_hip, g.kp_knee, g.kd_knee, g.kp_ankle, g.kd_ankle) == (48.5, 0.85, 200.0, 4.0, 20.0, 1.2)
-    assert (g.kp_posture, g.kd_posture, g.theta_d, g.a) == (1.5, 0.1, 0.1, 0.075)
+    assert (g.kp_posture, g.kd_posture, p.posture.theta_d, p.filter.a) == (1.5, 0.1, 0.1, 0.075)
     r = p.robot
     assert (r.mu, r.omega_hip, r.omega_knee, r.omega_ankle, r.tau_max) == (2.5, 4.0, 6.0, 4.0, 100.0)
     assert p.Tc == pytest.approx(0.3364, abs=1e-4)
@@ -59,7 +64,7 @@ def test_bad_override_names_the_valid_choices(name: str, value: str, needle: str
 
 
 def test_variants_and_presets() -> None:
-    assert params_for_variant("point-feet").gains.theta_d == 0.3
+    assert params_for_variant("point-feet").posture.theta_d == 0.3
     assert params_for_variant("feet-no-ankle-control").gains.kp_hip == 45.5
     assert params_for_preset("thesis-x0-0.25").gait.x0 == 0.25
     assert set(VARIANTS) >= {v["variant"] for v in PRESETS.values()}
@@ -73,3 +78,27 @@ def test_thesis_gains_are_each_versions_own() -> None:
         "kp_posture": 1.5, "kd_posture": 0.1, "a": 0.075,
     }  # fmt: skip
     assert thesis_gains("point-feet")["kp_hip"] == 100.5 and thesis_gains("feet-no-ankle-control")["kp_ankle"] == 0.0
+
+
+def test_a_law_switch_brings_the_gains_that_depend_on_it() -> None:
+    point = resolve({"variant": "point-feet"})
+    assert point.gains.kp_knee == TORQUE_GAINS_POINT_FEET["kp_knee"]
+    brought = travelling_values(point, {"strategy": "thesis"})
+    thesis = thesis_gains("point-feet")
+    assert brought == {name: thesis[name] for name in TORQUE_GAINS_POINT_FEET if thesis[name] != point.get(name)}
+    assert with_overrides(point, {"strategy": "thesis", **brought}) == resolve({"strategy": "thesis"}, point)
+    assert travelling_values(resolve({"strategy": "thesis"}, point), {"strategy": "regression"})["kp_knee"] == 88.0
+    assert travelling_values(Params(), {"strategy": "thesis"}) == {}  # the final robot's gains are every law's
+
+
+def test_an_engine_brings_its_step_rate_motor_and_gains() -> None:
+    brought = travelling_values(Params(), {"engine": "box2d"})
+    assert (brought["dt"], brought["substeps"], brought["motor"]) == (0.02, 1, "box2d-speed")
+    assert all(brought[name] == value for name, value in BOX2D_SPEED_GAINS.items())
+    assert set(brought) <= ENGINE_BOUND and "engine" not in brought
+    assert travelling_values(Params(), {"v_d": 0.8, "kp_hip": 30.0}) == {}
+
+
+def test_the_engine_bound_values_are_the_engine_its_motor_step_rate_and_gains() -> None:
+    for variant in VARIANTS:
+        assert {"engine", "motor", "dt", "substeps", *thesis_gains(variant)} == ENGINE_BOUND

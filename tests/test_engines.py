@@ -135,7 +135,7 @@ def test_gains_go_with_the_motor_and_the_thesis_numbers_with_the_robot_version()
         )
         assert gains(thesis)["kp_hip"] > BOX2D_SPEED_GAINS["kp_hip"] and gains(thesis)["kp_ankle"] == 0.0
         assert resolve({"strategy": "regression"}, thesis) == point
-    assert (point.gains.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
+    assert (point.posture.theta_d, point.sim.motor, point.get("x0")) == (0.3, "box2d-speed", 0.25)
     assert resolve({"variant": FINAL}, point) == box2d
     assert resolve({"kp_hip": 3.0}, box2d).gains.kd_knee == BOX2D_SPEED_GAINS["kd_knee"]
     back = resolve({"engine": "pymunk"}, resolve({"motor": "box2d"}, box2d))

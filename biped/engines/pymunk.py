@@ -220,7 +220,7 @@ class Simulation(SimulationCore):
         finite = servo_kernel.servo_tick(
             *self._kernel_args,
             servo,
-            c.params.gains.a,
+            c.params.filter.a,
             p.robot.tau_max,
             p.sim.dt,
             p.sim.substeps,
