@@ -90,7 +90,7 @@ def test_a_stair_foothold_keeps_the_whole_sole_on_its_tread_wherever_the_ankle_j
     terrain = terrain_profile(params.ground)
     back, front = ankle_at * params.robot.foot_l, (1.0 - ankle_at) * params.robot.foot_l
     half, centre = params.robot.foot_l / 2, (front - back) / 2  # the sole's half length, its centre from the ankle
-    overhang = 0.5 * half  # the heel may hang this far over the lower tread behind (`controller._OVERHANG`)
+    overhang = 0.5 * half  # the heel may hang this far over the lower tread behind (`controller.planner._OVERHANG`)
     risers = terrain.risers
     for stance in (risers[0] - 0.3, risers[0] + 0.1, risers[1] + 0.2):  # ankles on the run-up and two treads
         for aim in (stance + 0.05 * i for i in range(1, 16)):  # where a law sends the swing ankle
