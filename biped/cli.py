@@ -33,7 +33,8 @@ from .report import html_report
 from .sweep import FROM_STEP, Row, check_grid_size, csv_fields, parse_axis, read_rows, sweep
 from .telemetry import rows_csv
 from .terrain import SPEC_FORMS, parse_terrain
-from .track import TRACK_SPEEDS, largest_push, push_recovery, push_summary, track
+from .pushes import largest_push, push_recovery, push_summary
+from .track import TRACK_SPEEDS, track
 from .walk import TimedPush, walk
 
 T = TypeVar("T")

@@ -14,8 +14,9 @@ from biped import parallel
 from biped.cli import main
 from biped.parallel import CLUSTER_EXTRA, ClusterError, parallel_map
 from biped.params import Params
+from biped.pushes import push_recovery
 from biped.sweep import WalkTask, run_walks, sweep
-from biped.track import push_recovery, track
+from biped.track import track
 
 AXES = [("v_d", [0.4, 0.6, 0.8]), ("T_step", [0.35, 0.4])]
 GRID = ["--param", "v_d=0.4:0.8:3", "--param", "T_step=0.35,0.4"]

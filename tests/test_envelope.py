@@ -9,10 +9,9 @@ from typing import Any
 
 import pytest
 
-from biped import envelope as envelope_module
 from biped.cli import main
 from biped.engines import EngineMissingError
-from biped.envelope import QUICK, SECTIONS, envelope, envelope_html, parse_sections, text_table
+from biped.envelope import QUICK, SECTIONS, envelope, envelope_html, parse_sections, runner, sections, text_table
 from biped.params import ParamError, Params
 from biped.sweep import WalkTask
 
@@ -34,7 +33,7 @@ TINY = replace(
 def walked() -> Iterator[tuple[dict[str, Any], list[WalkTask]]]:
     """The atlas, rough and versions sections on TINY, with Box2D made missing, and every task handed to run_walks."""
     tasks: list[WalkTask] = []
-    real = envelope_module.run_walks
+    real = runner.run_walks
 
     def recording(todo: list[WalkTask], *args: Any) -> list[dict[str, Any]]:
         tasks.extend(todo)
@@ -46,8 +45,8 @@ def walked() -> Iterator[tuple[dict[str, Any], list[WalkTask]]]:
         return object
 
     with pytest.MonkeyPatch.context() as patch:
-        patch.setattr(envelope_module, "run_walks", recording)
-        patch.setattr(envelope_module, "simulation_class", no_box2d)
+        patch.setattr(runner, "run_walks", recording)
+        patch.setattr(sections, "simulation_class", no_box2d)
         yield envelope(Params(), TINY, ("versions", "atlas", "rough"), jobs=2), tasks
 
 

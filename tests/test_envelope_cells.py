@@ -7,8 +7,8 @@ import pytest
 from biped.controller import eased_offset
 from biped.engines import make_simulation
 from biped.params import Params, resolve
+from biped.pushes import PushTrial, push_trial
 from biped.sweep import WalkTask, run_walk
-from biped.track import PushTrial, push_trial
 
 
 def walked(steps: int, **overrides: object) -> dict:

@@ -4,12 +4,12 @@ import json
 
 import pytest
 
-from biped import track
+from biped import pushes
 from biped.cli import main
 from biped.engines.pymunk import Simulation
 from biped.params import Params
+from biped.pushes import PushTrial, largest_push, push_summary, push_trial, recovery
 from biped.robot import total_mass
-from biped.track import PushTrial, largest_push, push_summary, push_trial, recovery
 from biped.walk import TimedPush, walk
 
 
@@ -55,7 +55,7 @@ def test_default_strategy_takes_half_a_metre_per_second_out_within_five_steps(dv
     assert result["impulse_Ns"] == pytest.approx(dv * total_mass(Params()))
     assert result["fell"] is False
     assert 1 <= result["first_in_band_steps"] <= result["recovery_steps"] <= 5
-    assert len(result["step_means_mps"]) == track.PUSH_WATCH_STEPS + 1
+    assert len(result["step_means_mps"]) == pushes.PUSH_WATCH_STEPS + 1
 
 
 def test_recovery_counts_the_first_step_back_and_the_step_it_stays_from() -> None:
@@ -106,20 +106,20 @@ def _fake_trial(limit: float):
 
 
 def test_largest_push_brackets_the_first_fall(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setattr(track, "push_trial", _fake_trial(0.83))
+    monkeypatch.setattr(pushes, "push_trial", _fake_trial(0.83))
     forward = largest_push(Params(), 1, phases=3, jobs=1, step=0.25, resolution=0.025)
     assert 0.83 - 0.025 <= forward["dv_mps"] <= 0.83 < forward["felled_at_dv_mps"] <= forward["dv_mps"] + 0.025
     assert forward["impulse_Ns"] == pytest.approx(forward["dv_mps"] * total_mass(Params()))
     backward = largest_push(Params(), -1, phases=3, jobs=1)
     assert backward["direction"] == "backward" and -0.83 <= backward["dv_mps"] < 0.0
-    monkeypatch.setattr(track, "push_trial", _fake_trial(10.0))
+    monkeypatch.setattr(pushes, "push_trial", _fake_trial(10.0))
     assert largest_push(Params(), 1, jobs=1, limit=1.0)["felled_at_dv_mps"] is None
 
 
 def test_cli_pushes_reports_the_largest_push(
     monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    monkeypatch.setattr(track, "push_trial", _fake_trial(0.6))
+    monkeypatch.setattr(pushes, "push_trial", _fake_trial(0.6))
     assert main(["pushes", "--dv", "0.5,-0.5", "--phases", "2", "--jobs", "1", "--largest", "--json"]) == 0
     out = json.loads(capsys.readouterr().out)
     assert [row["falls"] for row in out["summary"]] == [0, 0]
@@ -136,7 +136,7 @@ def test_a_forward_push_of_0_9_mps_is_caught_early_mid_and_late_in_a_step(phase:
 
 def test_a_forward_push_cuts_the_next_step_short_and_the_gait_returns_to_t_step() -> None:
     sim = Simulation()
-    while sim.step_count < track.PUSH_AFTER_STEPS:
+    while sim.step_count < pushes.PUSH_AFTER_STEPS:
         sim.step()
     T = sim.params.gait.T_step
     while sim.controller.phase < 0.9 * T:

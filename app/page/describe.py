@@ -19,7 +19,7 @@ import viser
 from app.page.status import Status
 from app.sim.runs import PushRecord, RunLog
 from biped.engines.core import Fall
-from biped.track import RECOVERY_BAND, SETTLED_RUN, recovery
+from biped.pushes import RECOVERY_BAND, SETTLED_RUN, recovery
 
 TEXTS = {
     "standing": "The robot stands at the start: v_d {v_d:.2f} m/s.",
