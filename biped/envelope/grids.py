@@ -27,7 +27,7 @@ class Grids:
     """Every grid and step budget of the envelope; the defaults are the full benchmark.
 
     rough_min_shares: for each of rough_amps, the share of the seeds that must walk every step.
-    push_step, push_resolution, push_limit: `track.largest_push`'s search (m/s).
+    push_step, push_resolution, push_limit: `pushes.largest_push`'s search (m/s).
     """
 
     name: str = "full"
