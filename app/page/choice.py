@@ -7,7 +7,7 @@ from collections.abc import Collection, Mapping
 
 from app.page.folders import Value
 from biped.engines import EngineMissingError, simulation_class
-from biped.params import PARAM_SPECS, Params, params_for_preset, resolve, thesis_gains
+from biped.params import ENGINE_BOUND, PARAM_SPECS, Params, params_for_preset, resolve
 
 
 def engine_missing(engine: str) -> str | None:
@@ -17,11 +17,6 @@ def engine_missing(engine: str) -> str | None:
     except EngineMissingError as error:
         return str(error)
     return None
-
-
-def with_engine(variant: str) -> set[str]:
-    """The values that go with the physics engine: it, its motor and step rate, and the gains."""
-    return {"engine", "motor", "dt", "substeps", *thesis_gains(variant)}
 
 
 def off_defaults(variant: str, values: Mapping[str, Value]) -> dict[str, Value]:
@@ -57,8 +52,7 @@ def chosen(
     if preset:
         return params_for_preset(preset, engine), preset
     if switch:
-        bound = with_engine(base.variant)
-        kept = {name: value for name, value in values.items() if name not in bound}
+        kept = {name: value for name, value in values.items() if name not in ENGINE_BOUND}
         return resolve({"variant": base.variant, **kept, "engine": engine}), preset_in_use
     return resolve({"variant": variant or base.variant, "engine": engine}), preset
 
@@ -68,7 +62,7 @@ def loaded(variant: str, values: Mapping[str, Value]) -> tuple[Params, str | Non
     missing here: then the rest of it runs on pymunk, with the thesis's gains."""
     missing = engine_missing(str(values.get("engine", Params().sim.engine)))
     if missing:
-        values = {name: value for name, value in values.items() if name not in with_engine(variant)}
+        values = {name: value for name, value in values.items() if name not in ENGINE_BOUND}
     notice = (
         f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains." if missing else None
     )

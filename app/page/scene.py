@@ -23,7 +23,7 @@ import viser
 
 from app.page.ground import Ground
 from app.viser_internals import place, update
-from biped.simulation import Overlay
+from biped.engines.core import Overlay
 from biped.terrain import Terrain
 
 Pose = tuple[float, float, float]  # (x, z, angle) in the sagittal plane

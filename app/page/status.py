@@ -8,9 +8,9 @@ from html import escape
 
 from app.sim.mirror import SimMirror
 from biped.analysis import hip_energy, v_d_meaning
+from biped.engines.core import Fall
 from biped.params import MOTOR_GAIN_UNITS, PARAM_SPECS, Params
 from biped.reach import limits
-from biped.sim_core import Fall
 
 MOTOR_TEXT = {
     "torque": "the PD output as a torque",
