@@ -20,6 +20,7 @@ from playwright import sync_api
 from app.classroom.scenario import Scenario
 from app.page.atlas import Atlases
 from app.page.session import Session
+from app.page.status import status_text
 from app.sim.loop import RealTimeLoop
 from app.sim.memory import Releaser
 from app.sim.workers import InProcessRunner
@@ -85,6 +86,11 @@ def page_session(
     """A session drawing into ``server``'s shared page (no browser needed), with a key of its own."""
     releaser = releaser or Releaser(files)
     return Session(server, server.gui, server.scene, None, files, releaser, next(_SESSION_KEYS), ATLASES, record_dir)
+
+
+def shown_status(session: Session) -> str:
+    """The status panel's Markdown for ``session``'s run now."""
+    return status_text(session.status())
 
 
 def wait_until(

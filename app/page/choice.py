@@ -7,7 +7,15 @@ from collections.abc import Collection, Mapping
 
 from app.page.folders import Value
 from biped.engines import EngineMissingError, simulation_class
-from biped.params import ENGINE_BOUND, PARAM_SPECS, Params, params_for_preset, resolve
+from biped.params import (
+    ENGINE_BOUND,
+    PARAM_SPECS,
+    Params,
+    params_for_preset,
+    resolve,
+    travelling_values,
+    with_overrides,
+)
 
 
 def engine_missing(engine: str) -> str | None:
@@ -67,3 +75,20 @@ def loaded(variant: str, values: Mapping[str, Value]) -> tuple[Params, str | Non
         f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains." if missing else None
     )
     return resolve({"variant": variant, **values}), notice
+
+
+def with_law(base: Params, values: Mapping[str, Value], law: str) -> dict[str, Value]:
+    """The panel's ``values`` over ``base`` once the foot-placement law is ``law``: the gains tuned for that law
+    on this robot come with it (`biped.params.travelling_values`), as a link to the same setup gives them.
+    Raises ParamError for a value that cannot be used."""
+    brought = travelling_values(with_overrides(base, dict(values)), {"strategy": law})
+    return {**values, "strategy": law, **{name: value for name, value in brought.items() if name in values}}
+
+
+def changed(base: Params, values: Mapping[str, Value], changes: Mapping[str, Value]) -> dict[str, Value]:
+    """The panel's ``values`` after ``changes``: a new foot-placement law brings the gains tuned for it
+    (`with_law`), unless the same changes set them. Raises ParamError for a value that cannot be used."""
+    law = changes.get("strategy", values["strategy"])
+    if law == values["strategy"]:
+        return {**values, **changes}
+    return {**with_law(base, values, str(law)), **changes}

@@ -23,7 +23,7 @@ import viser
 
 from app.page.analysis import STEPS_SHOWN
 from app.page.atlas import Atlases
-from app.page.choice import chosen, engine_missing, loaded, off_panel
+from app.page.choice import changed, chosen, engine_missing, loaded, off_panel
 from app.page.controls import PUSH_IMPULSE, push_impulse
 from app.page.delivery import Delivery
 from app.page.folders import PARAMS, Value
@@ -31,7 +31,7 @@ from app.page.layout import Layout
 from app.page.plots import SAMPLE_SECONDS
 from app.page.recorder import Recorder
 from app.page.robot_page import RobotPage
-from app.page.status import Status, pending_settings, run_status, status_text
+from app.page.status import Status, pending_settings, run_status
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
 from app.sim.memory import Releaser
@@ -282,15 +282,17 @@ class Session:
     def _apply_changes(self) -> None:
         with self._changes_lock:
             changes, self._changes = self._changes, {}
-        values = {**self._values, **changes}
         try:
+            values = changed(self._base, self._values, changes)
             params = with_overrides(self._base, values)
         except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
             self.notice = f"Ignored: {error}"
             self._show_values(self._preset)
             return
-        self._values, self.notice = values, None
+        moved, self._values, self.notice = values != {**self._values, **changes}, values, None
         self._commands.append(SetParams(params))
+        if moved:  # The panel shows the gains that came with the law.
+            self._show_values(self._preset)
 
     def _reset(self) -> None:
         if self._changes:
@@ -394,7 +396,3 @@ class Session:
             pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
             notice=self.notice,
         )
-
-    def status_text(self) -> str:
-        """The status panel's Markdown (`app.page.status.status_text` of `status()`)."""
-        return status_text(self.status())

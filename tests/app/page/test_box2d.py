@@ -7,7 +7,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import pytest
 import viser
-from helpers import FRAME, Frames, needs_box2d, page_session, scenario_params
+from helpers import FRAME, Frames, needs_box2d, page_session, scenario_params, shown_status
 
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
@@ -46,7 +46,7 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     assert all(params.get(name) == value for name, value in BOX2D_SPEED_GAINS.items())
     assert session.mirror.time == pytest.approx(2.0, abs=2 * FRAME)  # 50 ticks a wall second, not 100
     assert session.mirror.step_count >= 4 and session.mirror.fall is None
-    assert session.page.controls.engine.value == "box2d" and "engine **Box2D**" in session.status_text()
+    assert session.page.controls.engine.value == "box2d" and "engine **Box2D**" in shown_status(session)
     (mark,) = session.page.controls.inputs["kp_hip"]._impl.props._marks
     assert (mark.value, mark.label) == (BOX2D_SPEED_GAINS["kp_hip"], "tuned")  # the gain Restore defaults gives
     session.choose(preset="thesis-final")
@@ -59,7 +59,7 @@ def test_choosing_box2d_walks_in_real_time_and_versions_and_presets_stay_on_it(s
     session.choose(engine="pymunk")
     frames.run(1.0)
     assert session.mirror.params == resolve({"variant": "point-feet"})
-    assert session.clock.control_dt == 0.01 and "Box2D" not in session.status_text()
+    assert session.clock.control_dt == 0.01 and "Box2D" not in shown_status(session)
 
 
 @needs_box2d
@@ -134,12 +134,12 @@ def test_without_the_extra_box2d_is_refused_with_the_install_line(
     session.choose(engine="box2d")
     frames.run(0.5)
     assert session.mirror.params.sim.engine == "pymunk" and session.mirror.time == pytest.approx(0.5, abs=2 * FRAME)
-    assert BOX2D_MISSING in session.status_text() and session.page.controls.engine.value == "pymunk"
+    assert BOX2D_MISSING in shown_status(session) and session.page.controls.engine.value == "pymunk"
     assert session.page.controls.preset.value == "thesis-final"  # the run goes on, and the panel still names it
     session.load("feet-ankle-control", {"engine": "box2d", "v_d": 0.5, "kp_hip": 5.0})  # a Box2D link or setup
     frames.run(FRAME)
     assert session.mirror.params == resolve({"v_d": 0.5})  # the rest of it, on pymunk with the thesis's gains
-    assert BOX2D_MISSING in session.status_text()
+    assert BOX2D_MISSING in shown_status(session)
 
 
 @needs_box2d

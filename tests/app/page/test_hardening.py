@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 import viser
 from headless import Tab
-from helpers import FRAME, ROOT, Downloads, Frames, page_session
+from helpers import FRAME, ROOT, Downloads, Frames, page_session, shown_status
 
 import app.__main__ as cli
 from app.classroom.ghost import NONE, GhostTab
@@ -94,13 +94,13 @@ def test_a_recording_stops_at_its_limit_with_a_notice_and_is_kept_whole(
         session.toggle_record(Downloads())  # type: ignore[arg-type]
         frames.run(1.0)
         assert session.recorder.recording is None
-        assert "stopped by itself" in session.status_text() and "0.5 s limit" in session.status_text()
+        assert "stopped by itself" in shown_status(session) and "0.5 s limit" in shown_status(session)
         files.submit(lambda: None).result(timeout=60)
     frames.run(FRAME)
     kept = sorted(p.name for p in (tmp_path / "new" / "recordings").iterdir())
     assert len(kept) == 8 and not [name for name in kept if name.startswith(".")]
     assert len({name.rsplit("-", 1)[0] for name in kept}) == 2  # Two stems: nothing overwritten.
-    assert "kept on the server" in session.status_text()
+    assert "kept on the server" in shown_status(session)
     files.submit(lambda: None).result(timeout=60)  # After the last delivery's request for a release.
     assert releaser.runs >= 1  # The deliveries gave their memory back through the Releaser they were given.
 
@@ -113,7 +113,7 @@ def test_a_recording_past_its_size_limit_stops(
     frames = Frames(session)
     session.toggle_record(None)
     frames.run(3.0)
-    assert session.recorder.recording is None and "0.2 MB size limit" in session.status_text()
+    assert session.recorder.recording is None and "0.2 MB size limit" in shown_status(session)
 
 
 def test_a_tab_closed_while_recording_keeps_the_recording_on_the_server(
@@ -140,7 +140,7 @@ def test_an_unwritable_record_dir_is_reported_and_the_browser_still_gets_its_fil
     frames.run(FRAME)
     files.submit(lambda: None).result(timeout=60)
     frames.run(FRAME)  # The file worker posts the outcome; the loop thread shows it.
-    assert "failed" in session.status_text() and session.error is None
+    assert "failed" in shown_status(session) and session.error is None
     frames.run(0.3)
     assert session.mirror.time > 0.5
 
@@ -246,7 +246,7 @@ def test_a_click_storm_on_record_builds_no_files(
     frames.run(FRAME)
     files.submit(lambda: None).result(timeout=60)
     assert session.recorder.recording is None and list(tmp_path.iterdir()) == []
-    assert "Recording dropped: shorter than 0.2 s" in session.status_text()
+    assert "Recording dropped: shorter than 0.2 s" in shown_status(session)
     assert server._websock_server._record_handles == []  # No dropped replay is fed for good.
 
 
@@ -320,7 +320,7 @@ def test_a_locked_or_hidden_run_folder_holds_every_way_in(server: viser.ViserSer
         atlas = session.page.atlas
         atlas._load(atlas.x[1][0], atlas.y[1][0])  # the Atlas tab's cell: Gait values and a restart
         frames.run(FRAME)
-        assert session.runs.number == run and "locked" in session.status_text()
+        assert session.runs.number == run and "locked" in shown_status(session)
     session.page.controls.arrange(frozenset(), frozenset())
     assert not session.page.controls.locked("Run")
 
@@ -333,7 +333,7 @@ def test_a_ghost_needs_run_unlocked_and_none_comes_after_its_tab_closed(
     tab = GhostTab(server.gui, session, server.scene, frames.loop)
     session.page.controls.arrange(frozenset(), frozenset({"Run"}))
     tab.choose("thesis")
-    assert tab.ghost is None and tab.law.value == NONE and "Run folder is locked" in session.status_text()
+    assert tab.ghost is None and tab.law.value == NONE and "Run folder is locked" in shown_status(session)
     session.page.controls.arrange(frozenset(), frozenset())
     tab.choose("thesis")
     frames.run(FRAME)
@@ -377,7 +377,7 @@ def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_b
     session.toggle_record(browser)  # type: ignore[arg-type]
     session.toggle_record(browser)  # type: ignore[arg-type]
     frames.run(FRAME)
-    assert session.recorder.recording is None and "still on their way" in session.status_text()
+    assert session.recorder.recording is None and "still on their way" in shown_status(session)
     release.set()
     files.submit(lambda: None).result(timeout=60)
     frames.run(FRAME)
@@ -387,5 +387,5 @@ def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_b
 def test_a_notice_shows_a_links_markup_as_text(server: viser.ViserServer, files: ThreadPoolExecutor) -> None:
     session = recorded(server, files, None)
     session.notice = 'Ignored: hide=<img src=x onerror="alert(1)"> **bold**'
-    text = session.status_text()
+    text = shown_status(session)
     assert "<img" not in text and "&lt;img" in text and "**bold**" in text

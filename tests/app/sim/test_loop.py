@@ -15,7 +15,7 @@ from concurrent.futures import ThreadPoolExecutor
 import numpy as np
 import pytest
 import viser
-from helpers import FRAME, Downloads, Frames, page_session
+from helpers import FRAME, Downloads, Frames, page_session, shown_status
 
 from app.page.controls import PUSH_MAX
 from app.page.folders import PARAMS
@@ -156,11 +156,11 @@ def test_late_frames_make_every_status_say_the_server_is_at_capacity(
         session._capacity = frames.loop.capacity  # As the server gives every session its loop's.
     frames.loop.add(sessions[1].key, sessions[1])
     frames.run(2.0)
-    assert frames.loop.capacity.message() is None and "capacity" not in sessions[1].status_text()
+    assert frames.loop.capacity.message() is None and "capacity" not in shown_status(sessions[1])
     frames.run(6.0, frame=0.3)  # Each frame takes 0.3 s of wall time: only MAX_LAG of it is simulated.
     assert frames.loop.capacity.real_time_factor == pytest.approx(MAX_LAG / 0.3)
     line = "**server at capacity: 2 tabs, running at 0.6"
-    assert all(session.status_text().startswith(line) for session in sessions)
+    assert all(shown_status(session).startswith(line) for session in sessions)
     assert capsys.readouterr().err.count("server at capacity: 2 tabs") == 1  # Once a minute in the log.
     frames.run(8.0)
     assert frames.loop.capacity.message() is None
@@ -185,17 +185,17 @@ def test_a_slider_change_reaches_the_simulation_at_the_next_tick(session: Sessio
     assert session.mirror.params.gait.v_d == 1.2
     assert session.mirror.params.gait.strategy == "raibert"
     assert session.mirror.last_tick is not None and session.mirror.last_tick.v_d == 1.2
-    assert "raibert law aims v_d at the mean speed" in session.status_text()
+    assert "raibert law aims v_d at the mean speed" in shown_status(session)
 
 
 def test_the_status_says_in_one_line_what_the_robot_cannot_do(session: Session) -> None:
     frames = Frames(session)
     frames.run(0.5)
-    assert "Not possible" not in session.status_text()
+    assert "Not possible" not in shown_status(session)
     session.set_param("h_c", 1.3)  # above the leg's reach with a bent knee: it applies at the next step
     frames.run(1.0)
     assert session.mirror.params.gait.h_c == 1.3
-    (line,) = [line for line in session.status_text().split("\n\n") if "Not possible" in line]
+    (line,) = [line for line in shown_status(session).split("\n\n") if "Not possible" in line]
     assert line.startswith("**Not possible for this robot:** h_c 1.30 m is above what the leg reaches")
 
 
@@ -205,7 +205,7 @@ def test_x0_waits_for_reset_and_reset_restarts_the_same_run(session: Session) ->
     first = session.mirror.view.poses
     session.set_param("x0", 0.25)
     frames.run(FRAME)
-    assert "applies at the next **Reset**" in session.status_text()
+    assert "applies at the next **Reset**" in shown_status(session)
     session.reset()
     frames.run(FRAME)
     assert session.mirror.params.gait.x0 == 0.25
@@ -227,7 +227,7 @@ def test_pause_stops_time_and_step_advances_one_tick(session: Session) -> None:
     session.step_once()
     frames.run(FRAME)
     assert session.mirror.time == pytest.approx(paused_at + session.clock.control_dt)
-    assert "paused" in session.status_text()
+    assert "paused" in shown_status(session)
 
 
 def test_any_panel_value_is_survived_and_a_fall_is_not_an_error(session: Session) -> None:
@@ -293,8 +293,8 @@ def test_a_fall_is_reported_and_auto_reset_restarts(session: Session) -> None:
         frames.run(FRAME)
     fell_at = frames.now
     assert session.mirror.fall is not None
-    assert f"fell at step {session.mirror.fall.steps}" in session.status_text()
-    assert "Reset" in session.status_text()
+    assert f"fell at step {session.mirror.fall.steps}" in shown_status(session)
+    assert "Reset" in shown_status(session)
     session.set_param("kp_hip", 48.5)
     session.set_auto_reset(True)
     while session.mirror.fall is not None and frames.now < fell_at + 5.0:
@@ -336,7 +336,7 @@ def test_one_failing_session_does_not_stop_the_loop(make_session: Callable[[], S
     for _ in range(30):
         loop.run_once()
     assert broken.error == "RuntimeError: physics exploded"
-    assert "physics exploded" in broken.status_text()
+    assert "physics exploded" in shown_status(broken)
     assert healthy.mirror.time > 0.4
     broken.reset()
     for _ in range(15):
@@ -424,7 +424,7 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     assert bodies.batched_scales[leg[0], 2] == pytest.approx(math.hypot(hx - px, hz - pz), abs=5e-3)  # ...as long.
     sent_from_leg = bodies.batched_positions[capture[0], 0] - bodies.batched_positions[leg[0], 0]  # Both shifted.
     assert sent_from_leg == pytest.approx(view.overlay.capture_point - (px + hx) / 2, abs=4e-3)
-    status = session.status_text()
+    status = shown_status(session)
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status
     assert "aims v_d at the mean speed" in session.page.plots.caption.content
@@ -487,7 +487,7 @@ def test_the_status_is_a_snapshot_of_values_and_its_text_a_function_of_it(sessio
     assert status.energy == orbital_energy(tick.x_hip - view.stance_x, tick.vx_hip, params.gait.h_c, params.robot.g)
     assert status.pending == ("x(0) = 0.25",)
     assert status.fall is None and status.error is None and status.terrain is None
-    assert status_text(status) == session.status_text()
+    assert status_text(status) == shown_status(session)
     assert "**paused**" in status_text(dataclasses.replace(status, paused=True))
     assert "lost" not in status_text(status)
     lost = status_text(dataclasses.replace(status, lost=2.04))
@@ -499,6 +499,6 @@ def test_a_stall_is_told_for_half_a_minute_then_forgotten(session: Session) -> N
     frames.run(1.0)
     frames.run(3.0, frame=3.0)  # One frame 3 s late: the run drops what it cannot catch up.
     frames.run(1.0)
-    assert "server at capacity: this run lost 2.8 s" in session.status_text()
+    assert "server at capacity: this run lost 2.8 s" in shown_status(session)
     frames.run(LOST_RECENT)
-    assert "server at capacity" not in session.status_text()  # Caught up long since.
+    assert "server at capacity" not in shown_status(session)  # Caught up long since.
