@@ -147,7 +147,7 @@ class Describer:
 
 def _recovery(status: Status, run: RunLog, watch: _Watch) -> list[str]:
     """The recovery sentence once the steps after the push are back within RECOVERY_BAND of the speed before
-    it (`biped.track.recovery`; a speed that never left the band: after SETTLED_RUN steps), or once WATCH_STEPS
+    it (`biped.pushes.recovery`; a speed that never left the band: after SETTLED_RUN steps), or once WATCH_STEPS
     went by without it; else nothing yet."""
     after = [step for step in run.steps if step.index > watch.push.at_step]
     reference = status.v_d if watch.before is None else watch.before
