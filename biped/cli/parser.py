@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import Any, NoReturn
 
 from ..envelope import SECTIONS, parse_sections
@@ -71,35 +71,28 @@ def _push(text: str) -> TimedPush:
     return push
 
 
+def _number(text: str, kind: type[float], fits: Callable[[float], bool], expected: str) -> float:
+    """``text`` read as ``kind`` (int or float) if the value ``fits``, else an argparse error naming what fits."""
+    try:
+        value = kind(text)
+    except ValueError:
+        value = None
+    if value is None or not fits(value):
+        raise argparse.ArgumentTypeError(f"expected {expected}, got {text!r}")
+    return value
+
+
 def positive_int(text: str) -> int:
     """A whole number of at least 1, for argparse (the app's options use it too)."""
-    try:
-        value = int(text)
-    except ValueError:
-        value = 0
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number, 1 or more, got {text!r}")
-    return value
+    return int(_number(text, int, lambda value: value > 0, "a whole number, 1 or more"))
 
 
 def _seed(text: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        value = -1
-    if value < 0:
-        raise argparse.ArgumentTypeError(f"expected a whole number, 0 or more, got {text!r}")
-    return value
+    return int(_number(text, int, lambda value: value >= 0, "a whole number, 0 or more"))
 
 
 def _positive_float(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = 0.0
-    if not value > 0 or value == float("inf"):
-        raise argparse.ArgumentTypeError(f"expected a number > 0, got {text!r}")
-    return value
+    return _number(text, float, lambda value: 0 < value < math.inf, "a number > 0")
 
 
 def _bench_seconds(text: str) -> float:
