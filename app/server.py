@@ -12,6 +12,7 @@ import viser
 
 from app.classroom.room import Classroom
 from app.classroom.teacher import TeacherPage
+from app.page.language import language
 from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
@@ -117,9 +118,12 @@ class App:
             if not full:
                 self._admitted.add(client.client_id)
         if full:
+            t = language(self.classroom.language_of(client)[0])
             client.gui.add_markdown(
-                f"**This class is full:** this server runs at most {self.max_tabs} tabs at once and all are in use. "
-                "Reload this page when a tab has been closed, or ask your teacher."
+                t(
+                    "**This class is full:** this server runs at most {tabs} tabs at once and all are in use. "
+                    "Reload this page when a tab has been closed, or ask your teacher."
+                ).format(tabs=self.max_tabs)
             )
             return
         try:
@@ -129,9 +133,19 @@ class App:
                         self._admitted.discard(client.client_id)
                     return  # The tab closed while it waited for its turn.
                 accept_values_only(client.gui)
+                lang, own = self.classroom.language_of(client)
                 session = Session(
-                    self.server, client.gui, client.scene, client, self._files, self._record_dir, self.loop.capacity
+                    self.server,
+                    client.gui,
+                    client.scene,
+                    client,
+                    self._files,
+                    self._record_dir,
+                    self.loop.capacity,
+                    lang=lang,
                 )
+                if own:
+                    session.set_language(lang)  # the student's own: the class's language leaves it
                 self.classroom.join(client, session)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")

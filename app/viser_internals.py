@@ -4,9 +4,11 @@ viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same
 nodes every time, so `place`, `update` and `set_chart_data` send them directly:
 one message per node, already in the types viser would send. `websocket_path`
-reads what a scenario link put in the page's websocket URL. `replay_serializer`,
-`unregister_replay` and `replay_size` record what one browser sees, for a 3D replay.
-`set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
+reads what a scenario link put in the page's websocket URL, `request_header` a header of
+that request (the browser's Accept-Language). `replay_serializer`, `unregister_replay`
+and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
+a tab (the page's language changed). `set_marks` moves a slider's marks ("thesis" or
+"tuned") to the robot version's values.
 `send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
 otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser from
@@ -119,6 +121,24 @@ def websocket_path(server: viser.ViserServer, client: viser.ClientHandle) -> str
     connection = server._websock_server._live_connections.get(client.client_id)
     request = getattr(connection, "request", None)
     return getattr(request, "path", None) or "/"
+
+
+def request_header(server: viser.ViserServer, client: viser.ClientHandle, name: str) -> str:
+    """A header of the websocket request a tab connected with ("" if absent or unknown).
+
+    A browser sends its Accept-Language with the websocket's upgrade request too; viser offers
+    no public way to see it (nor ``navigator.language``).
+    """
+    connection = server._websock_server._live_connections.get(client.client_id)
+    headers = getattr(getattr(connection, "request", None), "headers", None)
+    return (headers.get(name) if headers is not None else None) or ""
+
+
+def set_tab_label(tab: viser.GuiTabHandle, label: str) -> None:
+    """Rename a tab of a tab group or panel, which viser's public API names only when the tab is made."""
+    with tab._parent._impl.gui_api._panel_lifecycle_lock:
+        tab._label = label
+        tab._parent._rebuild_tab_props()
 
 
 def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:

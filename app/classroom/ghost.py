@@ -15,6 +15,7 @@ import threading
 import numpy as np
 import viser
 
+from app.page.language import N_
 from app.page.plots import SAMPLE_SECONDS, _Strip
 from app.page.scene import add_boxes, box_poses
 from app.page.session import _KEYS, Session
@@ -29,11 +30,11 @@ GHOST_Y, GHOST_OPACITY, GHOST_COLOR = 0.55, 0.35, (120, 200, 150)
 """The ghost stands behind the robot (the camera looks from -y), translucent green."""
 ROUND = 2e-3
 """Positions and angles are sent rounded to this (m, rad), only when they changed."""
-NONE = "(no ghost)"
+NONE = N_("(no ghost)")
 SERIES = (
-    ("v_d (desired)", "#d62728", (6.0, 4.0)),
-    ("v you (CoM)", "#1f77b4", None),
-    ("v ghost (CoM)", "#2ca02c", None),
+    (N_("v_d (desired)"), "#d62728", (6.0, 4.0)),
+    (N_("v you (CoM)"), "#1f77b4", None),
+    (N_("v ghost (CoM)"), "#2ca02c", None),
 )
 
 
@@ -127,12 +128,15 @@ class GhostTab:
 
     def __init__(self, gui: viser.GuiApi, owner: Session, scene: viser.SceneApi, loop: RealTimeLoop) -> None:
         self._owner, self._scene, self._loop = owner, scene, loop
+        self._t = owner.texts
         gui.add_markdown(
-            "A **ghost** robot (translucent green, behind yours) walks the same setup from the same start "
-            "under another foot-placement law. Reset restarts both."
+            N_(
+                "A **ghost** robot (translucent green, behind yours) walks the same setup from the same start "
+                "under another foot-placement law. Reset restarts both."
+            )
         )
-        self.law = gui.add_dropdown("Ghost's law", (NONE, *STRATEGIES), initial_value=NONE)
-        self.chart = _Strip(gui, "CoM velocity: you and the ghost", "m/s", SERIES, 220)
+        self.law = gui.add_dropdown(N_("Ghost's law"), (NONE, *STRATEGIES), initial_value=NONE)
+        self.chart = _Strip(gui, N_("CoM velocity: you and the ghost"), "m/s", SERIES, 220)
         self.ghost: Ghost | None = None
         self._closed = False
         self._lock = threading.Lock()  # `close` comes from viser's disconnect thread, `show` from the loop's
@@ -145,8 +149,8 @@ class GhostTab:
     def choose(self, strategy: str) -> None:
         """The student's choice (in the loop thread): a new ghost restarts the run, unless Run is locked."""
         if strategy in STRATEGIES and self._owner.controls.locked("Run"):
-            self._owner.notice = "Ignored: a ghost restarts the run, and the Run folder is locked."
-            self.law.value = self.strategy or NONE
+            self._owner.notice = self._t("Ignored: a ghost restarts the run, and the Run folder is locked.")
+            self.law.value = self.strategy or self._t(NONE)
         else:
             self.show(strategy)
 
@@ -167,7 +171,7 @@ class GhostTab:
             self.ghost = Ghost(self._owner, self._scene, strategy, self.chart)
             self._loop.add(("ghost", self.ghost.key), self.ghost)
             self._owner.reset()  # From the same start.
-        self.law.value = strategy or NONE
+        self.law.value = strategy or self._t(NONE)
 
     def close(self) -> None:
         """Remove the ghost for good: a choice still queued when the tab closed makes none."""

@@ -8,6 +8,7 @@ state is read in the loop thread (:meth:`Session.call_soon`) into plain rows.
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 from collections.abc import Callable
@@ -21,10 +22,11 @@ from app.classroom.ghost import GhostTab
 from app.classroom.lesson import EXERCISES, LessonTab, Verdict
 from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
 from app.page.controls import Value
+from app.page.language import N_, Translate, choose
 from app.page.layout import Layout
 from app.page.session import Session
 from app.sim.loop import RealTimeLoop
-from app.viser_internals import websocket_path
+from app.viser_internals import request_header, websocket_path
 
 
 @dataclass(frozen=True)
@@ -66,6 +68,7 @@ class ClassRules:
     hidden: frozenset[str] = frozenset()  # folder titles left off the panels
     locked: frozenset[str] = frozenset()  # folder titles shown but disabled
     keys: bool = True  # single-key shortcuts allowed (a tab may still turn its own off)
+    language: str | None = None  # the class's language (a tab whose student chose one keeps theirs)
 
     def arrange(self, session: Session) -> None:
         """The folders on ``session``'s panel (in the loop thread), in place of those its link hid or locked."""
@@ -75,8 +78,15 @@ class ClassRules:
         """The single-key shortcuts allowed on ``session``'s page or not (in the loop thread)."""
         session.controls.set_keys(allowed=self.keys)
 
+    def teach_language(self, session: Session) -> None:
+        """The class's language on ``session``'s page, unless its student chose one (in the loop thread)."""
+        if self.language is not None:
+            session.set_language(self.language, own=False)
+
     def catch_up(self, session: Session, since: ClassRules) -> None:
         """Give ``session`` what changed from ``since`` (in the loop thread)."""
+        if self.language != since.language:
+            self.teach_language(session)
         if (self.hidden, self.locked) != (since.hidden, since.locked):
             self.arrange(session)
         if self.keys != since.keys:
@@ -125,7 +135,7 @@ class Classroom:
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
     def join(self, client: viser.ClientHandle, session: Session) -> Scenario:
         """Apply the tab's link to its session and add the classroom tabs; the scenario applied."""
-        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query)
+        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query, session.texts)
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
@@ -134,18 +144,21 @@ class Classroom:
         session.controls.set_keys(on=scenario.keys, allowed=rules.keys)
         session.controls.set_describe(scenario.describe)
         if notices:
-            session.notice = "**This link had values that do not fit; their defaults are used:** " + "; ".join(notices)
+            session.notice = session.texts(
+                "**This link had values that do not fit; their defaults are used:** {notices}"
+            ).format(notices="; ".join(notices))
+        gui = session.gui  # translates (`app.page.texts`)
         layout = Layout(
-            client.gui, session.plots, session.side, session.call_soon, client.camera, session.controls.status.order
+            gui, session.plots, session.side, session.call_soon, client.camera, session.controls.status.order
         )
-        with session.side.add_tab("Lesson", icon=viser.Icon.SCHOOL):
-            name = client.gui.add_text("Your name", scenario.name, hint="Shown on the teacher's page.")
+        with session.side.add_tab(N_("Lesson"), icon=viser.Icon.SCHOOL):
+            name = gui.add_text(N_("Your name"), scenario.name, hint=N_("Shown on the teacher's page."))
             name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
             layout.add_toggles(scenario.projector)
-            self._add_link(client.gui, session)
-            student.lesson = LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
-        with session.side.add_tab("Side by side", icon=viser.Icon.USERS):
-            student.ghost = GhostTab(client.gui, session, client.scene, self._loop)
+            self._add_link(gui, session)
+            student.lesson = LessonTab(gui, session.call_soon, lambda: session.runs, self._reporter(student))
+        with session.side.add_tab(N_("Side by side"), icon=viser.Icon.USERS):
+            student.ghost = GhostTab(gui, session, client.scene, self._loop)
         if scenario.ghost:
             session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
         with self._lock:
@@ -168,12 +181,14 @@ class Classroom:
 
     def _add_link(self, gui: viser.GuiApi, session: Session) -> None:
         shown = gui.add_html("")
-        button = gui.add_button("Copy link to this setup", icon=viser.Icon.LINK, hint="A link that opens this setup.")
+        button = gui.add_button(
+            N_("Copy link to this setup"), icon=viser.Icon.LINK, hint=N_("A link that opens this setup.")
+        )
 
         def show() -> None:
             variant, values = session.setup()
             link = scenario_link(self._class_url(), Scenario(variant=variant, values=values))
-            shown.content = copy_box(link)
+            shown.content = copy_box(link, session.texts)
 
         button.on_click(lambda _: session.call_soon(show))
 
@@ -210,6 +225,17 @@ class Classroom:
     def allow_keys(self, allowed: bool) -> None:
         """Single-key shortcuts allowed on every student page, or off on all of them."""
         self._rule(lambda rules: replace(rules, keys=allowed), ClassRules.allow_keys)
+
+    def set_language(self, code: str) -> None:
+        """The class's language: every student page that has no language of its own chosen shows it."""
+        self._rule(lambda rules: replace(rules, language=code), ClassRules.teach_language)
+
+    def language_of(self, client: viser.ClientHandle) -> tuple[str, bool]:
+        """The language a new tab opens in (`app.page.language.choose`), and whether it is the student's own
+        (a link's ``lang=``)."""
+        own = parse_scenario(urlsplit(websocket_path(self._server, client)).query)[0].lang
+        accept = request_header(self._server, client, "Accept-Language")
+        return choose(own, self.rules.language, accept), own is not None
 
     def _rule(self, change: Callable[[ClassRules], ClassRules], give: Callable[[ClassRules, Session], None]) -> None:
         """Change the rules, and ``give`` every student tab the new ones."""
@@ -259,16 +285,20 @@ class Classroom:
                     self.runs[(session.key, run.number)] = point
 
 
-def copy_box(link: str) -> str:
+def copy_box(link: str, t: Translate = N_) -> str:
     """HTML of a field with ``link`` and a Copy button (it works on http://, where the clipboard API is missing)."""
     safe = escape(link, quote=True)
+    label, copy, open_it = (
+        escape(t(text), quote=True) for text in (N_("Link to this setup"), N_("Copy"), N_("open the link"))
+    )
+    copied = escape(json.dumps(t(N_("Copied"))), quote=True)  # a JavaScript string in an HTML attribute
     return (
         '<div style="display:flex;gap:4px;align-items:center">'
         f'<input readonly value="{safe}" style="flex:1;min-width:0;font-size:12px" '
-        'onfocus="this.select()" aria-label="Link to this setup"/>'
+        f'onfocus="this.select()" aria-label="{label}"/>'
         "<button onclick=\"const f=this.previousElementSibling;f.select();document.execCommand('copy');"
-        "this.textContent='Copied'\">Copy</button></div>"
-        f'<a href="{safe}" target="_blank" style="font-size:12px">open the link</a>'
+        f'this.textContent={copied}">{copy}</button></div>'
+        f'<a href="{safe}" target="_blank" style="font-size:12px">{open_it}</a>'
     )
 
 

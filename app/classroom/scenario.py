@@ -19,7 +19,9 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from urllib.parse import parse_qsl, quote, urlencode, urlsplit
 
+from app.page.biped_texts import biped_text
 from app.page.controls import FOLDERS, Value
+from app.page.language import LANGUAGES, N_, Translate, code_of
 from biped.params import (
     STRATEGIES,
     VARIANTS,
@@ -44,10 +46,12 @@ FOLDER_KEYS = {
 assert set(FOLDERS) <= set(FOLDER_KEYS.values())
 NAME_LENGTH = 40
 """Longest student name kept (characters)."""
-SWITCHES = ("hide", "lock", "name", "projector", "ghost", "describe", "keys")
+SWITCHES = ("hide", "lock", "name", "projector", "ghost", "describe", "keys", "lang")
 """Link keys that are not parameters."""
 ON, OFF = ("1", "on", "true", "yes"), ("0", "off", "false", "no", "")
 """How a link turns a switch (``projector``, ``describe``, ``keys``) on or off."""
+CODES = ", ".join(LANGUAGES)
+"""The languages a link's ``lang=`` names."""
 
 
 @dataclass(frozen=True)
@@ -63,27 +67,32 @@ class Scenario:
     ghost: str | None = None  # foot-placement law of a ghost robot beside this one
     describe: bool = False  # the robot described in words for a screen reader
     keys: bool = True  # single-key shortcuts on
+    lang: str | None = None  # the page's language (`app.page.language`); None: the class's or the browser's
 
 
-def _folders(text: str, key: str, notices: list[str]) -> frozenset[str]:
+def _folders(text: str, key: str, notices: list[str], t: Translate) -> frozenset[str]:
     names = {part.strip().lower() for part in text.split(",") if part.strip()}
     if unknown := names - set(FOLDER_KEYS):
-        notices.append(f"{key}={','.join(sorted(unknown))} ignored: folders are {', '.join(FOLDER_KEYS)}")
+        notices.append(
+            t("{key}={unknown} ignored: folders are {folders}").format(
+                key=key, unknown=",".join(sorted(unknown)), folders=", ".join(FOLDER_KEYS)
+            )
+        )
     return frozenset(names & set(FOLDER_KEYS))
 
 
-def _switch(pairs: dict[str, str], key: str, default: bool, notices: list[str]) -> bool:
+def _switch(pairs: dict[str, str], key: str, default: bool, notices: list[str], t: Translate) -> bool:
     """A link's on/off switch ``key``; its default if absent or neither on nor off (with a notice)."""
     text = pairs.get(key)
     if text is None:
         return default
     if text.strip().lower() in ON + OFF:
         return text.strip().lower() in ON
-    notices.append(f"{key}={text!r} ignored; use {key}=on or {key}=off")
+    notices.append(t("{key}={text} ignored; use {key}=on or {key}=off").format(key=key, text=repr(text)))
     return default
 
 
-def _affordable(variant: str, values: dict[str, Value], notices: list[str]) -> dict[str, Value]:
+def _affordable(variant: str, values: dict[str, Value], notices: list[str], t: Translate) -> dict[str, Value]:
     """``values`` without a time step, sub-steps or solver iterations that would make the tab dearer to run
     than its engine's defaults: one link must not slow the class's robots down."""
     defaults = resolve({"variant": variant, "engine": values.get("engine", Params().sim.engine)}).sim
@@ -91,7 +100,11 @@ def _affordable(variant: str, values: dict[str, Value], notices: list[str]) -> d
 
     def drop_if(dearer: bool, name: str, default: float) -> None:
         if name in kept and dearer:
-            notices.append(f"{name}={kept.pop(name)} costs more than its engine's {default:g}: using that")
+            notices.append(
+                t("{name}={value} costs more than its engine's {default}: using that").format(
+                    name=name, value=kept.pop(name), default=f"{default:g}"
+                )
+            )
 
     drop_if(float(kept.get("dt", defaults.dt)) < defaults.dt, "dt", defaults.dt)
     control_dt = float(kept.get("dt", defaults.dt)) * int(kept.get("substeps", defaults.substeps))
@@ -100,8 +113,9 @@ def _affordable(variant: str, values: dict[str, Value], notices: list[str]) -> d
     return kept
 
 
-def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
-    """The scenario of a link's query (``v_d=0.8&lock=gait``) and one notice per value ignored.
+def parse_scenario(query: str, t: Translate = N_) -> tuple[Scenario, list[str]]:
+    """The scenario of a link's query (``v_d=0.8&lock=gait``) and one notice per value ignored (in ``t``'s
+    language).
 
     A bad value falls back to the default for that value alone.
     """
@@ -109,7 +123,11 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
     pairs = dict(parse_qsl(query.lstrip("?"), keep_blank_values=True))
     variant = pairs.pop("variant", Params().variant)
     if variant not in VARIANTS:
-        notices.append(f"variant={variant!r} ignored; choose one of: {', '.join(VARIANTS)}")
+        notices.append(
+            t("variant={variant} ignored; choose one of: {choices}").format(
+                variant=repr(variant), choices=", ".join(VARIANTS)
+            )
+        )
         variant = Params().variant
     values: dict[str, Value] = {}
     for key, text in pairs.items():
@@ -118,22 +136,28 @@ def parse_scenario(query: str) -> tuple[Scenario, list[str]]:
         try:
             values[key] = parse_value(key, text)
         except ParamError as error:
-            notices.append(f"{error}; using the default")
-    values = _affordable(variant, values, notices)
+            notices.append(t("{error}; using the default").format(error=biped_text(str(error), t)))
+    values = _affordable(variant, values, notices, t)
     ghost = pairs.get("ghost") or None
     if ghost is not None and ghost not in STRATEGIES:
-        notices.append(f"ghost={ghost!r} ignored; choose a law: {', '.join(STRATEGIES)}")
+        notices.append(
+            t("ghost={ghost} ignored; choose a law: {laws}").format(ghost=repr(ghost), laws=", ".join(STRATEGIES))
+        )
         ghost = None
+    lang = code_of(pairs["lang"]) if "lang" in pairs else None
+    if "lang" in pairs and lang is None:
+        notices.append(t("lang={lang} ignored; choose one of: {codes}").format(lang=repr(pairs["lang"]), codes=CODES))
     scenario = Scenario(
         variant=variant,
         values=values,
-        hidden=_folders(pairs.get("hide", ""), "hide", notices),
-        locked=_folders(pairs.get("lock", ""), "lock", notices),
+        hidden=_folders(pairs.get("hide", ""), "hide", notices, t),
+        locked=_folders(pairs.get("lock", ""), "lock", notices, t),
         name=pairs.get("name", "").strip()[:NAME_LENGTH],
-        projector=_switch(pairs, "projector", False, notices),
+        projector=_switch(pairs, "projector", False, notices, t),
         ghost=ghost,
-        describe=_switch(pairs, "describe", False, notices),
-        keys=_switch(pairs, "keys", True, notices),
+        describe=_switch(pairs, "describe", False, notices, t),
+        keys=_switch(pairs, "keys", True, notices, t),
+        lang=lang,
     )
     return scenario, notices
 
@@ -169,6 +193,8 @@ def scenario_query(scenario: Scenario) -> str:
         pairs["describe"] = "1"
     if not scenario.keys:
         pairs["keys"] = "off"
+    if scenario.lang:
+        pairs["lang"] = scenario.lang
     return urlencode(pairs)
 
 

@@ -21,8 +21,10 @@ import viser
 from app.classroom.room import EXERCISE_KEYS, Classroom, Row, RunPoint
 from app.classroom.scenario import FOLDER_KEYS
 from app.page.images import image_html
+from app.page.language import LANGUAGES, N_, Translate, accepted
 from app.page.layout import Layout, set_up_page
 from app.page.session import Session
+from app.viser_internals import request_header
 
 TEACHER_HOST = "127.0.0.1"
 """The teacher's page listens on this machine's loopback only."""
@@ -30,19 +32,28 @@ REFRESH_SECONDS, CHART_SECONDS = 1.0, 2.0
 """Wall seconds between table refreshes, and between class chart redraws (when a run changed)."""
 QR_MODULE_PX = 12
 """Pixels per QR module: about 400 px for a class URL, readable across a classroom from a projector."""
-QR_ALT = "QR code of the class page's address, {url}"
+QR_ALT = N_("QR code of the class page's address, {url}")
 """The QR code's alt text."""
-KEYS = "Students' single-key shortcuts"
-KEYS_HINT = (
+KEYS = N_("Students' single-key shortcuts")
+KEYS_HINT = N_(
     "Off: Space and the letter keys do nothing on any student page, tabs that join later included (they clash"
     " with screen readers); each student can also turn their own off."
 )
 KEYS_SAID = {
-    True: "Single-key shortcuts allowed on student pages (each student can still turn their own off).",
-    False: "Single-key shortcuts off on every student page.",
+    True: N_("Single-key shortcuts allowed on student pages (each student can still turn their own off)."),
+    False: N_("Single-key shortcuts off on every student page."),
 }
 """The class-wide shortcuts switch and what the page says when it is used."""
-FOLDER_STATES = ("shown", "locked", "hidden")
+CLASS_LANGUAGE = N_("Class language")
+CLASS_LANGUAGE_HINT = N_(
+    "The language of every student page; a student who chose one (the Language menu, or lang= in a link)"
+    " keeps theirs. Tabs that join later open in it."
+)
+EACH_BROWSER = N_("(each browser's own)")
+"""The class-wide language: a student page opens in its browser's language until the teacher chooses one."""
+FOLDER_STATES = (N_("shown"), N_("locked"), N_("hidden"))
+STATES = {"walking": N_("walking"), "fallen": N_("fallen"), "paused": N_("paused"), "error": N_("error")}
+"""A student's state (`Row.state`) as the table says it."""
 LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
 
 
@@ -59,15 +70,30 @@ PREDICTION_SHOWN = 60
 """Characters of a student's prediction the table shows beside the exercise's mark."""
 
 
-def _ago(seconds: float) -> str:
-    return f"{seconds:.0f} s ago" if seconds < 90 else f"{seconds / 60:.0f} min ago"
+def _ago(seconds: float, t: Translate) -> str:
+    if seconds < 90:
+        return t("{seconds} s ago").format(seconds=f"{seconds:.0f}")
+    return t("{minutes} min ago").format(minutes=f"{seconds / 60:.0f}")
 
 
-def table_html(rows: list[Row], now: float) -> str:
-    """The students' table."""
+def table_html(rows: list[Row], now: float, t: Translate = N_) -> str:
+    """The students' table, in ``t``'s language."""
     if not rows:
-        return "<p>No student tab yet: they join with the class URL or the QR code.</p>"
-    head = ("Name", "State", "Steps", "Mean speed / v_d", "Law", "Last change", "Exercises")
+        return "<p>" + t("No student tab yet: they join with the class URL or the QR code.") + "</p>"
+    head = tuple(
+        map(
+            t,
+            (
+                N_("Name"),
+                N_("State"),
+                N_("Steps"),
+                N_("Mean speed / v_d"),
+                N_("Law"),
+                N_("Last change"),
+                N_("Exercises"),
+            ),
+        )
+    )
     colors = {"walking": "#1a7f37", "fallen": "#c62828", "paused": "#555", "error": "#c62828"}
     body = []
     for row in sorted(rows, key=lambda r: r.name.lower()):
@@ -81,11 +107,11 @@ def table_html(rows: list[Row], now: float) -> str:
         )
         cells = (
             f"<b>{escape(row.name)}</b>",
-            f'<span style="color:{colors[row.state]}"><b>{row.state}</b></span>',
+            f'<span style="color:{colors[row.state]}"><b>{t(STATES[row.state])}</b></span>',
             str(row.steps),
             f"{speed} / {row.v_d:.2f}",
-            f"{escape(row.law)}<br><small>{escape(robot_text(row.variant, row.engine))}</small>",
-            f"{escape(row.change)}<br><small>{_ago(now - row.changed_at)}</small>",
+            f"{escape(row.law)}<br><small>{escape(robot_text(row.variant, row.engine, t))}</small>",
+            f"{escape(t(row.change))}<br><small>{_ago(now - row.changed_at, t)}</small>",
             done or "–",
         )
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
@@ -95,12 +121,12 @@ def table_html(rows: list[Row], now: float) -> str:
     return f'<style>{cell}</style><table class="class-table" style="{style}"><tr>{header}</tr>{"".join(body)}</table>'
 
 
-def robot_text(variant: str, engine: str) -> str:
+def robot_text(variant: str, engine: str, t: Translate = N_) -> str:
     """The robot version, and the engine when it is not pymunk (the default)."""
-    return variant if engine == "pymunk" else f"{variant} on {engine}"
+    return variant if engine == "pymunk" else t("{variant} on {engine}").format(variant=variant, engine=engine)
 
 
-def class_figure(points: list[RunPoint]) -> go.Figure:
+def class_figure(points: list[RunPoint], t: Translate = N_) -> go.Figure:
     """Mean speed against v_d of every run of the class, by law; falls marked with a cross."""
     figure = go.Figure()
     figure.add_scatter(
@@ -114,7 +140,8 @@ def class_figure(points: list[RunPoint]) -> go.Figure:
             mode="markers",
             name=law,
             text=[
-                f"{p.name}: {robot_text(p.variant, p.engine)}, T_step {p.T_step:.2f} s" + (", fell" if p.fell else "")
+                f"{p.name}: {robot_text(p.variant, p.engine, t)}, T_step {p.T_step:.2f} s"
+                + (t(", fell") if p.fell else "")
                 for p in mine
             ],
             marker={
@@ -124,9 +151,9 @@ def class_figure(points: list[RunPoint]) -> go.Figure:
             },
         )
     figure.update_layout(
-        title="The class's runs: mean speed against v_d (× fell)",
+        title=t("The class's runs: mean speed against v_d (× fell)"),
         xaxis_title="v_d [m/s]",
-        yaxis_title="mean speed [m/s]",
+        yaxis_title=t("mean speed [m/s]"),
         margin={"l": 50, "r": 10, "t": 40, "b": 40},
         legend={"orientation": "h", "y": -0.25},
     )
@@ -143,33 +170,42 @@ class TeacherPage:
         self.session = Session(self.server, self.server.gui, self.server.scene, owner=None, files=files,
                                record_dir=record_dir)  # fmt: skip
         self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
-        self.layout = Layout(self.server.gui, self.session.plots, self.session.side, self.session.call_soon)
-        panel = self.server.gui.add_panel()
-        gui = self.server.gui
-        with panel.add_tab("Class", icon=viser.Icon.USERS):
-            self.table = gui.add_html(table_html([], time.monotonic()))
-            with gui.add_folder("Everyone"):
-                self.send = gui.add_button("Send my setup to all", icon=viser.Icon.SEND)
-                self.reset_all = gui.add_button("Reset all", icon=viser.Icon.REFRESH)
-                self.pause_all = gui.add_button("Pause all", icon=viser.Icon.PLAYER_PAUSE)
-                self.play_all = gui.add_button("Play all", icon=viser.Icon.PLAYER_PLAY)
+        gui, self._t = self.session.gui, self.session.texts  # the teacher page's language (its own menu)
+        self.layout = Layout(gui, self.session.plots, self.session.side, self.session.call_soon)
+        panel = gui.add_panel()
+        with panel.add_tab(N_("Class"), icon=viser.Icon.USERS):
+            self.table = gui.add_html(table_html([], time.monotonic(), self._t))
+            with gui.add_folder(N_("Everyone")):
+                self.send = gui.add_button(N_("Send my setup to all"), icon=viser.Icon.SEND)
+                self.reset_all = gui.add_button(N_("Reset all"), icon=viser.Icon.REFRESH)
+                self.pause_all = gui.add_button(N_("Pause all"), icon=viser.Icon.PLAYER_PAUSE)
+                self.play_all = gui.add_button(N_("Play all"), icon=viser.Icon.PLAYER_PLAY)
                 self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
+                self.language = gui.add_dropdown(
+                    CLASS_LANGUAGE,
+                    (EACH_BROWSER, *LANGUAGES.values()),
+                    initial_value=EACH_BROWSER,
+                    hint=CLASS_LANGUAGE_HINT,
+                )
                 self.said = gui.add_markdown("")
-            with gui.add_folder("Student panels"):  # Open: viser's folder header is not reachable by Tab.
+            with gui.add_folder(N_("Student panels")):  # Open: viser's folder header is not reachable by Tab.
                 self.folders = {
                     title: gui.add_dropdown(title, FOLDER_STATES, initial_value="shown")
                     for title in FOLDER_KEYS.values()
                 }
-                self.arrange = gui.add_button("Apply to all", icon=viser.Icon.LOCK)
+                self.arrange = gui.add_button(N_("Apply to all"), icon=viser.Icon.LOCK)
             self.layout.add_toggles(False)
-        with panel.add_tab("Join", icon=viser.Icon.QRCODE):
+        with panel.add_tab(N_("Join"), icon=viser.Icon.QRCODE):
             self.join = gui.add_markdown("")
-            self.qr = gui.add_html(image_html(qr_image(app.class_url()), QR_ALT.format(url=app.class_url())))
-        with panel.add_tab("Class chart", icon=viser.Icon.CHART_DOTS):
-            self.chart = gui.add_plotly(class_figure([]), aspect=1.0)
+            self.qr = gui.add_html(self._qr(app))
+        with panel.add_tab(N_("Class chart"), icon=viser.Icon.CHART_DOTS):
+            self.chart = gui.add_plotly(class_figure([], self._t), aspect=1.0)
+        self._t.on_switch(lambda: self._say_again(app))
         panel.dock_right()
         panel.set_width(480)
         self.session.side.minimize()  # The teacher's own charts fold to a rail: the robot and the class show.
+        self._redraw = False  # the class chart is drawn again (the page's language changed)
+        self.server.on_client_connect(self._browser_language)
         self._wire()
         self.show_join(app)
         self._stop = threading.Event()
@@ -183,16 +219,42 @@ class TeacherPage:
     def url(self) -> str:
         return f"http://{TEACHER_HOST}:{self.port}"
 
+    def _browser_language(self, client: viser.ClientHandle) -> None:
+        """The page in the teacher's browser's language, until the teacher chooses one in the panel."""
+        code = next(accepted(request_header(self.server, client, "Accept-Language")), None)
+        if code is not None:
+            self.session.set_language(code, own=False)
+
+    def _qr(self, app) -> str:
+        return image_html(qr_image(app.class_url()), self._t(QR_ALT).format(url=app.class_url()))
+
+    def _say_again(self, app) -> None:
+        """After a switch of the page's language: its texts made on the fly, in the new one."""
+        self.show_join(app)
+        self.qr.content = self._qr(app)
+        self.said.content = ""
+        self._redraw = True
+
     def show_join(self, app) -> None:
-        lan = f"\n\nOn this network: **{app.url(app.lan)}**" if app.lan else ""
-        self.join.content = f"### Join the class\n\nOpen **{app.class_url()}**{lan}\n\nor scan:"
+        t = self._t
+        lan = "\n\n" + t("On this network: **{url}**").format(url=app.url(app.lan)) if app.lan else ""
+        self.join.content = (
+            "### "
+            + t("Join the class")
+            + "\n\n"
+            + t("Open **{url}**").format(url=app.class_url())
+            + lan
+            + "\n\n"
+            + t("or scan:")
+        )
 
     def _wire(self) -> None:
         classroom, session = self._classroom, self.session
 
         def send() -> None:
             count = classroom.send_setup(*session.setup())
-            self.said.content = f"Sent my setup to {count} tab{'s' * (count != 1)}."
+            sent = self._t("Sent my setup to {count} tab.") if count == 1 else self._t("Sent my setup to {count} tabs.")
+            self.said.content = sent.format(count=count)
 
         self.send.on_click(lambda _: session.call_soon(send))
         self.reset_all.on_click(lambda _: classroom.reset_all())
@@ -200,35 +262,46 @@ class TeacherPage:
         self.play_all.on_click(lambda _: classroom.pause_all(False))
 
         def arrange(_: object) -> None:
-            states = {title: handle.value for title, handle in self.folders.items()}
+            states = {title: self._t.source(handle.value, FOLDER_STATES) for title, handle in self.folders.items()}
             hidden = frozenset(t for t, s in states.items() if s == "hidden")
             locked = frozenset(t for t, s in states.items() if s == "locked")
             classroom.arrange_all(hidden, locked)
-            changed = ", ".join(f"{t} {s}" for t, s in states.items() if s != "shown")
-            self.said.content = f"Student panels: {changed or 'every folder shown and free'}."
+            changed = ", ".join(f"{self._t(t)} {self._t(s)}" for t, s in states.items() if s and s != "shown")
+            said = changed or self._t("every folder shown and free")
+            self.said.content = self._t("Student panels: {changed}.").format(changed=said)
 
         self.arrange.on_click(arrange)
 
         def allow_keys(event: viser.GuiEvent) -> None:
             allowed = event.target.value is True
             classroom.allow_keys(allowed)
-            self.said.content = KEYS_SAID[allowed]
+            self.said.content = self._t(KEYS_SAID[allowed])
 
         self.keys.on_update(allow_keys)
 
+        def teach_language(event: viser.GuiEvent) -> None:
+            codes = {name: code for code, name in LANGUAGES.items()}
+            if (code := codes.get(str(event.target.value))) is not None:
+                classroom.set_language(code)
+                self.said.content = self._t("Class language: {name}.").format(name=LANGUAGES[code])
+
+        self.language.on_update(teach_language)
+
     def _refresh_loop(self) -> None:
-        drawn: dict[tuple[int, int], RunPoint] = {}
+        drawn: dict[tuple[int, int], RunPoint] | None = {}
         next_chart = 0.0
         while not self._stop.wait(REFRESH_SECONDS):
+            if self._redraw:
+                self._redraw, drawn, next_chart = False, None, 0.0
             self._classroom.refresh()
             if not self.server.get_clients():
                 continue  # Nobody watches: the table and chart are not drawn.
             now = time.monotonic()
             rows, runs = self._classroom.snapshot()
-            self.table.content = table_html(rows, now)
+            self.table.content = table_html(rows, now, self._t)
             if now >= next_chart and runs != drawn:
                 next_chart, drawn = now + CHART_SECONDS, runs
-                self.chart.figure = class_figure(list(runs.values()))
+                self.chart.figure = class_figure(list(runs.values()), self._t)
 
     def stop(self) -> None:
         self._stop.set()

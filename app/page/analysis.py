@@ -16,13 +16,16 @@ from concurrent.futures import Executor
 import plotly.graph_objects as go
 import viser
 
+from app.page.biped_texts import translated_figure
+from app.page.language import N_
+from app.page.texts import Texts
 from biped.analysis import analysis_figures
 from biped.params import Params
 from biped.telemetry import StepRecord
 
 STEPS_SHOWN = 60
 """The figures show the last this many steps."""
-INTRO = (
+INTRO = N_(
     "Once a step: the **speed** of each step against v_d, the **touchdown return map** (where each step "
     "starts, over the LIPM's orbital-energy contours; a steady gait returns to one point) and the "
     "**landing offset** the foot-placement law commanded against the one the foot really reached."
@@ -48,15 +51,18 @@ class AnalysisPanel:
 
     def __init__(self, gui: viser.GuiApi, jobs: Executor) -> None:
         self._gui = gui
+        self._t = Texts.of(gui)
         self._jobs = jobs
         gui.add_markdown(INTRO)
         self.show = gui.add_checkbox(
-            "Show analysis figures", False, hint="Loads plotly (about 4 MB) once; the figures then follow each step."
+            N_("Show analysis figures"),
+            False,
+            hint=N_("Loads plotly (about 4 MB) once; the figures then follow each step."),
         )
         self.show.on_update(lambda event: setattr(self, "wanted", event.target.value is True))
         self.wanted = False
         """Set by the checkbox's callback, read by the loop."""
-        self._figures = gui.add_folder("Figures", visible=False)
+        self._figures = gui.add_folder(N_("Figures"), visible=False)
         self._handles: list[viser.GuiPlotlyHandle] = []
         self._drawn: object = ()
         self._busy = False
@@ -75,7 +81,7 @@ class AnalysisPanel:
     def _draw(self, steps: list[StepRecord], params: Params) -> None:
         """Build and send the figures (on the worker: it reads only its own snapshot)."""
         try:
-            figures = [compact(figure) for figure in analysis_figures(steps, params)]
+            figures = [compact(translated_figure(figure, self._t)) for figure in analysis_figures(steps, params)]
             if not self._handles:
                 with self._figures:
                     self._handles = [self._gui.add_plotly(f, aspect=1.1, config=CONFIG) for f in figures]

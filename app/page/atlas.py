@@ -21,8 +21,11 @@ import viser
 from plotly.colors import sample_colorscale, unlabel_rgb
 
 from app.data import data_path
+from app.page.biped_texts import biped_text
 from app.page.controls import FOLDER_OF, PARAMS, Value
 from app.page.images import image_html
+from app.page.language import N_
+from app.page.texts import Texts
 from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
@@ -33,8 +36,8 @@ if TYPE_CHECKING:
 SHIPPED = {"pymunk": data_path("atlas.csv"), "box2d": data_path("atlas_box2d.csv")}
 """The atlas shipped for each engine (Box2D's walked on its defaults: 50 Hz, its speed motor, its gains)."""
 WALKED_ON = {
-    "pymunk": "pymunk with the thesis's values",
-    "box2d": "Box2D's defaults (50 Hz, its speed motor, its gains)",
+    "pymunk": N_("pymunk with the thesis's values"),
+    "box2d": N_("Box2D's defaults (50 Hz, its speed motor, its gains)"),
 }
 """What a shipped atlas's walks ran on, for its header."""
 CELL_PX = 56  # side of one cell in the image
@@ -43,7 +46,7 @@ MARK_RGB = (255, 40, 40)  # the frame around the student's cell
 IMPOSSIBLE_RGB = (60, 60, 60)  # a cell the robot cannot do (`biped.reach`): hatched on dark grey
 HATCH_RGB = (200, 200, 200)
 HATCH_EVERY = 8  # px between the hatching's diagonals
-ALT = (
+ALT = N_(
     "Stability atlas: a grid of cells, {x} from left to right and {y} from bottom to top, each coloured by the"
     " steps its gait walked. The text below it names your setup's nearest cell and what its walk did."
 )
@@ -173,6 +176,7 @@ class AtlasPanel:
         self._fixed = atlas  # None: the atlas of the engine the tab runs on (`current`)
         self.atlas = atlas or current()
         self._inputs, self._session = inputs, session
+        self._t = Texts.of(gui)
         self.x, y, rest = plane_axes(self.atlas.axes)
         assert y is not None  # load_atlas checked it
         self.y = y
@@ -182,12 +186,12 @@ class AtlasPanel:
         near = {name: nearest(values, inputs[name].value) for name, values in rest}  # the slice of the setup
         initial = slice_label(near) if slice_label(near) in self.slices else next(iter(self.slices))
         self.slice = gui.add_dropdown(
-            "Showing", tuple(self.slices), initial_value=initial, visible=len(self.slices) > 1
+            N_("Showing"), tuple(self.slices), initial_value=initial, visible=len(self.slices) > 1
         )
         self.slice.on_update(lambda _: setattr(self, "_shown", None))  # the loop redraws
         self.image = gui.add_html(self._image({}, None))
         self.where = gui.add_markdown("")
-        gui.add_markdown("**Load a cell** into your robot (it restarts):")
+        gui.add_markdown(N_("**Load a cell** into your robot (it restarts):"))
         self.rows: dict[Any, viser.GuiButtonGroupHandle] = {}
         x_labels = {fmt(v): v for v in self.x[1]}
         for y_value in reversed(self.y[1]):
@@ -195,17 +199,32 @@ class AtlasPanel:
             group.on_click(lambda event, y_value=y_value: self._clicked(x_labels.get(event.target.value), y_value))
             self.rows[y_value] = group
         self._shown: object = None
+        self._t.on_switch(self._say_again)
+
+    def _say_again(self) -> None:
+        """After a switch of language: the header now, the image and the line under it at the next update."""
+        self.header.content = self._header()
+        self._shown = None
 
     def _header(self) -> str:
-        atlas = self.atlas
-        on = f"on {WALKED_ON[atlas.engine]}" if atlas.engine in WALKED_ON else "with the thesis's values"
-        return (
-            f"**Stability atlas** `{atlas.source}`: {len(atlas.rows)} walks of up to {atlas.steps} steps from rest,"
-            f" each {on} except the ones swept. "
-            f"Colour: steps walked (dark: fell at once, yellow: all {atlas.steps}; grey: no result; hatched:"
-            " impossible for this robot, its leg cannot reach or swing in time). "
-            f"Columns: **{self._symbol(self.x[0])}** left to right; rows: **{self._symbol(self.y[0])}**, "
-            "largest on top. The red frame is your setup's nearest cell."
+        atlas, t = self.atlas, self._t
+        on = (
+            t("on {walked}").format(walked=t(WALKED_ON[atlas.engine]))
+            if atlas.engine in WALKED_ON
+            else t("with the thesis's values")
+        )
+        return t(
+            "**Stability atlas** `{source}`: {walks} walks of up to {steps} steps from rest, each {on} except the"
+            " ones swept. Colour: steps walked (dark: fell at once, yellow: all {steps}; grey: no result; hatched:"
+            " impossible for this robot, its leg cannot reach or swing in time). Columns: **{x}** left to right;"
+            " rows: **{y}**, largest on top. The red frame is your setup's nearest cell."
+        ).format(
+            source=atlas.source,
+            walks=len(atlas.rows),
+            steps=atlas.steps,
+            on=on,
+            x=self._symbol(self.x[0]),
+            y=self._symbol(self.y[0]),
         )
 
     def _follow(self, engine: str) -> None:
@@ -226,7 +245,7 @@ class AtlasPanel:
 
     def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> str:
         """The atlas's HTML image with its alt text."""
-        alt = ALT.format(x=self._symbol(self.x[0]), y=self._symbol(self.y[0]))
+        alt = self._t(ALT).format(x=self._symbol(self.x[0]), y=self._symbol(self.y[0]))
         return image_html(atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark), alt)
 
     def _clicked(self, x_value: Any, y_value: Any) -> None:
@@ -239,7 +258,7 @@ class AtlasPanel:
         a folder the teacher or a link locked, nor a restart with the Run folder locked."""
         point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
         if self._session.controls.locked("Run", *(FOLDER_OF[name] for name in point if name in FOLDER_OF)):
-            self._session.notice = "Ignored: this cell's values go into folders that are locked."
+            self._session.notice = self._t("Ignored: this cell's values go into folders that are locked.")
             return
         for name, value in point.items():
             self._session.set_param(name, value)
@@ -262,22 +281,31 @@ class AtlasPanel:
         self.where.content = self._where(setup, near, on_slice)
 
     def _where(self, setup: dict[str, Any], near: dict[str, Any], on_slice: bool) -> str:
+        t = self._t
         yours = ", ".join(f"{name} = {fmt(value)}" for name, value in setup.items())
         if any(value is None for value in near.values()):
-            return f"Your setup ({yours}) is not in this atlas."
+            return t("Your setup ({yours}) is not in this atlas.").format(yours=yours)
         row = self.cells.row(near)
         assert row is not None
         cell = ", ".join(f"{name} = {fmt(value)}" for name, value in near.items())
-        result = f"fell after {row['steps']} steps" if row["fell"] else f"walked all {row['steps']} steps"
+        result = (t("fell after {steps} steps") if row["fell"] else t("walked all {steps} steps")).format(
+            steps=row["steps"]
+        )
         impossible = self.cells.impossible(near)
         if impossible is not None:
-            result = f"impossible for this robot: {impossible}"
+            result = t("impossible for this robot: {why}").format(why=biped_text(impossible, t))
         elif row["error"] is not None:
-            result = f"failed: {row['error']}"
+            result = t("failed: {error}").format(error=row["error"])
         elif row["mean_velocity_mps"] is not None:
-            result += f" at a mean speed of {row['mean_velocity_mps']:.2f} m/s"
-        elsewhere = "" if on_slice else f" (choose *{slice_label(self._rest(near))}* above to see it)"
-        return f"Your setup: {yours}. Nearest cell: {cell}: {result}{elsewhere}."
+            result = t("{result} at a mean speed of {speed:.2f} m/s").format(
+                result=result, speed=row["mean_velocity_mps"]
+            )
+        elsewhere = (
+            "" if on_slice else t(" (choose *{slice}* above to see it)").format(slice=slice_label(self._rest(near)))
+        )
+        return t("Your setup: {yours}. Nearest cell: {cell}: {result}{elsewhere}.").format(
+            yours=yours, cell=cell, result=result, elsewhere=elsewhere
+        )
 
     def _rest(self, point: dict[str, Any]) -> dict[str, Any]:
         return {name: point[name] for name in next(iter(self.slices.values()))}

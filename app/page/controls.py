@@ -10,7 +10,10 @@ from typing import Literal, Protocol
 import viser
 
 from app.page.access import AccessFolder, Choices
+from app.page.biped_texts import biped_text
 from app.page.describe import Describer
+from app.page.language import N_, Translate
+from app.page.texts import Texts
 from app.viser_internals import set_marks
 from biped.params import (
     ENGINES,
@@ -25,13 +28,13 @@ from biped.params import (
 )
 
 FOLDERS = {
-    "Gait (LIPM)": ("strategy", "h_c", "T_step", "v_d", "x0"),
-    "Posture and filter": ("theta_d", "kp_posture", "kd_posture", "a"),
-    "Hip gains": ("kp_hip", "kd_hip"),
-    "Knee gains": ("kp_knee", "kd_knee"),
-    "Ankle gains": ("kp_ankle", "kd_ankle"),
-    "Leg exchange": ("handover", "posture_reset", "exchange"),
-    "Terrain": ("terrain", "slope_deg", "stair_rise", "stair_run", "rough_amp", "rough_seed"),
+    N_("Gait (LIPM)"): ("strategy", "h_c", "T_step", "v_d", "x0"),
+    N_("Posture and filter"): ("theta_d", "kp_posture", "kd_posture", "a"),
+    N_("Hip gains"): ("kp_hip", "kd_hip"),
+    N_("Knee gains"): ("kp_knee", "kd_knee"),
+    N_("Ankle gains"): ("kp_ankle", "kd_ankle"),
+    N_("Leg exchange"): ("handover", "posture_reset", "exchange"),
+    N_("Terrain"): ("terrain", "slope_deg", "stair_rise", "stair_run", "rough_amp", "rough_seed"),
 }
 """The parameters on the panel, by folder: a dropdown for a choice, else a slider. Ranges,
 choices, units and texts come from PARAM_SPECS."""
@@ -39,27 +42,27 @@ PARAMS = tuple(name for names in FOLDERS.values() for name in names)
 FOLDER_OF = {name: folder for folder, names in FOLDERS.items() for name in names}
 """The panel folder (title) of each parameter on it."""
 CHOICE_LABELS = {
-    "strategy": "Foot placement",
-    "handover": "LIPM hand-over",
-    "posture_reset": "Posture integral",
-    "exchange": "Exchange legs by",
-    "terrain": "Ground",
+    "strategy": N_("Foot placement"),
+    "handover": N_("LIPM hand-over"),
+    "posture_reset": N_("Posture integral"),
+    "exchange": N_("Exchange legs by"),
+    "terrain": N_("Ground"),
 }
 Value = float | str
 HotKey = Literal["space", "R", "S", "C", "F", "B", "N"]
 """The single keys of the panel's commands."""
 
 SPEEDS = {"0.1x": 0.1, "0.25x": 0.25, "0.5x": 0.5, "1x": 1.0, "2x": 2.0}
-PUSHES = {"◀ push back": -1.0, "push forward ▶": 1.0}
+PUSHES = {N_("◀ push back"): -1.0, N_("push forward ▶"): 1.0}
 """Direction of each push button; the impulse slider sets its size."""
 PUSH_IMPULSE, PUSH_MAX = 0.338, 1.0
 """Default and largest horizontal impulse on the torso (N s): 0.338 is 0.5 m/s for the 0.68 kg robot."""
-CHOOSE = "(choose)"
+CHOOSE = N_("(choose)")
 
 WHEN = {
-    "tick": "applies at the next control tick",
-    "step": "applies at the next step boundary (leg exchange)",
-    "reset": "applies at the next Reset",
+    "tick": N_("applies at the next control tick"),
+    "step": N_("applies at the next step boundary (leg exchange)"),
+    "reset": N_("applies at the next Reset"),
 }
 
 
@@ -112,12 +115,13 @@ def default_mark(name: str, defaults: Params) -> tuple[tuple[float, str], ...]:
     return ((value, "tuned" if name in tuned else "thesis"),)
 
 
-def hint(spec: ParamSpec) -> str:
-    """Symbol, meaning, thesis value (the default) and when a change takes effect."""
-    if spec.choices is not None:
-        return f"{spec.symbol}: {spec.doc}. Default {spec.default}; {WHEN[spec.applies]}."
-    unit = f" {spec.unit}" if spec.unit not in ("", "-") else ""
-    return f"{spec.symbol}: {spec.doc}. Default {spec.default:g}{unit}; {WHEN[spec.applies]}."
+def hint(spec: ParamSpec, t: Translate = N_) -> str:
+    """Symbol, meaning, thesis value (the default) and when a change takes effect, in ``t``'s language."""
+    unit = f" {spec.unit}" if spec.choices is None and spec.unit not in ("", "-") else ""
+    default = str(spec.default) if spec.choices is not None else f"{spec.default:g}{unit}"
+    return t("{symbol}: {doc}. Default {default}; {when}.").format(
+        symbol=spec.symbol, doc=biped_text(spec.doc, t), default=default, when=t(WHEN[spec.applies])
+    )
 
 
 class Controls:
@@ -131,64 +135,81 @@ class Controls:
         variant: str,
     ) -> None:
         self._gui = gui
+        self._t = Texts.of(gui)
+        self._paused, self._recorded = False, None  # what the Pause and Record buttons say
         self._locked: frozenset[str] = frozenset()
         defaults = resolve({"variant": variant})
         self._marks = {name: default_mark(name, defaults) for name in PARAMS if PARAM_SPECS[name].choices is None}
-        self.status = gui.add_markdown("Starting…")
+        self.status = gui.add_markdown(N_("Starting…"))
         self.describer = Describer(gui)
         """The robot in words, under the status (shown and sent only while on)."""
         self._keys, self._keys_allowed = True, True  # the tab's choice; the teacher's for the class
         self._hotkeys: list[tuple[viser.CommandHandle, HotKey]] = []
         self.folders: dict[str, viser.GuiFolderHandle] = {}
         """Every folder of the panel by title."""
-        with gui.add_folder("Run") as self.folders["Run"]:
-            self.reset = gui.add_button("Reset", icon=viser.Icon.REFRESH, hint="Restart the run from t = 0 (R).")
-            self.pause = gui.add_button("Pause", icon=viser.Icon.PLAYER_PAUSE, hint="Pause or play (space).")
-            self.step = gui.add_button(
-                "Step", icon=viser.Icon.PLAYER_TRACK_NEXT, disabled=True, hint="While paused: one control tick (S)."
+        with gui.add_folder(N_("Run")) as self.folders["Run"]:
+            self.reset = gui.add_button(
+                N_("Reset"), icon=viser.Icon.REFRESH, hint=N_("Restart the run from t = 0 (R).")
             )
-            self.speed = gui.add_button_group("Speed", tuple(SPEEDS), hint="Slow motion or fast forward.")
+            self.pause = gui.add_button(N_("Pause"), icon=viser.Icon.PLAYER_PAUSE, hint=N_("Pause or play (space)."))
+            self.step = gui.add_button(
+                N_("Step"),
+                icon=viser.Icon.PLAYER_TRACK_NEXT,
+                disabled=True,
+                hint=N_("While paused: one control tick (S)."),
+            )
+            self.speed = gui.add_button_group(N_("Speed"), tuple(SPEEDS), hint=N_("Slow motion or fast forward."))
             self.record = gui.add_button(
-                "Record",
+                N_("Record"),
                 icon=viser.Icon.PLAYER_RECORD,
-                hint="Start/stop a recording (C). On stop you get a CSV, a plotly report and a 3D replay.",
+                hint=N_("Start/stop a recording (C). On stop you get a CSV, a plotly report and a 3D replay."),
             )
             self.push = gui.add_button_group(
-                "Push the torso", tuple(PUSHES), hint="A horizontal shove of the impulse below, at the next tick."
+                N_("Push the torso"),
+                tuple(PUSHES),
+                hint=N_("A horizontal shove of the impulse below, at the next tick."),
             )
             self.push_impulse = gui.add_slider(
-                "Push impulse [N s]",
+                N_("Push impulse [N s]"),
                 min=0.0,
                 max=PUSH_MAX,
                 step=0.001,
                 initial_value=PUSH_IMPULSE,
-                hint="Impulse J of a push; it changes the robot's velocity by J / (total mass).",
+                hint=N_("Impulse J of a push; it changes the robot's velocity by J / (total mass)."),
             )
             self.push_effect = gui.add_markdown("")
-            self.follow = gui.add_checkbox("Camera follows robot", True, hint="Off: the camera stays put (F).")
-            self.auto_reset = gui.add_checkbox("Auto-reset after a fall", False)
-        with gui.add_folder("Robot") as self.folders["Robot"]:
+            self.follow = gui.add_checkbox(N_("Camera follows robot"), True, hint=N_("Off: the camera stays put (F)."))
+            self.auto_reset = gui.add_checkbox(N_("Auto-reset after a fall"), False)
+        with gui.add_folder(N_("Robot")) as self.folders["Robot"]:
             self.variant = gui.add_dropdown(
-                "Robot version", VARIANTS, initial_value=variant, hint="The thesis's robot versions; restarts the run."
+                N_("Robot version"),
+                VARIANTS,
+                initial_value=variant,
+                hint=N_("The thesis's robot versions; restarts the run."),
             )
             self.preset = gui.add_dropdown(
-                "Preset",
+                N_("Preset"),
                 (CHOOSE, *PRESETS),
                 initial_value=CHOOSE,
-                hint="Runs from the thesis, and the robot on each terrain; restarts the run.",
+                hint=N_("Runs from the thesis, and the robot on each terrain; restarts the run."),
             )
             self.engine = gui.add_dropdown(
-                "Physics engine",
+                N_("Physics engine"),
                 ENGINES,
                 initial_value=ENGINES[0],
-                hint="pymunk (Biped Lab's), or box2d: the thesis's own engine, one step a 50 Hz tick, its speed"
-                " motor and the gains tuned for it (needs the box2d extra). Restarts this run there, its values and"
-                " preset kept but the gains, which go with the engine's motor; versions and presets then run on it.",
+                hint=N_(
+                    "pymunk (Biped Lab's), or box2d: the thesis's own engine, one step a 50 Hz tick, its speed"
+                    " motor and the gains tuned for it (needs the box2d extra). Restarts this run there, its values"
+                    " and preset kept but the gains, which go with the engine's motor; versions and presets then run"
+                    " on it."
+                ),
             )
             self.defaults = gui.add_button(
-                "Restore defaults",
-                hint="This robot version's defaults on this engine (the thesis's values; on box2d its tuned gains);"
-                " restarts.",
+                N_("Restore defaults"),
+                hint=N_(
+                    "This robot version's defaults on this engine (the thesis's values; on box2d its tuned gains);"
+                    " restarts."
+                ),
             )
         self.inputs: dict[str, viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]] = {}
         for folder, names in FOLDERS.items():  # All open: viser's folder header is not reachable by Tab.
@@ -214,13 +235,22 @@ class Controls:
         """The inputs of every folder, which a lock disables."""
         self._wire(commands)
         self._add_hotkeys(commands)
+        self._t.on_switch(self._say_again)
+
+    def _say_again(self) -> None:
+        """After a switch of language: the texts the panel made on the fly, in the new one."""
+        for name, handle in self.inputs.items():
+            handle.hint = hint(PARAM_SPECS[name], self._t)
+        self.show_paused(self._paused)
+        self.show_recording(self._recorded)
+        self.set_keys()
 
     def _input(
         self, spec: ParamSpec, value: Value, marks: tuple[tuple[float, str], ...]
     ) -> viser.GuiSliderHandle[float] | viser.GuiDropdownHandle[str]:
         if spec.choices is not None:
             label = CHOICE_LABELS.get(spec.name, spec.name)
-            return self._gui.add_dropdown(label, spec.choices, initial_value=str(value), hint=hint(spec))
+            return self._gui.add_dropdown(label, spec.choices, initial_value=str(value), hint=hint(spec, self._t))
         assert spec.lo is not None and spec.hi is not None
         return self._gui.add_slider(
             slider_label(spec, PARAM_SPECS["motor"].default),
@@ -229,7 +259,7 @@ class Controls:
             step=slider_step(spec),
             initial_value=float(min(max(float(value), spec.lo), spec.hi)),
             marks=marks,
-            hint=hint(spec),
+            hint=hint(spec, self._t),
         )
 
     def _wire(self, commands: Commands) -> None:
@@ -251,15 +281,15 @@ class Controls:
             (handle.on_click if clickable else handle.on_update)(callback)
 
         def choose_preset(name: str) -> None:
-            if name != CHOOSE:
+            if name != self._t(CHOOSE):
                 commands.choose(preset=name)
 
         on(self.reset, lambda _: commands.reset())
         on(self.pause, lambda _: commands.toggle_pause())
         on(self.step, lambda _: commands.step_once())
-        on(self.speed, _choice(SPEEDS, commands.set_speed))
+        on(self.speed, _choice(SPEEDS, commands.set_speed, self._t))
         on(self.record, lambda event: commands.toggle_record(event.client))
-        on(self.push, _choice(PUSHES, commands.push))
+        on(self.push, _choice(PUSHES, commands.push, self._t))
         on(self.push_impulse, lambda event: commands.set_push_impulse(event.target.value))
         on(self.follow, lambda event: commands.set_follow(event.target.value))
         on(self.auto_reset, lambda event: commands.set_auto_reset(event.target.value))
@@ -273,13 +303,13 @@ class Controls:
     def _add_hotkeys(self, commands: Commands) -> None:
         """The commands of Ctrl/Cmd+K, each with its single key (`HotKey`; docs/accessibility.md lists them)."""
         keys: tuple[tuple[str, HotKey, Callable[[viser.CommandEvent], object]], ...] = (
-            ("Play / pause", "space", lambda _: commands.toggle_pause()),
-            ("Reset", "R", lambda _: commands.reset()),
-            ("Step (while paused)", "S", lambda _: commands.step_once()),
-            ("Record start / stop", "C", lambda event: commands.toggle_record(event.client)),
-            ("Camera follows robot on / off", "F", lambda _: self.toggle_follow(commands)),
-            ("Push back", "B", lambda _: commands.push(-1.0)),
-            ("Push forward", "N", lambda _: commands.push(1.0)),
+            (N_("Play / pause"), "space", lambda _: commands.toggle_pause()),
+            (N_("Reset"), "R", lambda _: commands.reset()),
+            (N_("Step (while paused)"), "S", lambda _: commands.step_once()),
+            (N_("Record start / stop"), "C", lambda event: commands.toggle_record(event.client)),
+            (N_("Camera follows robot on / off"), "F", lambda _: self.toggle_follow(commands)),
+            (N_("Push back"), "B", lambda _: commands.push(-1.0)),
+            (N_("Push forward"), "N", lambda _: commands.push(1.0)),
         )
         for label, key, action in keys:
             command = self._gui.add_command(label, hotkey=key)
@@ -322,7 +352,9 @@ class Controls:
             folder.visible = title not in hidden
             for handle in self.members[title]:
                 if not isinstance(handle, viser.GuiButtonGroupHandle):
-                    handle.disabled = self.locked(title) or (handle is self.step and self.pause.label == "Pause")
+                    handle.disabled = self.locked(title) or (
+                        handle is self.step and self.pause.label == self._t("Pause")
+                    )
 
     def toggle_follow(self, commands: Commands) -> None:
         self.follow.value = not self.follow.value
@@ -333,7 +365,7 @@ class Controls:
         is ignored). Each slider's step hits its value, a joint gain's unit is that of ``base``'s motor, and
         its mark is the robot version's value on that engine and motor (`default_mark`)."""
         self.variant.value = base.variant
-        self.preset.value = preset or CHOOSE
+        self.preset.value = preset or self._t(CHOOSE)
         self.engine.value = base.sim.engine
         defaults = resolve(
             {
@@ -357,7 +389,8 @@ class Controls:
             handle.value = values[name]
 
     def show_paused(self, paused: bool) -> None:
-        self.pause.label = "Play" if paused else "Pause"
+        self._paused = paused
+        self.pause.label = self._t("Play") if paused else self._t("Pause")
         self.pause.icon = viser.Icon.PLAYER_PLAY if paused else viser.Icon.PLAYER_PAUSE
         self.step.disabled = not paused or self.locked("Run")
 
@@ -368,7 +401,8 @@ class Controls:
     def show_recording(self, seconds: float | None) -> None:
         """The Record button as Record, or as Stop with the seconds recorded (in the brand colour: white on
         Mantine's red would be 3.3:1)."""
-        label = "Record" if seconds is None else f"Stop recording ({seconds:.1f} s)"
+        t, self._recorded = self._t, seconds
+        label = t("Record") if seconds is None else t("Stop recording ({seconds} s)").format(seconds=f"{seconds:.1f}")
         if self.record.label != label:
             self.record.label = label
         icon = viser.Icon.PLAYER_RECORD if seconds is None else viser.Icon.PLAYER_STOP
@@ -376,9 +410,18 @@ class Controls:
             self.record.icon = icon
 
 
-def _choice(table: Mapping[str, float], action: Callable[[float], None]) -> Callable[[viser.GuiEvent], None]:
-    """A button-group callback that ignores a label not in ``table`` (only a hostile client sends one)."""
-    return lambda event: action(table[event.target.value]) if event.target.value in table else None
+def _choice(
+    table: Mapping[str, float], action: Callable[[float], None], t: Translate
+) -> Callable[[viser.GuiEvent], None]:
+    """A button-group callback of ``table``'s labels as ``t`` shows them; it ignores any other label (only a
+    hostile client sends one)."""
+
+    def callback(event: viser.GuiEvent) -> None:
+        label = next((label for label in table if t(label) == event.target.value), None)
+        if label is not None:
+            action(table[label])
+
+    return callback
 
 
 def _in_order(action: Callable[[viser.CommandEvent], object]) -> Callable[[viser.CommandEvent], Awaitable[None]]:

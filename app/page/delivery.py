@@ -16,6 +16,8 @@ from pathlib import Path
 
 import viser
 
+from app.page.biped_texts import biped_text
+from app.page.language import N_, Translate
 from app.page.recording import Recording, keep
 from app.sim.memory import releaser
 from biped.params import Params
@@ -24,9 +26,12 @@ from biped.params import Params
 class Delivery:
     """Hands recordings' files over off the loop thread; `report(line)` receives each outcome."""
 
-    def __init__(self, files: Executor, record_dir: Path | None, report: Callable[[str], None]) -> None:
-        """``record_dir``: where the server keeps a copy of every recording (None: nowhere)."""
-        self._files, self._record_dir, self._report = files, record_dir, report
+    def __init__(
+        self, files: Executor, record_dir: Path | None, report: Callable[[str], None], t: Translate = N_
+    ) -> None:
+        """``record_dir``: where the server keeps a copy of every recording (None: nowhere); ``t``: the page's
+        translator."""
+        self._files, self._record_dir, self._report, self._t = files, record_dir, report, t
         self._pending = 0
         self._lock = threading.Lock()
 
@@ -47,19 +52,23 @@ class Delivery:
         """Queue the files of ``recording`` for ``client`` (None, or ``closed()``: keep them only)."""
 
         def deliver() -> None:  # On the file worker.
-            why, done = f"stopped by itself: {limit}; " if limit else "", []
+            t = self._t
+            why = t("stopped by itself: {limit}; ").format(limit=biped_text(limit, t)) if limit else ""
+            done: list[str] = []
             try:
                 files = recording.finish(params)
                 if client is not None and not closed():
                     for download in files:
                         client.send_file_download(download.name, download.content, save_immediately=True)
-                    done.append("sent to the browser")
+                    done.append(t("sent to the browser"))
                 if self._record_dir is not None:
-                    done.append(f"kept on the server in `{keep(files, self._record_dir)}`")
-                self._report(f"Recording `{recording.stem}` {why}{' and '.join(done) or 'dropped'}.")
+                    done.append(t("kept on the server in `{path}`").format(path=keep(files, self._record_dir)))
+                what = t(" and ").join(done) or t("dropped")
+                self._report(t("Recording `{name}` {why}{what}.").format(name=recording.stem, why=why, what=what))
             except Exception as error:  # Report it in the status, keep serving.
-                done.append(f"**failed**: {type(error).__name__}: {error}")
-                self._report(f"Recording `{recording.stem}` {why}{', then '.join(done)}.")
+                done.append(t("**failed**: {error}").format(error=f"{type(error).__name__}: {error}"))
+                what = t(", then ").join(done)
+                self._report(t("Recording `{name}` {why}{what}.").format(name=recording.stem, why=why, what=what))
                 traceback.print_exception(error, file=sys.stderr)
             finally:
                 with self._lock:

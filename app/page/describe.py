@@ -16,28 +16,39 @@ from html import escape
 
 import viser
 
+from app.page.biped_texts import biped_text
+from app.page.language import N_, Translate
 from app.page.status import Status
+from app.page.texts import Texts
 from app.sim.runs import PushRecord, RunLog
 from biped.sim_core import Fall
 from biped.track import RECOVERY_BAND, SETTLED_RUN, recovery
 
 TEXTS = {
-    "standing": "The robot stands at the start: v_d {v_d:.2f} m/s.",
-    "step": "Step {steps}: mean speed {mean:.2f} m/s, touchdown speed {touchdown:.2f} m/s, v_d {v_d:.2f} m/s;"
-    " {distance:.1f} m walked.",
-    "paused": "Paused at step {steps}, t = {time:.1f} s.",
-    "playing": "Playing from step {steps}.",
-    "reset": "Reset: a new run from t = 0 at v_d {v_d:.2f} m/s.",
-    "push_forward": "Pushed forward at step {steps}: the speed changes by {dv:.2f} m/s.",
-    "push_back": "Pushed back at step {steps}: the speed changes by {dv:.2f} m/s.",
-    "recovered": "Recovered from the push by step {steps}: mean speed {speed:.2f} m/s, within {band:.0f} % of"
-    " the {before:.2f} m/s before the push.",
-    "recovered_v_d": "Recovered from the push by step {steps}: mean speed {speed:.2f} m/s, within {band:.0f} % of v_d.",
-    "not_recovered": "{count} steps after the push the robot walks on at {speed:.2f} m/s, not yet within"
-    " {band:.0f} % of its speed before it.",
-    "fell": "The robot fell at step {steps}, t = {time:.1f} s: {reason}. Press Reset to restart.",
-    "fell_auto": "The robot fell at step {steps}, t = {time:.1f} s: {reason}. Auto-reset restarts it.",
-    "error": "Simulation error: press Reset to start again.",
+    "standing": N_("The robot stands at the start: v_d {v_d:.2f} m/s."),
+    "step": N_(
+        "Step {steps}: mean speed {mean:.2f} m/s, touchdown speed {touchdown:.2f} m/s, v_d {v_d:.2f} m/s;"
+        " {distance:.1f} m walked."
+    ),
+    "paused": N_("Paused at step {steps}, t = {time:.1f} s."),
+    "playing": N_("Playing from step {steps}."),
+    "reset": N_("Reset: a new run from t = 0 at v_d {v_d:.2f} m/s."),
+    "push_forward": N_("Pushed forward at step {steps}: the speed changes by {dv:.2f} m/s."),
+    "push_back": N_("Pushed back at step {steps}: the speed changes by {dv:.2f} m/s."),
+    "recovered": N_(
+        "Recovered from the push by step {steps}: mean speed {speed:.2f} m/s, within {band:.0f} % of"
+        " the {before:.2f} m/s before the push."
+    ),
+    "recovered_v_d": N_(
+        "Recovered from the push by step {steps}: mean speed {speed:.2f} m/s, within {band:.0f} % of v_d."
+    ),
+    "not_recovered": N_(
+        "{count} steps after the push the robot walks on at {speed:.2f} m/s, not yet within"
+        " {band:.0f} % of its speed before it."
+    ),
+    "fell": N_("The robot fell at step {steps}, t = {time:.1f} s: {reason}. Press Reset to restart."),
+    "fell_auto": N_("The robot fell at step {steps}, t = {time:.1f} s: {reason}. Auto-reset restarts it."),
+    "error": N_("Simulation error: press Reset to start again."),
 }
 """Every sentence of the description, whole (each takes its figures by name)."""
 REGION = (
@@ -64,6 +75,7 @@ class Describer:
 
     def __init__(self, gui: viser.GuiApi) -> None:
         self.region = gui.add_markdown("", visible=False)
+        self._t = Texts.of(gui)
         self.on = False
         self._said_at = -math.inf
         self._run = 0
@@ -89,7 +101,7 @@ class Describer:
             self._follow(status, run)
         elif self._run != run.number:  # A new run, and what it did already (a point-footed robot falls at once).
             self._pushes, self._fall, self._error, self._watch = 0, None, None, None
-            said = [TEXTS["reset"].format(v_d=status.v_d), *self._events(status, run)]
+            said = [self._t(TEXTS["reset"]).format(v_d=status.v_d), *self._events(status, run)]
         else:
             said = self._events(status, run)
         self._run = run.number
@@ -107,16 +119,16 @@ class Describer:
     def _state(self, status: Status) -> list[str]:
         """Where the run is: its fall or error, pause, or last step."""
         if status.error is not None:
-            return [TEXTS["error"]]
+            return [self._t(TEXTS["error"])]
         if status.fall is not None:
-            return [_fell(status)]
+            return [_fell(status, self._t)]
         if status.paused:
-            return [TEXTS["paused"].format(steps=status.steps, time=status.time)]
+            return [self._t(TEXTS["paused"]).format(steps=status.steps, time=status.time)]
         if status.last_step is None:
-            return [TEXTS["standing"].format(v_d=status.v_d)]
+            return [self._t(TEXTS["standing"]).format(v_d=status.v_d)]
         mean, touchdown = status.last_step
         return [
-            TEXTS["step"].format(
+            self._t(TEXTS["step"]).format(
                 steps=status.steps, mean=mean, touchdown=touchdown, v_d=status.v_d, distance=status.distance
             )
         ]
@@ -127,25 +139,27 @@ class Describer:
         watch = self._watch
         for push in run.pushes[self._pushes :]:
             key = "push_forward" if push.impulse >= 0 else "push_back"
-            said.append(TEXTS[key].format(steps=push.at_step, dv=abs(push.delta_v)))
+            said.append(self._t(TEXTS[key]).format(steps=push.at_step, dv=abs(push.delta_v)))
             before = [step.v_mean for step in run.steps if step.index <= push.at_step]
             watch = _Watch(push, before[-1] if before else None)
         if watch is not None and status.fall is None:
-            recovered = _recovery(status, run, watch)
+            recovered = _recovery(status, run, watch, self._t)
             said += recovered
             watch = None if recovered else watch
         if status.fall is not None and self._fall is None:
-            said.append(_fell(status))
+            said.append(_fell(status, self._t))
         if status.error is not None and self._error is None:
-            said.append(TEXTS["error"])
+            said.append(self._t(TEXTS["error"]))
         if status.paused != self._paused and status.fall is None:
-            said.append(TEXTS["paused" if status.paused else "playing"].format(steps=status.steps, time=status.time))
+            said.append(
+                self._t(TEXTS["paused" if status.paused else "playing"]).format(steps=status.steps, time=status.time)
+            )
         self._follow(status, run)
         self._watch = None if status.fall is not None else watch
         return said
 
 
-def _recovery(status: Status, run: RunLog, watch: _Watch) -> list[str]:
+def _recovery(status: Status, run: RunLog, watch: _Watch, t: Translate) -> list[str]:
     """The recovery sentence once the steps after the push are back within RECOVERY_BAND of the speed before
     it (`biped.track.recovery`; a speed that never left the band: after SETTLED_RUN steps), or once WATCH_STEPS
     went by without it; else nothing yet."""
@@ -156,14 +170,15 @@ def _recovery(status: Status, run: RunLog, watch: _Watch) -> list[str]:
     if first is not None and (first > 0 or len(after) >= SETTLED_RUN):
         step = after[first]
         if watch.before is None:
-            return [TEXTS["recovered_v_d"].format(steps=step.index, speed=step.v_mean, band=band)]
-        return [TEXTS["recovered"].format(steps=step.index, speed=step.v_mean, band=band, before=watch.before)]
+            return [t(TEXTS["recovered_v_d"]).format(steps=step.index, speed=step.v_mean, band=band)]
+        return [t(TEXTS["recovered"]).format(steps=step.index, speed=step.v_mean, band=band, before=watch.before)]
     if len(after) >= WATCH_STEPS:
-        return [TEXTS["not_recovered"].format(count=len(after), speed=after[-1].v_mean, band=band)]
+        return [t(TEXTS["not_recovered"]).format(count=len(after), speed=after[-1].v_mean, band=band)]
     return []
 
 
-def _fell(status: Status) -> str:
+def _fell(status: Status, t: Translate) -> str:
     assert status.fall is not None
     key = "fell_auto" if status.auto_reset else "fell"
-    return TEXTS[key].format(steps=status.fall.steps, time=status.fall.time, reason=status.fall.reason)
+    reason = biped_text(status.fall.reason, t)
+    return t(TEXTS[key]).format(steps=status.fall.steps, time=status.fall.time, reason=reason)

@@ -13,6 +13,7 @@ from collections.abc import Callable
 import numpy as np
 import viser
 
+from app.page.language import N_
 from app.page.plots import LivePlots
 from app.page.scene import CAMERA_OFFSET, side_view
 from app.viser_internals import accept_values_only
@@ -83,7 +84,9 @@ class Layout:
 
     def add_toggles(self, projector: bool) -> None:
         """A projector checkbox where the GUI context is now."""
-        box = self._gui.add_checkbox("Projector mode", projector, hint="Large fonts, thick chart lines, high contrast.")
+        box = self._gui.add_checkbox(
+            N_("Projector mode"), projector, hint=N_("Large fonts, thick chart lines, high contrast.")
+        )
         box.on_update(lambda event: self._call_soon(lambda: self.set_projector(bool(event.target.value))))
         if projector:
             self.set_projector(True)

@@ -8,6 +8,7 @@ import numpy as np
 import viser
 import viser.uplot
 
+from app.page.language import N_
 from app.sim.host import on_grid
 from app.viser_internals import set_chart_data
 from biped.telemetry import Tick
@@ -22,16 +23,16 @@ QUANTUM = 2.0**-10
 bits of the rounded numbers let the compression shrink a chart update several times over."""
 
 VELOCITY_SERIES = (
-    ("v_d (desired)", "#d62728", (6.0, 4.0)),
-    ("v_ref (LIPM reference)", "#7f7f7f", (2.0, 3.0)),
-    ("v actual (CoM)", "#1f77b4", None),
+    (N_("v_d (desired)"), "#d62728", (6.0, 4.0)),
+    (N_("v_ref (LIPM reference)"), "#7f7f7f", (2.0, 3.0)),
+    (N_("v actual (CoM)"), "#1f77b4", None),
 )
 ANGLE_SERIES = (
-    ("torso pitch", "#444444", None),
-    ("left hip desired", "#ff7f0e", (6.0, 4.0)),
-    ("left hip actual", "#ff7f0e", None),
-    ("left knee desired", "#2ca02c", (6.0, 4.0)),
-    ("left knee actual", "#2ca02c", None),
+    (N_("torso pitch"), "#444444", None),
+    (N_("left hip desired"), "#ff7f0e", (6.0, 4.0)),
+    (N_("left hip actual"), "#ff7f0e", None),
+    (N_("left knee desired"), "#2ca02c", (6.0, 4.0)),
+    (N_("left knee actual"), "#2ca02c", None),
 )
 
 
@@ -77,7 +78,7 @@ class _Strip:
             series=_series(self._specs),
             title=self._title,
             scales={"x": viser.uplot.Scale(time=False, auto=True)},
-            axes=(viser.uplot.Axis(label="simulated time [s]"), viser.uplot.Axis(label=self._unit)),
+            axes=(viser.uplot.Axis(label=N_("simulated time [s]")), viser.uplot.Axis(label=self._unit)),
             legend=viser.uplot.Legend(show=True, live=False),
             height=height,
             aspect=1.6,
@@ -118,8 +119,8 @@ class LivePlots:
     def __init__(self, gui: viser.GuiApi) -> None:
         self.caption = gui.add_markdown("")
         """What v_d means under the running strategy (set by the session)."""
-        self._velocity = _Strip(gui, "CoM velocity", "m/s", VELOCITY_SERIES, 220)
-        self._angles = _Strip(gui, "Angles", "rad", ANGLE_SERIES, 220)
+        self._velocity = _Strip(gui, N_("CoM velocity"), "m/s", VELOCITY_SERIES, 220)
+        self._angles = _Strip(gui, N_("Angles"), "rad", ANGLE_SERIES, 220)
         self._next_refresh = -math.inf
 
     def sample(self, tick: Tick, dt: float) -> None:

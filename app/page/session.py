@@ -23,15 +23,18 @@ from pathlib import Path
 import viser
 
 from app.classroom.scenario import off_defaults
-from app.data import data_path
 from app.page.analysis import STEPS_SHOWN, AnalysisPanel
 from app.page.atlas import AtlasPanel
+from app.page.biped_texts import biped_text
 from app.page.controls import PARAMS, PUSH_IMPULSE, PUSH_MAX, Controls, Value
 from app.page.delivery import Delivery
+from app.page.help import add_help
+from app.page.language import DEFAULT, N_, language
 from app.page.plots import SAMPLE_SECONDS, LivePlots
 from app.page.recording import MIN_SECONDS, Recording
 from app.page.scene import RobotScene
 from app.page.status import Status, engine_line, status_text
+from app.page.texts import Texts, TranslatedGui
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
 from app.sim.mirror import SimView
@@ -52,7 +55,6 @@ from biped.params import (
 from biped.reach import limits
 from biped.robot import total_mass
 
-HELP = data_path("help_text.md").read_text(encoding="utf-8")
 AUTO_RESET_AFTER = 2.0
 """Wall seconds a fallen robot lies before auto-reset restarts it."""
 STATUS_PERIOD = 0.5
@@ -79,14 +81,20 @@ class Session:
         files: Executor,
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
+        lang: str = DEFAULT,
     ) -> None:
         """``record_dir``: where the server keeps a copy of every recording (None: nowhere);
-        ``capacity``: the loop's, shown in the status when the server cannot keep up."""
+        ``capacity``: the loop's, shown in the status when the server cannot keep up; ``lang``: the page's
+        language (`app.page.language.choose`)."""
+        self.texts = Texts(language(lang))
+        """The page's language; every element of the page is made through ``self.gui``, which translates."""
+        self.gui = gui = TranslatedGui(gui, self.texts)
+        self._own_language = False  # whether the student chose the language (a link, the dropdown)
         self._server = server
         self._capacity = capacity
         self.key = next(_KEYS)
         self.owner = owner
-        self._delivery = Delivery(files, record_dir, self._report)
+        self._delivery = Delivery(files, record_dir, self._report, self.texts)
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
@@ -120,14 +128,14 @@ class Session:
 
         self.controls = Controls(gui, self, self._values, self._base.variant)
         side = gui.add_panel()
-        with side.add_tab("Live plots", icon=viser.Icon.CHART_LINE):
+        with side.add_tab(N_("Live plots"), icon=viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui)
-        with side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
+        with side.add_tab(N_("Analysis"), icon=viser.Icon.CHART_DOTS):
             self.analysis = AnalysisPanel(gui, files)
-        with side.add_tab("Atlas", icon=viser.Icon.LAYOUT_GRID):
+        with side.add_tab(N_("Atlas"), icon=viser.Icon.LAYOUT_GRID):
             self.atlas = AtlasPanel(gui, self.controls.inputs, self)
-        with side.add_tab("How it works", icon=viser.Icon.BOOK):
-            gui.add_markdown(HELP)
+        with side.add_tab(N_("How it works"), icon=viser.Icon.BOOK):
+            add_help(gui)
         side.dock_left()
         side.set_width(360)
         self.side = side
@@ -209,6 +217,17 @@ class Session:
         """This tab's single-key shortcuts on or off."""
         self._queue(lambda: self.controls.set_keys(on=on))
 
+    def set_language(self, code: str, own: bool = True) -> None:
+        """Show the page in the language ``code``: the student's own choice (a link, the dropdown), or
+        (``own=False``) the class's, which a page whose student chose one keeps out of."""
+        self._queue(lambda: self._set_language(code, own))
+
+    def _set_language(self, code: str, own: bool) -> None:
+        if own or not self._own_language:
+            self._own_language = self._own_language or own
+            self.texts.switch(language(code))
+            self._status = ""  # said again at the next refresh
+
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
         """Run queued actions; this frame's commands for the simulation: changes, pushes, the ticks due."""
@@ -288,7 +307,7 @@ class Session:
         try:
             params = with_overrides(self._base, values)
         except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
-            self.notice = f"Ignored: {error}"
+            self.notice = self.texts("Ignored: {error}").format(error=biped_text(str(error), self.texts))
             self._show_values(self._preset)
             return
         self._values, self.notice = values, None
@@ -336,7 +355,9 @@ class Session:
             values = {name: value for name, value in values.items() if name not in _with_engine(variant)}
         self._use(resolve({"variant": variant, **values}), None)
         if missing:
-            self.notice = f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
+            self.notice = self.texts(
+                "This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
+            ).format(missing=missing)
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -362,7 +383,7 @@ class Session:
             else:
                 base = resolve({"variant": variant or self._base.variant, "engine": engine})
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
-            self.notice = f"Ignored: {error}"
+            self.notice = self.texts("Ignored: {error}").format(error=biped_text(str(error), self.texts))
             self._show_values(self._preset)
             return
         self._use(base, preset)
@@ -370,7 +391,7 @@ class Session:
     def _use(self, base: Params, preset: str | None) -> None:
         """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
         if missing := _engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
-            self.notice = f"Ignored: {missing}"
+            self.notice = self.texts("Ignored: {error}").format(error=missing)
             self._show_values(self._preset)
             return
         self._base, self._preset = base, preset
@@ -389,7 +410,9 @@ class Session:
         if self.recording is not None:
             self._stop_recording(client)
         elif self._delivery.busy:  # One recording's files at a time: a click storm queues no more.
-            self.notice = "The last recording's files are still on their way: press Record again in a moment."
+            self.notice = self.texts(
+                "The last recording's files are still on their way: press Record again in a moment."
+            )
         else:
             self._start_recording(client)
 
@@ -406,10 +429,13 @@ class Session:
         recording, self.recording = self.recording, None
         self.controls.show_recording(None)
         if recording is not None and recording.seconds < MIN_SECONDS:  # A double click, or a click storm.
-            self.notice = f"Recording dropped: shorter than {MIN_SECONDS:g} s."
+            self.notice = self.texts("Recording dropped: shorter than {seconds} s.").format(seconds=f"{MIN_SECONDS:g}")
         elif recording is not None:
             if limit is not None:
-                self.notice = f"**Recording stopped by itself:** {limit}. Its files follow."
+                limited = biped_text(limit, self.texts)
+                self.notice = self.texts("**Recording stopped by itself:** {limit}. Its files follow.").format(
+                    limit=limited
+                )
             self._delivery.send(recording, client or recording.client, self.sim.params, limit, lambda: self.closed)
 
     def _after_fall(self, now: float) -> None:
@@ -441,12 +467,13 @@ class Session:
     def _show_status(self) -> Status:
         """Show the run's status; the status shown."""
         status = self.status()
-        text = status_text(status)
+        text = status_text(status, self.texts)
         if text != self._status:
             self._status = text
             self.controls.status.content = text
         v_d = self.sim.params.gait.v_d
-        caption = f"Red dashes: v_d = {v_d:.2f} m/s; {v_d_meaning(self.sim.params)}."
+        meaning = biped_text(v_d_meaning(self.sim.params), self.texts)
+        caption = self.texts("Red dashes: v_d = {v_d:.2f} m/s; {meaning}.").format(v_d=v_d, meaning=meaning)
         if caption != self.plots.caption.content:
             self.plots.caption.content = caption
         if self.recording is not None:
@@ -483,13 +510,13 @@ class Session:
                 if PARAM_SPECS[name].applies == "reset" and self._values[name] != self._run_params.get(name)
             ),
             notice=self.notice,
-            engine=engine_line(sim.params),
+            engine=engine_line(sim.params, self.texts),
             limits=limits(sim.params),
         )
 
     def status_text(self) -> str:
         """The status panel's Markdown (`app.page.status.status_text` of `status()`)."""
-        return status_text(self.status())
+        return status_text(self.status(), self.texts)
 
 
 def off_panel(params: Params) -> dict[str, Value]:

@@ -5,17 +5,17 @@ from __future__ import annotations
 from dataclasses import dataclass
 from html import escape
 
+from app.page.biped_texts import biped_text
+from app.page.language import N_, Translate
 from biped.params import MOTOR_GAIN_UNITS, Params
 from biped.sim_core import Fall
 
 MOTOR_TEXT = {
-    "torque": "the PD output as a torque",
-    "box2d": f"BipedalWalker's torque-cap motor (each K_p in {MOTOR_GAIN_UNITS['box2d']['kp_hip']},"
-    f" each K_d in {MOTOR_GAIN_UNITS['box2d']['kd_hip']})",
-    "box2d-speed": f"BipedalWalker's speed motor (each K_p in {MOTOR_GAIN_UNITS['box2d-speed']['kp_hip']},"
-    " each K_d a pure number)",
+    "torque": N_("the PD output as a torque"),
+    "box2d": N_("BipedalWalker's torque-cap motor (each K_p in {kp}, each K_d in {kd})"),
+    "box2d-speed": N_("BipedalWalker's speed motor (each K_p in {kp}, each K_d a pure number)"),
 }
-"""What each joint motor model (`biped.params.MOTORS`) is, for the status."""
+"""What each joint motor model (`biped.params.MOTORS`) is, for the status (``{kp}``, ``{kd}``: its gains' units)."""
 
 
 @dataclass(frozen=True)
@@ -50,56 +50,79 @@ class Status:
         return self.distance / self.time if self.time > 0 else 0.0
 
 
-def engine_line(params: Params) -> str | None:
+def engine_line(params: Params, t: Translate = N_) -> str | None:
     """The status line of a run on Box2D, the thesis's engine: its control rate and motor (None on pymunk)."""
     sim = params.sim
     if sim.engine == "pymunk":
         return None
-    return f"engine **Box2D**, the thesis's: {1.0 / sim.control_dt:.0f} Hz control ticks, {MOTOR_TEXT[sim.motor]}"
+    units = MOTOR_GAIN_UNITS.get(sim.motor, {})
+    motor = t(MOTOR_TEXT[sim.motor]).format(kp=units.get("kp_hip"), kd=units.get("kd_hip"))
+    return t("engine **Box2D**, the thesis's: {rate} Hz control ticks, {motor}").format(
+        rate=f"{1.0 / sim.control_dt:.0f}", motor=motor
+    )
 
 
 LOST_SHOWN = 0.5
 """Seconds a run must have lost to a busy server before its status says so."""
 
 
-def status_text(s: Status) -> str:
-    """The status panel's Markdown."""
+def status_text(s: Status, t: Translate = N_) -> str:
+    """The status panel's Markdown, in ``t``'s language."""
     if s.paused:
-        pace = "**paused** (Step advances one control tick)"
+        pace = t("**paused** (Step advances one control tick)")
     else:
         pace = (
-            f"real-time factor **{s.real_time_factor:.2f}**" if s.real_time_factor is not None else "real-time factor –"
+            t("real-time factor **{rtf:.2f}** at speed {speed}x").format(rtf=s.real_time_factor, speed=f"{s.speed:g}")
+            if s.real_time_factor is not None
+            else t("real-time factor – at speed {speed}x").format(speed=f"{s.speed:g}")
         )
-        pace += f" at speed {s.speed:g}x"
-    lines = [f"**{s.overload}**: every robot walks in slow motion."] if s.overload else []
+    overload = biped_text(s.overload, t) if s.overload else None
+    lines = [t("**{overload}**: every robot walks in slow motion.").format(overload=overload)] if overload else []
     if not s.overload and s.lost >= LOST_SHOWN:
-        lines.append(f"**server at capacity: this run lost {s.lost:.1f} s** of real time while the server was busy.")
+        lines.append(
+            t("**server at capacity: this run lost {lost:.1f} s** of real time while the server was busy.").format(
+                lost=s.lost
+            )
+        )
     lines += [
-        f"**t = {s.time:.2f} s** · **{s.steps}** steps · distance **{s.distance:.2f} m** · "
-        f"mean velocity **{s.mean_velocity:.2f} m/s**",
+        t(
+            "**t = {time:.2f} s** · **{steps}** steps · distance **{distance:.2f} m** · "
+            "mean velocity **{mean:.2f} m/s**"
+        ).format(time=s.time, steps=s.steps, distance=s.distance, mean=s.mean_velocity),
         pace,
-        f"v_d = {s.v_d:.2f} m/s: {s.v_d_meaning}",
+        f"v_d = {s.v_d:.2f} m/s: {biped_text(s.v_d_meaning, t)}",
     ]
     if s.limits:
-        lines.append(f"**Not possible for this robot:** {'; '.join(s.limits)}.")
+        limits = "; ".join(biped_text(limit, t) for limit in s.limits)
+        lines.append(t("**Not possible for this robot:** {limits}.").format(limits=limits))
     if s.engine is not None:
         lines.append(s.engine)
     if s.terrain is not None:
-        lines.append(f"ground `{s.terrain}` · height climbed **{s.climb:+.2f} m**")
+        lines.append(
+            t("ground `{terrain}` · height climbed **{climb:+.2f} m**").format(terrain=s.terrain, climb=s.climb)
+        )
     if s.last_step is not None:
         mean, touchdown = s.last_step
-        lines.append(f"last step: mean speed **{mean:.2f} m/s**, touchdown speed **{touchdown:.2f} m/s**")
-    if s.energy is not None:
-        lines.append(f"orbital energy of the hip over the stance ankle E = **{s.energy:.3f} J/kg**")
-    if s.fall is not None:
         lines.append(
-            f"**The robot fell at step {s.fall.steps}** (t = {s.fall.time:.2f} s): {s.fall.reason}. "
-            + ("Auto-reset restarts it." if s.auto_reset else "Press **Reset** (R) to restart.")
+            t("last step: mean speed **{mean:.2f} m/s**, touchdown speed **{touchdown:.2f} m/s**").format(
+                mean=mean, touchdown=touchdown
+            )
+        )
+    if s.energy is not None:
+        lines.append(
+            t("orbital energy of the hip over the stance ankle E = **{energy:.3f} J/kg**").format(energy=s.energy)
+        )
+    if s.fall is not None:
+        fell = t("**The robot fell at step {steps}** (t = {time:.2f} s): {reason}.").format(
+            steps=s.fall.steps, time=s.fall.time, reason=biped_text(s.fall.reason, t)
+        )
+        lines.append(
+            fell + " " + (t("Auto-reset restarts it.") if s.auto_reset else t("Press **Reset** (R) to restart."))
         )
     if s.error is not None:
-        lines.append(f"**Simulation error:** `{s.error}`. Press **Reset** to start again.")
+        lines.append(t("**Simulation error:** `{error}`. Press **Reset** to start again.").format(error=s.error))
     if s.pending:
-        lines.append(f"{', '.join(s.pending)} applies at the next **Reset**.")
+        lines.append(t("{settings} applies at the next **Reset**.").format(settings=", ".join(s.pending)))
     if s.notice:
         lines.append(escape(s.notice, quote=False))  # It may quote a link or a hostile client: no markup of theirs.
     return "\n\n".join(lines)
