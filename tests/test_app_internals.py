@@ -23,9 +23,11 @@ from app.viser_internals import (
     accept_values_only,
     behind,
     place,
+    request_header,
     send_at_once,
     set_chart_data,
     set_marks,
+    set_tab_label,
     update,
     warm_up,
 )
@@ -87,14 +89,17 @@ def test_set_marks_sends_the_marks_as_add_slider_makes_them(server: viser.ViserS
     assert on_the_wire["updates"] == {"_marks": [{"value": 0.25, "label": "thesis"}]}
 
 
+CAMERA = {"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [0.0, -5.0, 1.0], "fov": 0.6}
+CAMERA |= {"near": 0.01, "far": 100.0, "image_height": 720, "image_width": 1280, "look_at": [0.0, 0.0, 0.0]}
+CAMERA |= {"up_direction": [0.0, 0.0, 1.0]}
+"""What a browser sends first: viser counts a client from then on."""
+
+
 def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.ViserServer) -> None:
     version = importlib.metadata.version("viser")
     url = f"ws://127.0.0.1:{server.get_port()}"
-    camera = {"type": "ViewerCameraMessage", "wxyz": [1.0, 0.0, 0.0, 0.0], "position": [0.0, -5.0, 1.0], "fov": 0.6}
-    camera |= {"near": 0.01, "far": 100.0, "image_height": 720, "image_width": 1280, "look_at": [0.0, 0.0, 0.0]}
-    camera |= {"up_direction": [0.0, 0.0, 1.0]}  # What a browser sends first: viser counts a client from then on.
     with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
-        ws.send(msgspec.msgpack.encode(camera))
+        ws.send(msgspec.msgpack.encode(CAMERA))
         wait_until(lambda: len(server.get_clients()) == 1, what="the client")
         client = next(iter(server.get_clients().values()))
         buffer = server._websock_server._client_state_from_id[client.client_id].message_buffer
@@ -103,6 +108,27 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         assert buffer.window_duration_sec == 0.0
         assert server._websock_server._broadcast_buffer.window_duration_sec > 0  # Other buffers keep theirs.
         wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
+
+
+def test_request_header_reads_the_websocket_requests_accept_language(server: viser.ViserServer) -> None:
+    version = importlib.metadata.version("viser")
+    url = f"ws://127.0.0.1:{server.get_port()}"
+    headers = {"Accept-Language": "de-DE,de;q=0.9,en;q=0.8"}
+    protocols = [websockets.Subprotocol(f"viser-v{version}")]
+    with websockets.sync.client.connect(url, subprotocols=protocols, additional_headers=headers) as ws:
+        ws.send(msgspec.msgpack.encode(CAMERA))
+        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
+        client = next(iter(server.get_clients().values()))
+        said = request_header(server, client, "Accept-Language")
+        assert said == headers["Accept-Language"], "viser no longer keeps the websocket request's headers"
+        assert request_header(server, client, "X-Absent") == ""
+
+
+def test_set_tab_label_renames_one_tab_as_add_tab_names_it(server: viser.ViserServer) -> None:
+    panel = server.gui.add_panel()
+    first, second = panel.add_tab("One"), panel.add_tab("Two")
+    set_tab_label(second, "Zwei")
+    assert panel._tab_labels == ("One", "Zwei") and first._label == "One"
 
 
 def test_a_browser_sets_an_inputs_value_and_nothing_else(server: viser.ViserServer) -> None:
@@ -126,6 +152,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
     chart = server.gui.add_uplot(data=(np.zeros(1), np.zeros(1)), series=(viser.uplot.Series(label="t"),) * 2)
     slider = server.gui.add_slider("probe", min=0.0, max=1.0, step=0.1, initial_value=0.5)
     replay = server.get_scene_serializer()
+    panel = server.gui.add_panel()
     websock = server._websock_server
     uses = {
         "viser._messages.SetPositionMessage": _messages,
@@ -157,6 +184,9 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "gui._websock_interface": server.gui,
         "interface .unregister_handler": websock,
         "interface ._incoming_handlers": websock,
+        "tab ._label": panel.add_tab("probe"),
+        "panel ._rebuild_tab_props": panel,
+        "gui._panel_lifecycle_lock": server.gui,
     }
     missing = [name for name, owner in uses.items() if not hasattr(owner, name.rsplit(".", 1)[-1])]
     assert not missing, f"viser no longer has: {', '.join(missing)} (app/viser_internals.py uses them)"
