@@ -142,10 +142,15 @@ def session(server: viser.ViserServer) -> Iterator[Session]:
         yield Session(server, server.gui, server.scene, owner=None, files=files)
 
 
+def hints(controls) -> set[str]:
+    return {handle.hint for handles in controls.members.values() for handle in handles if handle.hint}
+
+
 def test_switching_the_language_retranslates_the_page_and_keeps_the_run(session: Session) -> None:
     frames, controls = Frames(session), session.controls
     frames.run(2.0)
     assert controls.reset.label == "Reset" and "steps" in controls.status.content
+    english = hints(controls)
     session.toggle_pause()
     session.set_language("de")
     frames.run(1.0)
@@ -155,6 +160,7 @@ def test_switching_the_language_retranslates_the_page_and_keeps_the_run(session:
     assert controls.folders["Gait (LIPM)"].label == "Gang (LIPM)" and "Schritte" in controls.status.content
     assert controls.push.options == ("◀ nach hinten stoßen", "nach vorn stoßen ▶")
     assert controls.access.language.value == "Deutsch"
+    assert hints(controls) and not english & hints(controls)  # every input's hint, each slider's too
     session.set_language("fr", own=False)  # the class's language leaves a student's own choice
     session.toggle_pause()
     frames.run(1.0)

@@ -226,8 +226,9 @@ class Classroom:
         """Single-key shortcuts allowed on every student page, or off on all of them."""
         self._rule(lambda rules: replace(rules, keys=allowed), ClassRules.allow_keys)
 
-    def set_language(self, code: str) -> None:
-        """The class's language: every student page that has no language of its own chosen shows it."""
+    def set_language(self, code: str | None) -> None:
+        """The class's language: every student page that has no language of its own chosen shows it (None: none;
+        a tab opens in its browser's language, and the open ones keep theirs)."""
         self._rule(lambda rules: replace(rules, language=code), ClassRules.teach_language)
 
     def language_of(self, client: viser.ClientHandle) -> tuple[str, bool]:

@@ -280,10 +280,10 @@ class TeacherPage:
         self.keys.on_update(allow_keys)
 
         def teach_language(event: viser.GuiEvent) -> None:
-            codes = {name: code for code, name in LANGUAGES.items()}
-            if (code := codes.get(str(event.target.value))) is not None:
-                classroom.set_language(code)
-                self.said.content = self._t("Class language: {name}.").format(name=LANGUAGES[code])
+            code = {name: code for code, name in LANGUAGES.items()}.get(str(event.target.value))
+            classroom.set_language(code)  # None: each browser's own, for the tabs that join from now on
+            name = LANGUAGES[code] if code is not None else self._t(EACH_BROWSER)
+            self.said.content = self._t("Class language: {name}.").format(name=name)
 
         self.language.on_update(teach_language)
 

@@ -15,7 +15,7 @@ from typing import Protocol
 import viser
 
 from app.page.describe import STEP_PERIOD
-from app.page.language import LANGUAGES, N_
+from app.page.language import LANGUAGES, N_, page_language
 from app.page.texts import Texts
 
 TITLE = N_("Accessibility")
@@ -63,6 +63,7 @@ class AccessFolder:
             self.describe = gui.add_checkbox(DESCRIBE, False, hint=t(DESCRIBE_HINT).format(period=STEP_PERIOD))
             self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
             self.text = gui.add_markdown(KEYS_ON_TEXT)
+            self.page_language = gui.add_html(page_language(t.code))
         _on_tick(self.describe, choices.set_describe)
         _on_tick(self.keys, choices.set_keys)
         codes = {name: code for code, name in names.items()}
@@ -79,6 +80,7 @@ class AccessFolder:
             self.describe.hint = hint
         if self.language.value != self._t.language.name:
             self.language.value = self._t.language.name
+            self.page_language.content = page_language(self._t.code)
         text = self._t(KEYS_CLASS_OFF_TEXT if not keys_allowed else KEYS_ON_TEXT if keys else KEYS_OFF_TEXT)
         if self.text.content != text:
             self.text.content = text

@@ -84,6 +84,14 @@ def accepted(header: str) -> Iterator[str]:
     return (code for _, _, code in sorted(wanted))
 
 
+def page_language(code: str) -> str:
+    """HTML that sets the page's ``lang`` attribute (WCAG 3.1.1) to ``code``'s BCP 47 tag when the browser shows
+    it: viser's page says ``lang="en"``, and an element viser adds cannot run a script, but an image's error
+    handler runs."""
+    tag = {"zh": "zh-Hans"}.get(code, code)
+    return f'<img alt="" hidden src="data:," onerror="document.documentElement.lang=\'{tag}\'">'
+
+
 def choose(own: str | None, class_language: str | None, accept_language: str) -> str:
     """A tab's language: its own choice (a link's ``lang=`` or the panel's dropdown), else the class's (the
     teacher's), else the browser's first shipped one, else English."""
