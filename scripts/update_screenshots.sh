@@ -2,4 +2,5 @@
 # Take the documentation's screenshots again: the browser tests write docs/screenshot*.png with UPDATE_DOCS=1.
 set -euo pipefail
 cd "$(dirname "$0")/.."
-UPDATE_DOCS=1 exec .venv/bin/python -m pytest tests/test_app_browser.py tests/test_classroom_browser.py tests/test_atlas_browser.py "$@"
+UPDATE_DOCS=1 exec .venv/bin/python -m pytest tests/test_app_browser.py tests/test_classroom_browser.py tests/test_atlas_browser.py \
+    tests/test_languages_browser.py "$@"

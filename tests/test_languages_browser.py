@@ -12,7 +12,7 @@ import re
 from collections.abc import Callable, Iterator
 
 import pytest
-from helpers import keep_screenshot, wait_until
+from helpers import CHROMIUM, CHROMIUM_ARGS, keep_screenshot, wait_until
 from playwright import sync_api
 
 from app.classroom.scenario import Scenario, scenario_link
@@ -35,6 +35,8 @@ NOT_MESSAGES = (
 help text's formulas, the names a choice has in links (laws, robot versions, presets, engines, grounds) and the
 languages' own names."""
 DESKTOP = {"width": 1280, "height": 800}
+SPANISH = "--accept-lang=es-ES,es"
+"""Chromium's languages setting, which it sends as Accept-Language (with a websocket's request too)."""
 SHOTS = {"de": "screenshot-de.png", "zh": "screenshot-zh.png"}
 
 
@@ -76,9 +78,10 @@ def open_page(app: App, browser: sync_api.Browser) -> Callable[..., tuple[sync_a
         context.set_default_timeout(90_000)
         page = context.new_page()
         page.goto(url)
-        page.locator(".uplot").first.wait_for()
         if app.teacher is not None and url == app.teacher.url():
+            page.get_by_role("button", name="Send my setup to all").wait_for()
             return page, None
+        page.locator(".uplot").first.wait_for()
         wait_until(lambda: set(app.sessions) - known, 30, "a session for the new tab")
         (key,) = set(app.sessions) - known
         return page, app.sessions[key]
@@ -119,9 +122,21 @@ def test_a_page_in_another_language_has_no_english_left_that_the_app_owns(app: A
     left = sorted(line for line in lines & english if owned(line) and not (line in same and same(line) == line))
     assert not left, f"{code}: English left on the page: {left}"
     assert any(line.startswith(language(code)("How the robot walks")) for line in lines)
+    page.context.close()
     if code in SHOTS:
-        wait_until(lambda: session.sim.time > 3.0, what="3 s of walking")
-        keep_screenshot(page.screenshot(), SHOTS[code])
+        shoot(app, open_page, code)
+
+
+def shoot(app: App, open_page, code: str) -> None:
+    """The page in ``code``'s language as a student opens it, its robot walking for a few seconds."""
+    page, session = open_page(link(app, lang=code))
+    assert session is not None
+    wait_until(lambda: session.sim.time > 8.0, 60, "8 s of walking")
+    notice = page.locator("#webgl-software-rendering .mantine-Notification-closeButton")
+    if notice.count():  # viser's notice of a machine without a GPU
+        notice.click()
+    page.wait_for_timeout(1000)
+    keep_screenshot(page.screenshot(), SHOTS[code])
     page.context.close()
 
 
@@ -158,14 +173,18 @@ def test_the_language_menu_switches_a_running_tab(app: App, open_page) -> None:
     page.context.close()
 
 
-def test_the_browsers_accept_language_is_used_without_a_choice(app: App, open_page) -> None:
-    page, session = open_page(link(app), locale="es-ES")
-    assert session is not None and session.texts.code == "es"
-    page.get_by_role("button", name="Reiniciar", exact=True).wait_for()
-    page.context.close()
-    page, session = open_page(link(app, lang="fr"), locale="es-ES")  # a link's choice comes first
-    page.get_by_role("button", name="Réinitialiser", exact=True).wait_for()
-    page.context.close()
+def test_the_browsers_accept_language_is_used_without_a_choice(app: App, browser: sync_api.Browser) -> None:
+    """A browser set to Spanish (Playwright's per-page locale does not reach a websocket's request: the browser's
+    own language does)."""
+    spanish = browser.browser_type.launch(executable_path=str(CHROMIUM), headless=True, args=[*CHROMIUM_ARGS, SPANISH])
+    try:
+        for url, button in ((link(app), "Reiniciar"), (link(app, lang="fr"), "Réinitialiser")):  # a link first
+            page = spanish.new_page(viewport=DESKTOP)
+            page.goto(url)
+            page.get_by_role("button", name=button, exact=True).wait_for(timeout=90_000)
+            page.close()
+    finally:
+        spanish.close()
 
 
 def test_the_teachers_class_language_changes_the_students_pages(app: App, open_page) -> None:

@@ -80,7 +80,8 @@ class AccessFolder:
             self.describe.hint = hint
         if self.language.value != self._t.language.name:
             self.language.value = self._t.language.name
-            self.page_language.content = page_language(self._t.code)
+        if self.page_language.content != (lang := page_language(self._t.code)):
+            self.page_language.content = lang
         text = self._t(KEYS_CLASS_OFF_TEXT if not keys_allowed else KEYS_ON_TEXT if keys else KEYS_OFF_TEXT)
         if self.text.content != text:
             self.text.content = text
