@@ -26,8 +26,9 @@ from babel.messages.pofile import read_po, write_po
 ROOT = Path(__file__).resolve().parent.parent
 LOCALE = ROOT / "app" / "data" / "locale"
 POT = LOCALE / "messages.pot"
-KEYWORDS = {"N_": None, "t": None, "_t": None, "texts": None}
-"""The calls whose string literal is a message: N_ marks one, the others translate one (babel.cfg)."""
+KEYWORDS = {"N_": None, "NP_": ((1, "c"), 2), "t": None, "_t": None, "texts": None}
+"""The calls whose string literal is a message: N_ marks one (NP_ in a context), the others translate one
+(babel.cfg)."""
 TRANSLATED = ("de", "es", "fr", "zh")
 """The languages translated by hand, each in its .po."""
 MADE = {"en": "identity", "en_XA": "pseudo"}
@@ -50,7 +51,7 @@ def extracted() -> Catalog:
     with open(ROOT / "babel.cfg", encoding="utf-8") as config:
         method_map, options_map = parse_mapping_cfg(config)
     catalog = Catalog(project="Biped Lab", creation_date=DATE, revision_date=DATE, fuzzy=False)
-    for _, lineno, message, comments, context in extract_from_dir(ROOT, method_map, options_map, KEYWORDS):
+    for _, _, message, comments, context in extract_from_dir(ROOT, method_map, options_map, KEYWORDS):
         catalog.add(message, None, [], auto_comments=comments, context=context)
     return catalog
 
@@ -60,7 +61,8 @@ def made(template: Catalog, locale: str, kind: str) -> Catalog:
     catalog = Catalog(locale="en", project="Biped Lab", creation_date=DATE, revision_date=DATE, fuzzy=False)
     for message in template:
         if message.id:
-            catalog.add(message.id, message.id if kind == "identity" else pseudo(message.id))
+            text = message.id if kind == "identity" else pseudo(message.id)
+            catalog.add(message.id, text, context=message.context)
     return catalog
 
 

@@ -16,9 +16,9 @@ from babel.messages.pofile import read_po
 from helpers import Frames
 
 from app.page.biped_texts import PARAM_DOCS, WHOLE, biped_text, translated_figure
-from app.page.controls import PARAMS
+from app.page.controls import MARK, PARAMS, default_mark
 from app.page.help import HELP, help_markdown
-from app.page.language import LANGUAGES, N_, PSEUDO, accepted, choose, code_of, language
+from app.page.language import DEFAULT, LANGUAGES, N_, PSEUDO, accepted, choose, code_of, language
 from app.page.session import Session
 from biped.analysis import analysis_figures, v_d_meaning
 from biped.params import PARAM_SPECS, STRATEGIES, ParamError, parse_value, resolve
@@ -169,3 +169,9 @@ def test_switching_the_language_retranslates_the_page_and_keeps_the_run(session:
     frames.run(0.5)
     assert controls.reset.label == "重置" and controls.pause.label == "暂停"
     assert "步" in controls.status.content
+
+
+def test_a_sliders_mark_is_a_word_but_the_law_thesis_a_name() -> None:
+    de = language("de")
+    assert default_mark("h_c", resolve({}), lambda label: de.pgettext(MARK, label)) == ((1.11, "Dissertation"),)
+    assert de("thesis") == "thesis" and "thesis" not in language(DEFAULT)  # a dropdown's name stays

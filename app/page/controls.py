@@ -12,7 +12,7 @@ import viser
 from app.page.access import AccessFolder, Choices
 from app.page.biped_texts import biped_text
 from app.page.describe import Describer
-from app.page.language import N_, Translate
+from app.page.language import N_, NP_, Translate
 from app.page.texts import Texts
 from app.viser_internals import set_marks
 from biped.params import (
@@ -106,13 +106,18 @@ def slider_label(spec: ParamSpec, motor: str) -> str:
     return f"{spec.symbol} [{unit}]" if unit else spec.symbol
 
 
-def default_mark(name: str, defaults: Params) -> tuple[tuple[float, str], ...]:
+MARK = "slider mark"
+"""The catalogs' context of a slider mark's label: there "thesis" is a word to translate, not the law's name."""
+
+
+def default_mark(name: str, defaults: Params, t: Translate = N_) -> tuple[tuple[float, str], ...]:
     """A slider's mark: the value ``defaults`` (a robot version's on its engine) give it, "tuned" where that
-    engine's motor brings gains tuned for it under that law (`motor_gains`), else "thesis"."""
+    engine's motor brings gains tuned for it under that law (`motor_gains`), else "thesis" (as ``t`` says them
+    in the context MARK)."""
     spec = PARAM_SPECS[name]
     value = min(max(float(defaults.get(name)), float(spec.lo)), float(spec.hi))
     tuned = motor_gains(defaults.variant, defaults.sim.motor, defaults.gait.strategy)
-    return ((value, "tuned" if name in tuned else "thesis"),)
+    return ((value, t(NP_("slider mark", "tuned") if name in tuned else NP_("slider mark", "thesis"))),)
 
 
 def hint(spec: ParamSpec, t: Translate = N_) -> str:
@@ -138,8 +143,10 @@ class Controls:
         self._t = Texts.of(gui)
         self._paused, self._recorded = False, None  # what the Pause and Record buttons say
         self._locked: frozenset[str] = frozenset()
-        defaults = resolve({"variant": variant})
-        self._marks = {name: default_mark(name, defaults) for name in PARAMS if PARAM_SPECS[name].choices is None}
+        self._defaults = defaults = resolve({"variant": variant})
+        self._marks = {
+            name: default_mark(name, defaults, self._mark) for name in PARAMS if PARAM_SPECS[name].choices is None
+        }
         self.status = gui.add_markdown(N_("Starting…"))
         self.describer = Describer(gui)
         """The robot in words, under the status (shown and sent only while on)."""
@@ -241,9 +248,17 @@ class Controls:
         """After a switch of language: the texts the panel made on the fly, in the new one."""
         for name, handle in self.inputs.items():
             handle.hint = hint(PARAM_SPECS[name], self._t)
+            if isinstance(handle, viser.GuiSliderHandle) and self._marks[name] != (
+                mark := default_mark(name, self._defaults, self._mark)
+            ):
+                set_marks(handle, mark)
+                self._marks[name] = mark
         self.show_paused(self._paused)
         self.show_recording(self._recorded)
         self.set_keys()
+
+    def _mark(self, label: str) -> str:
+        return self._t.language.pgettext(MARK, label)
 
     def _input(
         self, spec: ParamSpec, value: Value, marks: tuple[tuple[float, str], ...]
@@ -367,7 +382,7 @@ class Controls:
         self.variant.value = base.variant
         self.preset.value = preset or self._t(CHOOSE)
         self.engine.value = base.sim.engine
-        defaults = resolve(
+        self._defaults = defaults = resolve(
             {
                 "variant": base.variant,
                 "engine": base.sim.engine,
@@ -383,7 +398,7 @@ class Controls:
                     handle.step, handle.precision = step, decimals(step)
                 if handle.label != label:
                     handle.label = label
-                if self._marks.get(name) != (mark := default_mark(name, defaults)):
+                if self._marks.get(name) != (mark := default_mark(name, defaults, self._mark)):
                     set_marks(handle, mark)
                     self._marks[name] = mark
             handle.value = values[name]

@@ -29,6 +29,11 @@ def N_(message: str) -> str:
     return message
 
 
+def NP_(context: str, message: str) -> str:
+    """Mark ``message`` for the catalogs in ``context`` (a word that elsewhere is a name, not a message)."""
+    return message
+
+
 @dataclass(frozen=True)
 class Language:
     """One language's catalog: calling it translates a message (an unknown message stays as it is)."""
@@ -38,6 +43,10 @@ class Language:
 
     def __call__(self, message: str) -> str:
         return self.catalog.gettext(message) if message else message  # gettext("") is the catalog's header
+
+    def pgettext(self, context: str, message: str) -> str:
+        """``message`` translated in ``context`` (`NP_`)."""
+        return self.catalog.pgettext(context, message)
 
     def __contains__(self, message: str) -> bool:
         return bool(message) and message in getattr(self.catalog, "_catalog", {})
