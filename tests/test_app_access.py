@@ -15,8 +15,8 @@ import pytest
 import viser
 from helpers import Frames
 
-from app.page import access
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import access
 from app.page.describe import STEP_PERIOD, TEXTS
 from app.page.images import image_html, png
 from app.page.session import Session

@@ -9,9 +9,9 @@ import pytest
 import viser
 from helpers import FRAME, Frames, needs_box2d, scenario_params
 
-from app.page import atlas
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
+from app.page import atlas
 from app.page.controls import slider_step
 from app.page.session import Session
 from app.sim.host import Frame, Reset, Run, SimHost

@@ -21,9 +21,9 @@ from headless import Tab
 from helpers import FRAME, Downloads, Frames
 
 import app.__main__ as cli
+from app.classroom.ghost import NONE, GhostTab
 from app.page import recording
 from app.page import session as session_module
-from app.classroom.ghost import NONE, GhostTab
 from app.page.analysis import STEPS_SHOWN
 from app.page.scene import GROUND_SLOTS, TRAIL_SAMPLE, TRAIL_SECONDS
 from app.page.session import Session
