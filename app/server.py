@@ -13,6 +13,7 @@ import viser
 from app.classroom.room import Classroom
 from app.classroom.teacher import TeacherPage
 from app.page.atlas import Atlas, Atlases
+from app.page.language import DEFAULT, language
 from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
@@ -104,13 +105,27 @@ class App:
         return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
 
     def _session(
-        self, server: viser.ViserServer, owner: viser.ClientHandle | None, capacity: Capacity | None
+        self,
+        server: viser.ViserServer,
+        owner: viser.ClientHandle | None,
+        capacity: Capacity | None,
+        lang: str = DEFAULT,
     ) -> Session:
-        """A new robot on ``server``'s page (``owner``'s tab, or None: everyone's)."""
+        """A new robot on ``server``'s page (``owner``'s tab, or None: everyone's), in the language ``lang``."""
         gui, scene = (server.gui, server.scene) if owner is None else (owner.gui, owner.scene)
         key = self.loop.new_key()
         return Session(
-            server, gui, scene, owner, self._files, self.releaser, key, self._atlases, self._record_dir, capacity
+            server,
+            gui,
+            scene,
+            owner,
+            self._files,
+            self.releaser,
+            key,
+            self._atlases,
+            self._record_dir,
+            capacity,
+            lang=lang,
         )
 
     def _teacher_robot(self, server: viser.ViserServer) -> Session:
@@ -128,9 +143,12 @@ class App:
             if not full:
                 self._admitted.add(client.client_id)
         if full:
+            t = language(self.classroom.language_of(client)[0])
             client.gui.add_markdown(
-                f"**This class is full:** this server runs at most {self.max_tabs} tabs at once and all are in use. "
-                "Reload this page when a tab has been closed, or ask your teacher."
+                t(
+                    "**This class is full:** this server runs at most {tabs} tabs at once and all are in use. "
+                    "Reload this page when a tab has been closed, or ask your teacher."
+                ).format(tabs=self.max_tabs)
             )
             return
         try:
@@ -140,7 +158,10 @@ class App:
                         self._admitted.discard(client.client_id)
                     return  # The tab closed while it waited for its turn.
                 accept_values_only(client.gui)
-                session = self._session(self.server, client, self.loop.capacity)
+                lang, own = self.classroom.language_of(client)
+                session = self._session(self.server, client, self.loop.capacity, lang)
+                if own:
+                    session.set_language(lang)  # the student's own: the class's language leaves it
                 self.classroom.join(client, session)
         except Exception as error:
             client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")

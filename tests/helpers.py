@@ -90,7 +90,7 @@ def page_session(
 
 def shown_status(session: Session) -> str:
     """The status panel's Markdown for ``session``'s run now."""
-    return status_text(session.status())
+    return status_text(session.status(), session.texts)
 
 
 def wait_until(

@@ -10,6 +10,7 @@ state is read in the loop thread (``call_soon``) into plain rows. A session is s
 from __future__ import annotations
 
 import contextlib
+import json
 import threading
 import time
 from collections.abc import Callable
@@ -24,10 +25,11 @@ from app.classroom.ghost import GhostOwner, GhostTab
 from app.classroom.lesson import EXERCISES, LessonTab, Verdict
 from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
 from app.page.folders import Value
+from app.page.language import N_, Translate, choose
 from app.page.layout import Layout
 from app.sim.loop import RealTimeLoop
 from app.sim.runs import RunLog
-from app.viser_internals import websocket_path
+from app.viser_internals import request_header, websocket_path
 
 
 class Pupil(GhostOwner, Protocol):
@@ -37,11 +39,14 @@ class Pupil(GhostOwner, Protocol):
     key: int
     error: str | None
     runs: RunLog
+    gui: viser.GuiApi
+    """The page's GuiApi, which translates what is added to it (`app.page.texts.TranslatedGui`)."""
 
     def setup(self) -> tuple[str, dict[str, Value]]: ...
     def load(self, variant: str, values: dict[str, Value]) -> None: ...
     def set_paused(self, paused: bool) -> None: ...
     def set_describe(self, on: bool) -> None: ...
+    def set_language(self, code: str, own: bool = True) -> None: ...
     def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None: ...
     def allow_keys(self, allowed: bool, on: bool | None = None) -> None: ...
     def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]: ...
@@ -87,6 +92,7 @@ class ClassRules:
     hidden: frozenset[str] = frozenset()  # folder titles left off the panels
     locked: frozenset[str] = frozenset()  # folder titles shown but disabled
     keys: bool = True  # single-key shortcuts allowed (a tab may still turn its own off)
+    language: str | None = None  # the class's language (a tab whose student chose one keeps theirs)
 
     def arrange(self, session: Pupil) -> None:
         """The folders on ``session``'s panel (in the loop thread), in place of those its link hid or locked."""
@@ -96,8 +102,15 @@ class ClassRules:
         """The single-key shortcuts allowed on ``session``'s page or not (in the loop thread)."""
         session.allow_keys(self.keys)
 
+    def teach_language(self, session: Pupil) -> None:
+        """The class's language on ``session``'s page, unless its student chose one (in the loop thread)."""
+        if self.language is not None:
+            session.set_language(self.language, own=False)
+
     def catch_up(self, session: Pupil, since: ClassRules) -> None:
         """Give ``session`` what changed from ``since`` (in the loop thread)."""
+        if self.language != since.language:
+            self.teach_language(session)
         if (self.hidden, self.locked) != (since.hidden, since.locked):
             self.arrange(session)
         if self.keys != since.keys:
@@ -146,7 +159,7 @@ class Classroom:
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
     def join(self, client: viser.ClientHandle, session: Pupil) -> Scenario:
         """Apply the tab's link to its session and add the classroom tabs; the scenario applied."""
-        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query)
+        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query, session.texts)
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
@@ -156,16 +169,21 @@ class Classroom:
         if scenario.describe:
             session.set_describe(True)
         if notices:
-            session.say("**This link had values that do not fit; their defaults are used:** " + "; ".join(notices))
-        layout = session.layout(client.gui, client.camera)
-        with session.add_tab("Lesson", viser.Icon.SCHOOL):
-            name = client.gui.add_text("Your name", scenario.name, hint="Shown on the teacher's page.")
+            session.say(
+                session.texts("**This link had values that do not fit; their defaults are used:** {notices}").format(
+                    notices="; ".join(notices)
+                )
+            )
+        gui = session.gui  # translates (`app.page.texts`)
+        layout = session.layout(gui, client.camera)
+        with session.add_tab(N_("Lesson"), viser.Icon.SCHOOL):
+            name = gui.add_text(N_("Your name"), scenario.name, hint=N_("Shown on the teacher's page."))
             name.on_update(lambda event: setattr(student, "name", str(event.target.value)[:NAME_LENGTH]))
             layout.add_toggles(scenario.projector)
-            self._add_link(client.gui, session)
-            student.lesson = LessonTab(client.gui, session.call_soon, lambda: session.runs, self._reporter(student))
-        with session.add_tab("Side by side", viser.Icon.USERS):
-            student.ghost = GhostTab(client.gui, session, client.scene, self._loop)
+            self._add_link(gui, session)
+            student.lesson = LessonTab(gui, session.call_soon, lambda: session.runs, self._reporter(student))
+        with session.add_tab(N_("Side by side"), viser.Icon.USERS):
+            student.ghost = GhostTab(gui, session, client.scene, self._loop)
         if scenario.ghost:
             session.call_soon(lambda: student.ghost.show(scenario.ghost) if student.ghost else None)
         with self._lock:
@@ -188,12 +206,14 @@ class Classroom:
 
     def _add_link(self, gui: viser.GuiApi, session: Pupil) -> None:
         shown = gui.add_html("")
-        button = gui.add_button("Copy link to this setup", icon=viser.Icon.LINK, hint="A link that opens this setup.")
+        button = gui.add_button(
+            N_("Copy link to this setup"), icon=viser.Icon.LINK, hint=N_("A link that opens this setup.")
+        )
 
         def show() -> None:
             variant, values = session.setup()
             link = scenario_link(self._class_url(), Scenario(variant=variant, values=values))
-            shown.content = copy_box(link)
+            shown.content = copy_box(link, session.texts)
 
         button.on_click(lambda _: session.call_soon(show))
 
@@ -230,6 +250,18 @@ class Classroom:
     def allow_keys(self, allowed: bool) -> None:
         """Single-key shortcuts allowed on every student page, or off on all of them."""
         self._rule(lambda rules: replace(rules, keys=allowed), ClassRules.allow_keys)
+
+    def set_language(self, code: str | None) -> None:
+        """The class's language: every student page that has no language of its own chosen shows it (None: none;
+        a tab opens in its browser's language, and the open ones keep theirs)."""
+        self._rule(lambda rules: replace(rules, language=code), ClassRules.teach_language)
+
+    def language_of(self, client: viser.ClientHandle) -> tuple[str, bool]:
+        """The language a new tab opens in (`app.page.language.choose`), and whether it is the student's own
+        (a link's ``lang=``)."""
+        own = parse_scenario(urlsplit(websocket_path(self._server, client)).query)[0].lang
+        accept = request_header(self._server, client, "Accept-Language")
+        return choose(own, self.rules.language, accept), own is not None
 
     def _rule(self, change: Callable[[ClassRules], ClassRules], give: Callable[[ClassRules, Pupil], None]) -> None:
         """Change the rules, and ``give`` every student tab the new ones."""
@@ -279,16 +311,20 @@ class Classroom:
                     self.runs[(session.key, run.number)] = point
 
 
-def copy_box(link: str) -> str:
+def copy_box(link: str, t: Translate = N_) -> str:
     """HTML of a field with ``link`` and a Copy button (it works on http://, where the clipboard API is missing)."""
     safe = escape(link, quote=True)
+    label, copy, open_it = (
+        escape(t(text), quote=True) for text in (N_("Link to this setup"), N_("Copy"), N_("open the link"))
+    )
+    copied = escape(json.dumps(t(N_("Copied"))), quote=True)  # a JavaScript string in an HTML attribute
     return (
         '<div style="display:flex;gap:4px;align-items:center">'
         f'<input readonly value="{safe}" style="flex:1;min-width:0;font-size:12px" '
-        'onfocus="this.select()" aria-label="Link to this setup"/>'
+        f'onfocus="this.select()" aria-label="{label}"/>'
         "<button onclick=\"const f=this.previousElementSibling;f.select();document.execCommand('copy');"
-        "this.textContent='Copied'\">Copy</button></div>"
-        f'<a href="{safe}" target="_blank" style="font-size:12px">open the link</a>'
+        f'this.textContent={copied}">{copy}</button></div>'
+        f'<a href="{safe}" target="_blank" style="font-size:12px">{open_it}</a>'
     )
 
 

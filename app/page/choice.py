@@ -66,15 +66,13 @@ def chosen(
 
 
 def loaded(variant: str, values: Mapping[str, Value]) -> tuple[Params, str | None]:
-    """The base of a setup (robot version and values, checked already), and a notice when its engine is
-    missing here: then the rest of it runs on pymunk, with the thesis's gains."""
+    """The base of a setup (robot version and values, checked already), and why its engine is missing here
+    (`engine_missing`; None: it is not): then the rest of it runs on pymunk, with the thesis's gains (the
+    session says so in the page's language)."""
     missing = engine_missing(str(values.get("engine", Params().sim.engine)))
     if missing:
         values = {name: value for name, value in values.items() if name not in ENGINE_BOUND}
-    notice = (
-        f"This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains." if missing else None
-    )
-    return resolve({"variant": variant, **values}), notice
+    return resolve({"variant": variant, **values}), missing
 
 
 def with_law(base: Params, values: Mapping[str, Value], law: str) -> dict[str, Value]:

@@ -13,23 +13,25 @@ from concurrent.futures import Executor
 
 import viser
 
-from app.data import data_path
 from app.page.analysis import AnalysisPanel
 from app.page.atlas import AtlasCommands, Atlases, AtlasPanel
+from app.page.biped_texts import biped_text
 from app.page.controls import Commands, Controls
 from app.page.folders import Value
+from app.page.help import add_help
+from app.page.language import N_, language
 from app.page.layout import Layout
 from app.page.plots import LivePlots
 from app.page.recording import Recording
 from app.page.scene import RobotScene
 from app.page.status import Status, status_text
+from app.page.texts import Texts
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
 from biped.analysis import v_d_meaning
 from biped.params import Params
 from biped.robot import total_mass
 
-HELP = data_path("help_text.md").read_text(encoding="utf-8")
 SIDE_WIDTH = 360
 """Width of the side panel (px)."""
 
@@ -51,18 +53,21 @@ class RobotPage:
         files: Executor,
         atlases: Atlases,
     ) -> None:
-        """``values``: the panel's first values, those of ``mirror``'s run; ``files``: the analysis's worker."""
+        """``values``: the panel's first values, those of ``mirror``'s run; ``files``: the analysis's worker;
+        ``gui`` translates (`app.page.texts.TranslatedGui`), in the language of ``texts``."""
+        self.texts = Texts.of(gui)
+        self._own_language = False  # whether the student chose the language (a link, the dropdown)
         self.controls = Controls(gui, commands, values, mirror.params.variant)
         self.side = gui.add_panel()
         """The side panel: the classroom adds its tabs to it."""
-        with self.side.add_tab("Live plots", icon=viser.Icon.CHART_LINE):
+        with self.side.add_tab(N_("Live plots"), icon=viser.Icon.CHART_LINE):
             self.plots = LivePlots(gui)
-        with self.side.add_tab("Analysis", icon=viser.Icon.CHART_DOTS):
+        with self.side.add_tab(N_("Analysis"), icon=viser.Icon.CHART_DOTS):
             self.analysis = AnalysisPanel(gui, files)
-        with self.side.add_tab("Atlas", icon=viser.Icon.LAYOUT_GRID):
+        with self.side.add_tab(N_("Atlas"), icon=viser.Icon.LAYOUT_GRID):
             self.atlas = AtlasPanel(gui, self.controls.inputs, commands, atlases)
-        with self.side.add_tab("How it works", icon=viser.Icon.BOOK):
-            gui.add_markdown(HELP)
+        with self.side.add_tab(N_("How it works"), icon=viser.Icon.BOOK):
+            add_help(gui)
         self.side.dock_left()
         self.side.set_width(SIDE_WIDTH)
         self.scene = RobotScene(scene, mirror.terrain)
@@ -110,17 +115,27 @@ class RobotPage:
     ) -> None:
         """The status, the chart's caption, the seconds ``recorded`` (None: no recording) and, at wall time
         ``now`` (None: not now), the robot in words if the tab has that on."""
-        text = status_text(status)
+        t = self.texts
+        text = status_text(status, t)
         if text != self._status:
             self._status = text
             self.controls.status.content = text
-        caption = f"Red dashes: v_d = {params.gait.v_d:.2f} m/s; {v_d_meaning(params)}."
+        meaning = biped_text(v_d_meaning(params), t)
+        caption = t("Red dashes: v_d = {v_d:.2f} m/s; {meaning}.").format(v_d=params.gait.v_d, meaning=meaning)
         if caption != self.plots.caption.content:
             self.plots.caption.content = caption
         if recorded is not None:
             self.controls.show_recording(recorded)
         if now is not None and self.controls.describer.on:
             self.controls.describer.update(now, status, runs)
+
+    def set_language(self, code: str, own: bool) -> None:
+        """Show the page in the language ``code``: the student's own choice (a link, the dropdown), or
+        (``own=False``) the class's, which a page whose student chose one keeps out of."""
+        if own or not self._own_language:
+            self._own_language = self._own_language or own
+            self.texts.switch(language(code))
+            self._status = ""  # said again at the next refresh
 
     def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]:
         """A tab of the side panel, to build into."""

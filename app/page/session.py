@@ -23,15 +23,18 @@ import viser
 
 from app.page.analysis import STEPS_SHOWN
 from app.page.atlas import Atlases
+from app.page.biped_texts import biped_text
 from app.page.choice import changed, chosen, engine_missing, loaded, off_panel
 from app.page.controls import PUSH_IMPULSE, push_impulse
 from app.page.delivery import Delivery
+from app.page.facade import PageFacade
 from app.page.folders import PARAMS, Value
-from app.page.layout import Layout
+from app.page.language import DEFAULT, language
 from app.page.plots import SAMPLE_SECONDS
 from app.page.recorder import Recorder
 from app.page.robot_page import RobotPage
 from app.page.status import Status, pending_settings, run_status
+from app.page.texts import Texts, TranslatedGui
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
 from app.sim.loop import Capacity, SimClock
 from app.sim.memory import Releaser
@@ -50,7 +53,7 @@ MAX_QUEUED = 1000
 """Actions from the browser a session holds; beyond them (a client flooding the server) they are dropped."""
 
 
-class Session:
+class Session(PageFacade):
     """A simulation with its own panel and scene: one per browser tab, or one shared by all."""
 
     browser = True  # It draws for a page of its own.
@@ -67,10 +70,15 @@ class Session:
         atlases: Atlases,
         record_dir: Path | None = None,
         capacity: Capacity | None = None,
+        lang: str = DEFAULT,
     ) -> None:
         """``releaser``: the server's, which deliveries share; ``key``: the loop's for this simulation; ``atlases``:
         the Atlas tab's; ``record_dir``: where the server keeps a copy of every recording (None: nowhere);
-        ``capacity``: the loop's, shown in the status when the server cannot keep up."""
+        ``capacity``: the loop's, shown in the status when the server cannot keep up; ``lang``: the page's
+        language (`app.page.language.choose`)."""
+        self.texts = Texts(language(lang))
+        """The page's language; every element of the page is made through ``self.gui``, which translates."""
+        self.gui = gui = TranslatedGui(gui, self.texts)
         self._capacity = capacity
         self.key = key
         self.owner = owner
@@ -103,8 +111,10 @@ class Session:
         """What the current run did, for the lesson's checks and the class."""
         self.page = RobotPage(gui, scene, self, self._values, self.mirror, files, atlases)
         self.page.show_push(self.push_impulse, self.mirror.params)
-        delivery = Delivery(files, releaser, record_dir, self._report)
-        self.recorder = Recorder(server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend)
+        delivery = Delivery(files, releaser, record_dir, self._report, self.texts)
+        self.recorder = Recorder(
+            server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend, self.texts
+        )
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -165,48 +175,6 @@ class Session:
 
     def set_auto_reset(self, auto_reset: bool) -> None:
         self._queue(lambda: setattr(self, "auto_reset", auto_reset))
-
-    def set_describe(self, on: bool) -> None:
-        """The robot described in words under the status, or not (sent only while on)."""
-        self._queue(lambda: self.page.controls.set_describe(on))
-
-    def set_keys(self, on: bool) -> None:
-        """This tab's single-key shortcuts on or off."""
-        self._queue(lambda: self.page.controls.set_keys(on=on))
-
-    # -- what the classroom, the ghost and the atlas ask: in the loop thread, or while the tab is built --
-    def say(self, notice: str) -> None:
-        """Show ``notice`` in the status."""
-        self.notice = notice
-
-    def locked(self, *folders: str) -> bool:
-        """True if any of these panel folders (titles) is locked or hidden."""
-        return self.page.controls.locked(*folders)
-
-    def arrange(self, hidden: frozenset[str], locked: frozenset[str]) -> None:
-        """Leave the ``hidden`` folders (titles) off the panel and lock the ``locked`` ones."""
-        self.page.controls.arrange(hidden, locked)
-
-    def allow_keys(self, allowed: bool, on: bool | None = None) -> None:
-        """The single-key shortcuts allowed by the teacher or not (and ``on``: the tab's own choice)."""
-        self.page.controls.set_keys(on=on, allowed=allowed)
-
-    def add_tab(self, title: str, icon: viser.Icon) -> contextlib.AbstractContextManager[object]:
-        """A tab of the side panel, to build into (``with session.add_tab(...):``)."""
-        return self.page.add_tab(title, icon)
-
-    def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout:
-        """The page's layout toggles (projector, phone) over this session's panel, built into ``gui``."""
-        return self.page.layout(gui, self.call_soon, camera)
-
-    def fold_side(self) -> None:
-        """Fold the side panel to a rail."""
-        self.page.side.minimize()
-
-    @property
-    def world(self) -> object:
-        """The scene's root node that following shifts; a new object each time the scene is rebuilt."""
-        return self.page.scene.overlays
 
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
@@ -286,8 +254,7 @@ class Session:
             values = changed(self._base, self._values, changes)
             params = with_overrides(self._base, values)
         except ParamError as error:  # Only a hostile client sends such a value: show the values in use.
-            self.notice = f"Ignored: {error}"
-            self._show_values(self._preset)
+            self._ignored(str(error))
             return
         moved, self._values, self.notice = values != {**self._values, **changes}, values, None
         self._commands.append(SetParams(params))
@@ -322,9 +289,12 @@ class Session:
         self.runs.push(impulse, total_mass(self.mirror.params))
 
     def _load(self, variant: str, values: dict[str, Value]) -> None:
-        base, notice = loaded(variant, values)
+        base, missing = loaded(variant, values)
         self._use(base, None)
-        self.notice = notice or self.notice
+        if missing:
+            self.notice = self.texts(
+                "This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
+            ).format(missing=missing)
 
     def _toggle_pause(self) -> None:
         self.paused = not self.paused
@@ -341,16 +311,14 @@ class Session:
         try:
             base, preset = chosen(self._base, self.setup()[1], self._preset, variant, preset, engine)
         except ParamError as error:  # A name no dropdown offers: keep running, show the robot in use.
-            self.notice = f"Ignored: {error}"
-            self._show_values(self._preset)
+            self._ignored(str(error))
             return
         self._use(base, preset)
 
     def _use(self, base: Params, preset: str | None) -> None:
         """Run from ``base`` (its values on the panel); restarts. An engine whose extra is missing is refused."""
         if missing := engine_missing(base.sim.engine):  # Keep running on the engine in use; say how to install it.
-            self.notice = f"Ignored: {missing}"
-            self._show_values(self._preset)
+            self._ignored(missing)
             return
         self._base, self._preset = base, preset
         self._values: dict[str, Value] = {name: self._base.get(name) for name in PARAMS}
@@ -359,6 +327,11 @@ class Session:
             self._changes.clear()
         self._show_values(preset)
         self._reset()
+
+    def _ignored(self, error: str) -> None:
+        """A change refused for ``error`` (biped's English, translated): say so, show the values in use."""
+        self.notice = self.texts("Ignored: {error}").format(error=biped_text(error, self.texts))
+        self._show_values(self._preset)
 
     def _show_values(self, preset: str | None) -> None:
         """Move the panel to the values, robot version and engine in use."""
@@ -395,4 +368,5 @@ class Session:
             error=self.error,
             pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
             notice=self.notice,
+            texts=self.texts,
         )

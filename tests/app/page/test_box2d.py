@@ -12,7 +12,7 @@ from helpers import FRAME, Frames, needs_box2d, page_session, scenario_params, s
 from app.classroom.ghost import Ghost
 from app.classroom.scenario import Scenario, parse_scenario, scenario_query
 from app.page import atlas
-from app.page.controls import slider_step
+from app.page.inputs import slider_step
 from app.page.session import Session
 from app.sim.host import Frame, Reset, Run, SimHost
 from biped.engines import BOX2D_MISSING, EngineMissingError, simulation_class
