@@ -13,8 +13,9 @@ from pathlib import Path
 import pytest
 import viser
 from babel.messages.pofile import read_po
-from helpers import ROOT, Frames, page_session
+from helpers import ROOT, Frames, page_session, shown_status
 
+from app.page import choice
 from app.page.biped_texts import PARAM_DOCS, WHOLE, biped_text, translated_figure
 from app.page.folders import PARAMS
 from app.page.help import HELP, help_markdown
@@ -175,3 +176,24 @@ def test_a_sliders_mark_is_a_word_but_the_law_thesis_a_name() -> None:
     de = language("de")
     assert default_mark("h_c", resolve({}), lambda label: de.pgettext(MARK, label)) == ((1.11, "Dissertation"),)
     assert de("thesis") == "thesis" and "thesis" not in language(DEFAULT)  # a dropdown's name stays
+
+
+def test_the_sessions_notices_are_said_in_its_language(session: Session, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The notices the new layout moved out of the session (a setup's missing engine from `choice.loaded`, a
+    recording too short from the `Recorder`, a refused value) come in the page's language."""
+    monkeypatch.setattr(choice, "engine_missing", lambda engine: "pip install 'biped-lab[box2d]'" * (engine == "box2d"))
+    frames = Frames(session)
+    session.set_language("de")
+    session.load("point-feet", {"engine": "box2d", "v_d": 0.3})
+    frames.run(0.5)
+    assert session.notice is not None and session.notice.startswith("Die Engine dieser Einstellung fehlt (pip")
+    assert session.mirror.params.sim.engine == "pymunk" and session.mirror.params.gait.v_d == 0.3
+    session.toggle_record(None)
+    frames.run(0.05)
+    session.toggle_record(None)
+    frames.run(0.05)
+    assert session.notice == "Aufnahme verworfen: kürzer als 0.2 s."
+    session.choose(engine="nonexistent")
+    frames.run(0.05)
+    assert session.notice.startswith("Ignoriert: engine='nonexistent' ist")
+    assert "Ignoriert" in shown_status(session)
