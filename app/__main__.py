@@ -3,20 +3,29 @@
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import signal
 import socket
+import sys
 import tempfile
+import threading
 from collections.abc import Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import NoReturn
 
 import segno
 
+from app.hall.hall import Shard
+from app.hall.lecture import LectureHall
+from app.hall.process import CORES_PER_SHARD, default_shards, local_shards, workers_per_shard
+from app.hall.shard import ShardLostError, ShardOptions
 from app.page import atlas
 from app.server import App
 from app.sim.memory import collect_rarely
 from app.sim.workers import default_workers
 from biped.cli import OneLineParser, positive_int
+from biped.parallel import CLUSTER_EXTRA
 from biped.params import ParamError
 
 
@@ -92,14 +101,34 @@ def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
         help="a `python -m biped sweep` CSV for the Atlas tab (default: the atlas shipped for each tab's engine)",
     )  # fmt: skip
     parser.add_argument(
-        "--workers", type=positive_int, default=default_workers(), metavar="N",
-        help="simulation worker processes (default %(default)s: one per core but one, at least 1)",
+        "--workers", type=positive_int, default=None, metavar="N",
+        help=f"simulation worker processes, of each shard (default {default_workers()}: one per core but one,"
+        " at least 1; with shards, each shard's share of the cores but one)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--shards", type=positive_int, default=None, metavar="N",
+        help=f"class servers behind the one class URL, for a lecture hall (default {default_shards()}: one per"
+        f" {CORES_PER_SHARD} cores; with --scheduler, one per cluster worker)",
+    )  # fmt: skip
+    parser.add_argument(
+        "--scheduler", metavar="ADDRESS",
+        help="run the shards on the workers of this Dask cluster, e.g. tcp://HOST:8786 (needs the cluster extra)",
     )  # fmt: skip
     parser.add_argument(
         "--max-tabs", type=positive_int, default=None, metavar="N",
-        help="most tabs served at once; tab N+1 is told the class is full (default: no limit)",
+        help="most tabs served at once, over every shard; tab N+1 is told the class is full (default: no limit)",
     )  # fmt: skip
-    return parser.parse_args(argv)
+    args = parser.parse_args(argv)
+    if args.shards is None:
+        args.shards = None if args.scheduler else default_shards()
+    args.hall = args.scheduler is not None or args.shards > 1
+    if args.hall and args.shared:
+        parser.error("--shared runs one robot for every browser; it cannot be split over shards or a cluster")
+    if args.scheduler is not None and importlib.util.find_spec("distributed") is None:
+        parser.error(CLUSTER_EXTRA)
+    if args.workers is None:
+        args.workers = workers_per_shard(args.shards or 1) if args.hall else default_workers()
+    return args
 
 
 def atlas_file(text: str) -> atlas.Atlas:
@@ -114,18 +143,44 @@ def _interrupt(signum: int, frame: object) -> NoReturn:
     raise KeyboardInterrupt
 
 
+def start_hall(args: argparse.Namespace, lan: str | None) -> LectureHall:
+    """The front, the shards on this machine or the cluster, and the teacher's page."""
+    options = ShardOptions(
+        host=args.host, port=args.port + 2 if args.port else 0, front="", workers=args.workers,
+        record_dir=str(args.record_dir), atlas=args.atlas.source if args.atlas is not None else None,
+    )  # fmt: skip
+
+    def start_shards(front: str) -> list[Shard]:
+        if args.scheduler is None:
+            return list(local_shards(args.shards, replace(options, front=front)))
+        from app.hall.cluster import cluster_shards
+
+        return list(cluster_shards(args.scheduler, args.shards, replace(options, front=front)))
+
+    return LectureHall(args.host, args.port, start_shards, args.teacher_port, lan, args.max_tabs,
+                       args.record_dir, args.atlas)  # fmt: skip
+
+
 def main(argv: Sequence[str] | None = None) -> None:
     """Run the server until Ctrl-C or SIGTERM (both stop it cleanly, keeping running recordings)."""
     args = parse_args(argv)
     collect_rarely()
     signal.signal(signal.SIGTERM, _interrupt)
     everywhere = args.host in ("0.0.0.0", "::")
-    app = App(
-        host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir,
-        workers=args.workers, max_tabs=args.max_tabs,
-        teacher_port=args.teacher_port, lan=lan_address() if everywhere else None, atlas=args.atlas,
-    )  # fmt: skip
-    mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
+    lan = lan_address() if everywhere else None
+    if args.hall:
+        try:
+            app: App | LectureHall = start_hall(args, lan)
+        except (OSError, TimeoutError, ShardLostError) as error:
+            print(f"python -m app: error: the lecture hall did not start: {error}", file=sys.stderr)
+            sys.exit(2)
+        mode = f"a lecture hall of {len(app.hall.shards()) if app.hall else 0} shards"
+    else:
+        app = App(
+            host=args.host, port=args.port, shared=args.shared, record_dir=args.record_dir,
+            workers=args.workers, max_tabs=args.max_tabs, teacher_port=args.teacher_port, lan=lan, atlas=args.atlas,
+        )  # fmt: skip
+        mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
     if everywhere:
         print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
         print(f"Anyone on this network can open {app.class_url()}")
@@ -138,10 +193,11 @@ def main(argv: Sequence[str] | None = None) -> None:
         segno.make(app.class_url(), error="m").terminal(compact=True)
     print(f"Recordings are also kept in {args.record_dir.resolve()}.")
     limit = f", at most {args.max_tabs} tabs" if args.max_tabs is not None else ""
-    print(f"{args.workers} simulation worker process{'es' if args.workers > 1 else ''}{limit}.")
+    each = " in each shard" if args.hall else ""
+    print(f"{args.workers} simulation worker process{'es' if args.workers > 1 else ''}{each}{limit}.")
     print("Press Ctrl-C to stop.", flush=True)
     try:
-        app.server.sleep_forever()
+        threading.Event().wait()
     except KeyboardInterrupt:
         print("Stopping.")
     finally:

@@ -5,21 +5,19 @@ from __future__ import annotations
 import contextlib
 import threading
 import warnings
-from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import viser
 
 from app.classroom.room import Classroom
 from app.classroom.teacher import TeacherPage
-from app.page.atlas import Atlas, Atlases
-from app.page.language import DEFAULT, language
+from app.lab import Lab
+from app.page.atlas import Atlas
+from app.page.language import language
 from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
-from app.sim.loop import Capacity, RealTimeLoop
-from app.sim.memory import Releaser
-from app.sim.workers import WorkerPool, default_workers
+from app.sim.workers import default_workers
 from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
@@ -28,7 +26,7 @@ ICONS = (
     *(viser.Icon.REFRESH, viser.Icon.PLAYER_PAUSE, viser.Icon.PLAYER_PLAY, viser.Icon.PLAYER_TRACK_NEXT),
     *(viser.Icon.PLAYER_RECORD, viser.Icon.PLAYER_STOP, viser.Icon.CHART_LINE, viser.Icon.CHART_DOTS),
     *(viser.Icon.LAYOUT_GRID, viser.Icon.BOOK, viser.Icon.SCHOOL, viser.Icon.USERS, viser.Icon.LINK),
-    *(viser.Icon.SEND, viser.Icon.LOCK, viser.Icon.QRCODE),
+    *(viser.Icon.SEND, viser.Icon.LOCK, viser.Icon.QRCODE, viser.Icon.DOWNLOAD),
 )
 """Every icon the pages show: read at start-up (`warm_up`), not while the first tab waits for its panel."""
 
@@ -47,21 +45,25 @@ class App:
         teacher_port: int | None = None,
         lan: str | None = None,
         atlas: Atlas | None = None,
+        front: str | None = None,
     ) -> None:
         """``workers``: simulation processes (None: one per core but one); ``max_tabs``: tabs served
         at once (None: no limit), a tab beyond them is told the class is full; ``teacher_port``: the
         teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this machine's address
         on the class network, when listening on all interfaces; ``atlas``: the Atlas tab's on every engine (None:
-        each engine's shipped one)."""
+        each engine's shipped one); ``front``: the class URL when a lecture hall's front sends tabs here
+        (`app.hall`; None: this server's own)."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         warm_up(ICONS)
-        self.host, self.lan = host, lan
+        self.host, self.lan, self._front = host, lan, front
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
-        self.workers = WorkerPool(default_workers() if workers is None else workers)
-        """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=lambda: behind(self.server))
+        self.lab = Lab(
+            default_workers() if workers is None else workers, lambda: behind(self.server), record_dir, atlas
+        )
+        """The loop, its workers and what builds a robot."""
+        self.loop, self.workers, self.releaser = self.lab.loop, self.lab.workers, self.lab.releaser
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()
@@ -69,11 +71,6 @@ class App:
         """Held while a tab's panel is built: viser runs each new tab's callback on its own thread, and
         a class connecting at once would otherwise share the interpreter among them all and stall the
         loop (every running robot) until the last panel is built."""
-        self._files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
-        self.releaser = Releaser(self._files)
-        """Frees memory on the file worker after tabs close and recordings are delivered: one for all."""
-        self._record_dir = record_dir
-        self._atlases = Atlases(atlas)
         self.server.on_client_connect(self._look_from_the_side)
         self.classroom = Classroom(self.server, self.loop, self.class_url)
         self.teacher: TeacherPage | None = None
@@ -81,7 +78,7 @@ class App:
             lan_url = self.url(lan) if lan else None
             self.teacher = TeacherPage(self.classroom, teacher_port, self._teacher_robot, self.class_url, lan_url)
         if shared:
-            self.loop.add(SHARED, self._session(self.server, None, self.loop.capacity))
+            self.loop.add(SHARED, self.lab.session(self.server, None, self.loop.capacity))
         else:
             self.server.on_client_connect(self._connect)
             self.server.on_client_disconnect(self._disconnect)
@@ -96,7 +93,9 @@ class App:
         return f"http://{host or self.host}:{self.port}"
 
     def class_url(self) -> str:
-        """Where students open the class: the LAN address when listening on all interfaces."""
+        """Where students open the class: the front's, or the LAN address when listening on all interfaces."""
+        if self._front is not None:
+            return self._front
         return self.url(self.lan) if self.lan else self.url()
 
     @property
@@ -104,32 +103,8 @@ class App:
         """Live student sessions by client id (SHARED in --shared mode); not the teacher's nor any ghost."""
         return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
 
-    def _session(
-        self,
-        server: viser.ViserServer,
-        owner: viser.ClientHandle | None,
-        capacity: Capacity | None,
-        lang: str = DEFAULT,
-    ) -> Session:
-        """A new robot on ``server``'s page (``owner``'s tab, or None: everyone's), in the language ``lang``."""
-        gui, scene = (server.gui, server.scene) if owner is None else (owner.gui, owner.scene)
-        key = self.loop.new_key()
-        return Session(
-            server,
-            gui,
-            scene,
-            owner,
-            self._files,
-            self.releaser,
-            key,
-            self._atlases,
-            self._record_dir,
-            capacity,
-            lang=lang,
-        )
-
     def _teacher_robot(self, server: viser.ViserServer) -> Session:
-        session = self._session(server, None, None)
+        session = self.lab.session(server, None, None)
         self.loop.add(TEACHER, session)
         return session
 
@@ -159,7 +134,7 @@ class App:
                     return  # The tab closed while it waited for its turn.
                 accept_values_only(client.gui)
                 lang, own = self.classroom.language_of(client)
-                session = self._session(self.server, client, self.loop.capacity, lang)
+                session = self.lab.session(self.server, client, self.loop.capacity, lang)
                 if own:
                     session.set_language(lang)  # the student's own: the class's language leaves it
                 self.classroom.join(client, session)
@@ -185,10 +160,7 @@ class App:
 
     def stop(self) -> None:
         """Stop the loop and the worker, keep any running recordings (waits for the file worker), stop serving."""
-        self.loop.stop()
-        for session in self.loop.sessions().values():
-            session.close()
-        self._files.shutdown(wait=True)
+        self.lab.stop()
         if self.teacher is not None:
             self.teacher.stop()
         self.server.stop()

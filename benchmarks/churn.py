@@ -149,7 +149,7 @@ async def churn(app: App, cycles: int, record_dir: Path) -> dict:
     deadline = time.perf_counter() + 15.0
     while len(app.sessions) > 1 and time.perf_counter() < deadline:
         await asyncio.sleep(0.1)
-    await asyncio.wrap_future(app._files.submit(lambda: None))  # A closed tab's recording job holds its session.
+    await asyncio.wrap_future(app.lab.files.submit(lambda: None))  # A closed tab's recording job holds its session.
     gc.collect()
     left = [session for session in (ref() for ref in gone) if session is not None]  # A freed one runs nothing.
     times = [s.mirror.time for s in left]
@@ -164,7 +164,7 @@ async def churn(app: App, cycles: int, record_dir: Path) -> dict:
     keep_pumping.cancel()
     await witness.close()
     await asyncio.sleep(1.0)
-    app._files.submit(lambda: None).result(timeout=120)  # The file worker has written everything.
+    app.lab.files.submit(lambda: None).result(timeout=120)  # The file worker has written everything.
     end = {**threads(app), **settled_memory(app)}
     kept = sorted(record_dir.glob("*-replay3d.html"))
     return {

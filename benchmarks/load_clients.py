@@ -14,15 +14,19 @@ second and at most 50 kB/s.
 
     python benchmarks/load_clients.py --url http://127.0.0.1:8080 --clients 20 --seconds 20 [--pid PID]
 
+Each client first asks the URL for its page, as a browser does: a lecture hall's front
+(`python -m app --shards N`) sends it to a shard, whose websocket it then opens.
 With --pid (the server's process id) it also reports the CPU use of the server and of
-each of its simulation worker processes. With --teacher-url one more client keeps the teacher's
-page open during the run (it is reported apart, not counted among the students).
+each of its simulation worker processes, and of each shard with its workers. With
+--teacher-url one more client keeps the teacher's page open during the run (it is reported
+apart, not counted among the students).
 """
 
 from __future__ import annotations
 
 import argparse
 import asyncio
+import http.client
 import importlib.metadata
 import json
 import os
@@ -30,6 +34,7 @@ import re
 import sys
 import time
 from dataclasses import dataclass, field
+from urllib.parse import parse_qsl, urlsplit, urlunsplit
 
 import msgspec
 import websockets
@@ -58,6 +63,7 @@ class ClientStats:
     full: bool = False  # told the class is full
     connected_at: float | None = None
     error: str | None = None
+    reconnects: int = 0  # times it connected again after its server went away
 
 
 def camera_message(look_at: list[float], position: list[float]) -> bytes:
@@ -86,10 +92,47 @@ def decode(frame: bytes, unzstd: zstandard.ZstdDecompressor) -> list[dict]:
     return msgspec.msgpack.decode(inner)["messages"]
 
 
-async def run_client(ws_url: str, version: str, stats: ClientStats, start: float, stop: float) -> None:
-    """Connect, behave like a browser until ``stop`` (perf_counter), count from ``start``."""
+def tab_socket(url: str) -> str | None:
+    """The websocket URL a browser opening ``url`` connects to (None: told the class is full).
+
+    A lecture hall's front answers with a redirect to a shard; a plain server serves its page.
+    """
+    parts = urlsplit(url)
+    connection = http.client.HTTPConnection(parts.hostname or "127.0.0.1", parts.port, timeout=10)
+    try:
+        connection.request("GET", (parts.path or "/") + (f"?{parts.query}" if parts.query else ""))
+        response = connection.getresponse()
+        status, location = response.status, response.getheader("Location")
+    finally:
+        connection.close()
+    if status == 503:
+        return None
+    page = location if status in (301, 302, 303, 307, 308) and location else url
+    socket = dict(parse_qsl(urlsplit(page).query)).get("websocket")
+    if socket is not None:
+        return socket
+    if page is url:
+        return re.sub(r"^http", "ws", url.rstrip("/"))
+    return urlunsplit(("ws", urlsplit(page).netloc, "/", "", ""))
+
+
+async def run_client(
+    ws_url: str, version: str, stats: ClientStats, start: float, stop: float, reconnect: bool = False
+) -> None:
+    """Connect, behave like a browser until ``stop`` (perf_counter), count from ``start``; with ``reconnect``,
+    connect again when the server goes away, as viser's client does."""
+    while True:
+        await _connection(ws_url, version, stats, start, stop)
+        if not reconnect or time.perf_counter() >= stop - 0.5:
+            return
+        await asyncio.sleep(0.5)
+        stats.reconnects += 1
+
+
+async def _connection(ws_url: str, version: str, stats: ClientStats, start: float, stop: float) -> None:
     unzstd = zstandard.ZstdDecompressor()
     look_at, position = [0.0, 0.0, 0.75], [-1.2, -6.0, 1.65]
+    stats.error = None
     try:
         async with websockets.connect(
             ws_url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")], max_size=None, compression=None
@@ -151,7 +194,7 @@ def cpu_seconds(pid: int) -> float:
 
 
 def children(pid: int) -> list[int]:
-    """Child process ids of a process (the server's simulation worker)."""
+    """Child process ids of a process (the server's simulation worker, a lecture hall's shards)."""
     found: list[int] = []
     for task in os.listdir(f"/proc/{pid}/task"):
         with open(f"/proc/{pid}/task/{task}/children") as f:
@@ -159,20 +202,44 @@ def children(pid: int) -> list[int]:
     return found
 
 
+def descendants(pid: int) -> list[int]:
+    return [p for child in children(pid) for p in (child, *descendants(child))]
+
+
+def is_shard(pid: int) -> bool:
+    with open(f"/proc/{pid}/cmdline", "rb") as f:
+        return b"app.hall.shard" in f.read()
+
+
 def cpu_by_process(pid: int) -> dict[int, float]:
-    """CPU seconds of the server and of each of its children, by process id."""
-    return {p: cpu_seconds(p) for p in (pid, *children(pid))}
+    """CPU seconds of the server and of every process under it, by process id."""
+    return {p: cpu_seconds(p) for p in (pid, *descendants(pid))}
+
+
+def shard_cpu(pid: int, used: dict[int, float]) -> list[dict]:
+    """Cores used by each shard of a lecture hall under ``pid``: its server, and its workers together."""
+    return [
+        {"pid": shard, "server_cpu_cores": round(used.get(shard, 0.0), 3),
+         "worker_cpu_cores": round(sum(used.get(p, 0.0) for p in descendants(shard)), 3)}
+        for shard in children(pid)
+        if is_shard(shard)
+    ]  # fmt: skip
 
 
 async def benchmark(
     url: str, clients: int, seconds: float, warmup: float, pid: int | None, teacher_url: str | None = None
 ) -> dict:
-    ws_url = re.sub(r"^http", "ws", url.rstrip("/"))
     version = importlib.metadata.version("viser")
     begin = time.perf_counter()
     start, stop = begin + warmup, begin + warmup + seconds
     stats = [ClientStats() for _ in range(clients)]
-    tasks = [asyncio.create_task(run_client(ws_url, version, s, start, stop)) for s in stats]
+    tasks = []
+    for s in stats:
+        socket = await asyncio.to_thread(tab_socket, url)
+        if socket is None:
+            s.full = True
+        else:
+            tasks.append(asyncio.create_task(run_client(socket, version, s, start, stop)))
     teacher = ClientStats()
     if teacher_url is not None:
         teacher_ws = re.sub(r"^http", "ws", teacher_url.rstrip("/"))
@@ -184,8 +251,10 @@ async def benchmark(
     await asyncio.gather(*tasks)
     cpu = worker_cpu = None
     workers: list[float] = []
+    shards: list[dict] = []
     if pid is not None:
         used = {p: (t - cpu0[p]) / seconds for p, t in cpu_by_process(pid).items() if p in cpu0}
+        shards = shard_cpu(pid, used)
         cpu, workers = used.pop(pid), [round(c, 3) for c in used.values()]
         worker_cpu = sum(used.values())
     per_client = [
@@ -200,6 +269,7 @@ async def benchmark(
             "capacity_notice": s.capacity,
             "told_full": s.full,
             "error": s.error,
+            "reconnects": s.reconnects,
         }
         for i, s in enumerate(stats)
     ]
@@ -223,6 +293,7 @@ async def benchmark(
         "server_cpu_cores": None if cpu is None else round(cpu, 3),
         "worker_cpu_cores": None if worker_cpu is None else round(worker_cpu, 3),
         "worker_cpu_cores_each": workers,
+        "shards": shards,
         "cpu_per_client": None if cpu is None or worker_cpu is None else round((cpu + worker_cpu) / clients, 4),
         "teacher_page": None
         if teacher_url is None

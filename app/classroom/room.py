@@ -69,6 +69,8 @@ class Row:
     changed_at: float  # wall time (time.monotonic) of that change
     exercises: dict[str, bool]  # exercise key -> passed, for those checked
     predictions: dict[str, str] = field(default_factory=dict)  # exercise key -> what the student predicted
+    details: dict[str, str] = field(default_factory=dict)  # exercise key -> what its check measured
+    shard: str = ""  # the lecture hall's server that runs this tab ("" for a class on one server)
 
 
 @dataclass(frozen=True)
@@ -83,6 +85,19 @@ class RunPoint:
     variant: str
     engine: str  # pymunk or box2d
     T_step: float  # s
+    shard: str = ""  # the lecture hall's server that ran it ("" for a class on one server)
+
+
+@dataclass(frozen=True)
+class ShardState:
+    """One server of a lecture hall (`app.hall`), as the teacher's page shows it."""
+
+    name: str
+    url: str
+    tabs: int | None  # student tabs it serves, None while it cannot be reached
+    lost: int = 0  # students it served when it was last lost
+    lost_at: float | None = None  # wall time (time.monotonic) of that loss
+    back_at: float | None = None  # when it served again after it
 
 
 @dataclass(frozen=True)
@@ -276,6 +291,15 @@ class Classroom:
         with self._lock:
             return list(self.rows.values()), dict(self.runs)
 
+    def tabs(self) -> int:
+        """Student tabs in the class now."""
+        with self._lock:
+            return len(self.students)
+
+    def shards(self) -> list[ShardState]:
+        """The servers of the class: none to show, it is this one."""
+        return []
+
     # -- state, read in the loop thread ----------------------------------------------------
     def refresh(self) -> None:
         """Ask every session for its row and run point (they arrive within a frame)."""
@@ -302,7 +326,8 @@ class Classroom:
         robot = (run.params.variant, run.params.sim.engine)
         row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, *robot, student.change,
                   student.changed_at, {k: v.passed for k, (_, v) in student.results.items()},
-                  {k: said for k, (said, _) in student.results.items() if said.strip()})  # fmt: skip
+                  {k: said for k, (said, _) in student.results.items() if said.strip()},
+                  {k: v.detail for k, (_, v) in student.results.items()})  # fmt: skip
         point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, *robot, gait.T_step)
         with self._lock:
             if client_id in self.students:

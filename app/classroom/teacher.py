@@ -19,7 +19,8 @@ import plotly.graph_objects as go
 import segno
 import viser
 
-from app.classroom.room import EXERCISE_KEYS, Classroom, Row, RunPoint
+from app.classroom.results import results_csv
+from app.classroom.room import EXERCISE_KEYS, Row, RunPoint, ShardState
 from app.classroom.scenario import FOLDER_KEYS
 from app.page.folders import Value
 from app.page.images import image_html
@@ -56,6 +57,8 @@ EACH_BROWSER = N_("(each browser's own)")
 FOLDER_STATES = (N_("shown"), N_("locked"), N_("hidden"))
 STATES = {"walking": N_("walking"), "fallen": N_("fallen"), "paused": N_("paused"), "error": N_("error")}
 """A student's state (`Row.state`) as the table says it."""
+RESULTS_FILE = "class-results.csv"
+"""The name of the teacher's download of the class's results."""
 LAW_COLORS = {"regression": "#1f77b4", "thesis": "#d62728", "deadbeat": "#2ca02c", "raibert": "#9467bd"}
 
 
@@ -96,6 +99,9 @@ def table_html(rows: list[Row], now: float, t: Translate = N_) -> str:
             ),
         )
     )
+    hall = any(row.shard for row in rows)
+    if hall:
+        head = (t(N_("Shard")), *head)
     colors = {"walking": "#1a7f37", "fallen": "#c62828", "paused": "#555", "error": "#c62828"}
     body = []
     for row in sorted(rows, key=lambda r: r.name.lower()):
@@ -116,11 +122,27 @@ def table_html(rows: list[Row], now: float, t: Translate = N_) -> str:
             f"{escape(t(row.change))}<br><small>{_ago(now - row.changed_at, t)}</small>",
             done or "–",
         )
+        if hall:
+            cells = (escape(row.shard), *cells)
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
     style = "border-collapse:collapse;width:100%;font-size:0.85em"
     cell = "th,td{border-bottom:1px solid #ddd;padding:3px 4px;text-align:left;vertical-align:top}"
     header = "".join(f"<th>{h}</th>" for h in head)
     return f'<style>{cell}</style><table class="class-table" style="{style}"><tr>{header}</tr>{"".join(body)}</table>'
+
+
+def shards_html(shards: list[ShardState], now: float, t: Translate = N_) -> str:
+    """The lecture hall's servers, each with its tabs, and the last loss of each that was lost ("" for one server)."""
+    lines = []
+    for shard in shards:
+        tabs = t("{count} tabs").format(count=shard.tabs) if shard.tabs is not None else t("unreachable")
+        line = f"<b>{escape(t('Shard {name}').format(name=shard.name))}</b> · {tabs}"
+        if shard.lost_at is not None:
+            lost = t("lost {ago} with {count} students").format(ago=_ago(now - shard.lost_at, t), count=shard.lost)
+            back = t("restarting") if shard.back_at is None else t("serving again")
+            line += f' · <span style="color:#c62828"><b>{lost}</b></span>, {back}'
+        lines.append(line)
+    return '<p style="font-size:0.85em" role="status">' + "<br>".join(lines) + "</p>" if lines else ""
 
 
 def robot_text(variant: str, engine: str, t: Translate = N_) -> str:
@@ -177,12 +199,27 @@ class Desk(Protocol):
     def set_language(self, code: str, own: bool = True) -> None: ...
 
 
+class Class(Protocol):
+    """What the teacher's page asks of the class: one server's `Classroom`, or a lecture hall's every server
+    (`app.hall.hall.Hall`). The commands only queue work; rows and runs are those last refreshed."""
+
+    def send_setup(self, variant: str, values: dict[str, Value]) -> int: ...
+    def reset_all(self) -> None: ...
+    def pause_all(self, paused: bool) -> None: ...
+    def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None: ...
+    def allow_keys(self, allowed: bool) -> None: ...
+    def set_language(self, code: str | None) -> None: ...
+    def refresh(self) -> None: ...
+    def snapshot(self) -> tuple[list[Row], dict[tuple, RunPoint]]: ...
+    def shards(self) -> list[ShardState]: ...
+
+
 class TeacherPage:
     """The teacher's server, its own robot, and the class panel."""
 
     def __init__(
         self,
-        classroom: Classroom,
+        classroom: Class,
         port: int,
         new_session: Callable[[viser.ViserServer], Desk],
         class_url: Callable[[], str],
@@ -199,12 +236,18 @@ class TeacherPage:
         self.layout = self.session.layout(gui)
         panel = gui.add_panel()
         with panel.add_tab(N_("Class"), icon=viser.Icon.USERS):
+            self.hall = gui.add_html("")
             self.table = gui.add_html(table_html([], time.monotonic(), self._t))
             with gui.add_folder(N_("Everyone")):
                 self.send = gui.add_button(N_("Send my setup to all"), icon=viser.Icon.SEND)
                 self.reset_all = gui.add_button(N_("Reset all"), icon=viser.Icon.REFRESH)
                 self.pause_all = gui.add_button(N_("Pause all"), icon=viser.Icon.PLAYER_PAUSE)
                 self.play_all = gui.add_button(N_("Play all"), icon=viser.Icon.PLAYER_PLAY)
+                self.download = gui.add_button(
+                    N_("Download class results"),
+                    icon=viser.Icon.DOWNLOAD,
+                    hint=N_("One CSV file: every student's runs, and their exercises with prediction and verdict."),
+                )
                 self.keys = gui.add_checkbox(KEYS, True, hint=KEYS_HINT)
                 self.language = gui.add_dropdown(
                     CLASS_LANGUAGE,
@@ -286,6 +329,12 @@ class TeacherPage:
         self.pause_all.on_click(lambda _: classroom.pause_all(True))
         self.play_all.on_click(lambda _: classroom.pause_all(False))
 
+        def download(event: viser.GuiEvent) -> None:
+            if event.client is not None:
+                event.client.send_file_download(RESULTS_FILE, results_csv(*classroom.snapshot()).encode())
+
+        self.download.on_click(download)
+
         def arrange(_: object) -> None:
             states = {title: self._t.source(handle.value, FOLDER_STATES) for title, handle in self.folders.items()}
             hidden = frozenset(t for t, s in states.items() if s == "hidden")
@@ -323,6 +372,7 @@ class TeacherPage:
                 continue  # Nobody watches: the table and chart are not drawn.
             now = time.monotonic()
             rows, runs = self._classroom.snapshot()
+            self.hall.content = shards_html(self._classroom.shards(), now, self._t)
             self.table.content = table_html(rows, now, self._t)
             if now >= next_chart and runs != drawn:
                 next_chart, drawn = now + CHART_SECONDS, runs

@@ -13,7 +13,7 @@ from collections.abc import Iterator
 import pytest
 from helpers import ROOT
 
-import app.server as server_module
+import app.lab as lab_module
 from app.server import App
 
 pytestmark = pytest.mark.slow  # servers, processes or a cluster of their own
@@ -62,7 +62,7 @@ def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: 
     building, most = [0], [0]
     lock = threading.Lock()
 
-    class CountedSession(server_module.Session):
+    class CountedSession(lab_module.Session):
         def __init__(self, *args: object, **kwargs: object) -> None:
             with lock:
                 building[0] += 1
@@ -74,7 +74,7 @@ def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: 
                 with lock:
                     building[0] -= 1
 
-    monkeypatch.setattr(server_module, "Session", CountedSession)
+    monkeypatch.setattr(lab_module, "Session", CountedSession)
     server = App(host="127.0.0.1", port=0, workers=1)
     try:
         report = run_benchmark(server, clients=4)
@@ -87,7 +87,7 @@ def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: 
 
 def test_a_tab_that_closed_before_its_turn_gets_no_panel(monkeypatch: pytest.MonkeyPatch) -> None:
     built: list[object] = []
-    monkeypatch.setattr(server_module, "Session", lambda *args, **kwargs: built.append(args))
+    monkeypatch.setattr(lab_module, "Session", lambda *args, **kwargs: built.append(args))
     server = App(host="127.0.0.1", port=0, workers=1, max_tabs=1)
     try:
         gone = types.SimpleNamespace(client_id=10**6)  # Not among the server's clients: it has left.

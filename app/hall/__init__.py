@@ -1,0 +1,1 @@
+"""A lecture hall: one class URL served by several class servers (shards), on this machine or on a Dask cluster."""

@@ -1,0 +1,76 @@
+"""A lecture hall: the front on the class URL, the shards, and the teacher's page over all of them, with the
+teacher's own robot in this process."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import viser
+
+from app.classroom.teacher import TeacherPage
+from app.hall.front import Front
+from app.hall.hall import Hall, Shard
+from app.lab import Lab
+from app.page.atlas import Atlas
+from app.page.session import Session
+
+TEACHER = "teacher"
+"""The loop's key of the teacher's own robot."""
+
+
+class LectureHall:
+    """Serves the class URL over ``shards`` (started by ``start_shards`` once the front listens)."""
+
+    def __init__(
+        self,
+        host: str,
+        port: int,
+        start_shards: Callable[[str], list[Shard]],
+        teacher_port: int | None,
+        lan: str | None = None,
+        max_tabs: int | None = None,
+        record_dir: Path | None = None,
+        atlas: Atlas | None = None,
+    ) -> None:
+        """``start_shards(class_url)``: the shards, told the class URL their links give; ``teacher_port``: the
+        teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this machine's address on the class
+        network, when listening on all interfaces; ``max_tabs``: the most student tabs in the whole class."""
+        self.host, self.lan = host, lan
+        self.hall: Hall | None = None
+        self.front = Front(host, port, self._place, max_tabs)
+        self.hall = Hall(start_shards(self.class_url()), max_tabs)
+        self.lab = Lab(1, record_dir=record_dir, atlas=atlas)
+        self.teacher: TeacherPage | None = None
+        if teacher_port is not None:
+            lan_url = self.url(lan) if lan else None
+            self.teacher = TeacherPage(self.hall, teacher_port, self._teacher_robot, self.class_url, lan_url)
+        self.lab.loop.start()
+
+    @property
+    def port(self) -> int:
+        return self.front.port
+
+    def url(self, host: str | None = None) -> str:
+        return f"http://{host or self.host}:{self.port}"
+
+    def class_url(self) -> str:
+        """Where students open the class: the LAN address when listening on all interfaces."""
+        return self.url(self.lan) if self.lan else self.url()
+
+    def _place(self, front_host: str) -> str | None:
+        return self.hall.place(front_host) if self.hall is not None else None
+
+    def _teacher_robot(self, server: viser.ViserServer) -> Session:
+        session = self.lab.session(server, None, None)
+        self.lab.loop.add(TEACHER, session)
+        return session
+
+    def stop(self) -> None:
+        """Stop the front, every shard (each keeps its running recordings), the teacher's page and robot."""
+        self.front.stop()
+        if self.hall is not None:
+            self.hall.stop()
+        self.lab.stop()
+        if self.teacher is not None:
+            self.teacher.stop()
