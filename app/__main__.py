@@ -16,7 +16,7 @@ from typing import NoReturn
 
 import segno
 
-from app.hall.hall import Shard
+from app.hall.hall import Fleet
 from app.hall.lecture import LectureHall
 from app.hall.process import CORES_PER_SHARD, default_shards, local_shards, workers_per_shard
 from app.hall.shard import ShardLostError, ShardOptions
@@ -150,12 +150,12 @@ def start_hall(args: argparse.Namespace, lan: str | None) -> LectureHall:
         record_dir=str(args.record_dir), atlas=args.atlas.source if args.atlas is not None else None,
     )  # fmt: skip
 
-    def start_shards(front: str) -> list[Shard]:
+    def start_shards(front: str) -> Fleet:
         if args.scheduler is None:
-            return list(local_shards(args.shards, replace(options, front=front)))
+            return local_shards(args.shards, replace(options, front=front))
         from app.hall.cluster import cluster_shards
 
-        return list(cluster_shards(args.scheduler, args.shards, replace(options, front=front)))
+        return cluster_shards(args.scheduler, args.shards, replace(options, front=front))
 
     return LectureHall(args.host, args.port, start_shards, args.teacher_port, lan, args.max_tabs,
                        args.record_dir, args.atlas)  # fmt: skip

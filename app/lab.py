@@ -19,18 +19,18 @@ from app.sim.workers import WorkerPool
 
 
 class Lab:
-    """The loop over ``workers`` simulation processes, and a robot (`Session`) on any viser page."""
+    """The loop over the ``workers``' simulation processes, and a robot (`Session`) on any viser page."""
 
     def __init__(
         self,
-        workers: int,
+        workers: WorkerPool,
         behind: Callable[[], int] = lambda: 0,
         record_dir: Path | None = None,
         atlas: Atlas | None = None,
     ) -> None:
         """``behind``: how many browsers viser has not yet sent what was queued (`RealTimeLoop`);
         ``record_dir``: where recordings are also kept; ``atlas``: the Atlas tab's (None: each engine's own)."""
-        self.workers = WorkerPool(workers)
+        self.workers = workers
         """The worker processes that run the sessions' simulations."""
         self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=behind)
         self.files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")

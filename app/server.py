@@ -17,7 +17,7 @@ from app.page.language import language
 from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
-from app.sim.workers import default_workers
+from app.sim.workers import WorkerPool, default_workers
 from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
@@ -46,22 +46,23 @@ class App:
         lan: str | None = None,
         atlas: Atlas | None = None,
         front: str | None = None,
+        pool: WorkerPool | None = None,
     ) -> None:
         """``workers``: simulation processes (None: one per core but one); ``max_tabs``: tabs served
         at once (None: no limit), a tab beyond them is told the class is full; ``teacher_port``: the
         teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this machine's address
         on the class network, when listening on all interfaces; ``atlas``: the Atlas tab's on every engine (None:
         each engine's shipped one); ``front``: the class URL when a lecture hall's front sends tabs here
-        (`app.hall`; None: this server's own)."""
+        (`app.hall`; None: this server's own); ``pool``: worker processes already started, in place of
+        ``workers`` (a lecture hall's spare shard)."""
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         warm_up(ICONS)
         self.host, self.lan, self._front = host, lan, front
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
-        self.lab = Lab(
-            default_workers() if workers is None else workers, lambda: behind(self.server), record_dir, atlas
-        )
+        pool = pool or WorkerPool(default_workers() if workers is None else workers)
+        self.lab = Lab(pool, lambda: behind(self.server), record_dir, atlas)
         """The loop, its workers and what builds a robot."""
         self.loop, self.workers, self.releaser = self.lab.loop, self.lab.workers, self.lab.releaser
         self.max_tabs = max_tabs

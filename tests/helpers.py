@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import io
 import itertools
 import os
@@ -11,13 +12,14 @@ import time
 from collections.abc import Callable
 from concurrent.futures import Executor
 from pathlib import Path
+from urllib.parse import urlsplit
 
 import numpy as np
 import pytest
 import viser
 from playwright import sync_api
 
-from app.classroom.scenario import Scenario
+from app.classroom.scenario import Scenario, scenario_link
 from app.page.atlas import Atlases
 from app.page.session import Session
 from app.page.status import status_text
@@ -164,3 +166,48 @@ def scenario_params(scenario: Scenario) -> Params:
 def step_mean_velocity(x0: float, xdot0: float, T_step: float, Tc: float) -> float:
     """Mean forward speed over one LIPM step (m/s): (x(T) - x(0)) / T, the speed a placement law aims at."""
     return (lipm_state(x0, xdot0, T_step, Tc)[0] - x0) / T_step
+
+
+class HeadlessStudents:
+    """Student tabs without a browser (the load benchmark's clients), each opening the class URL with its name
+    as a browser does, connecting again when their server goes away, until :meth:`stop`."""
+
+    def __init__(self, class_url: str, names: list[str], seconds: float = 120.0) -> None:
+        import asyncio
+        import importlib.metadata
+        import threading
+
+        from load_clients import ClientStats, run_client, tab_socket
+
+        self.stats = {name: ClientStats() for name in names}
+        start = time.perf_counter()
+        version = importlib.metadata.version("viser")
+        sockets = [tab_socket(scenario_link(class_url, Scenario(name=name))) for name in names]
+        assert None not in sockets, "the class is full"
+        self.shards = {name: urlsplit(str(socket)).port for name, socket in zip(names, sockets)}
+        """The port of the server each tab was sent to."""
+        running: list[tuple[asyncio.AbstractEventLoop, asyncio.Future]] = []
+
+        async def run() -> None:
+            tabs = (
+                run_client(str(s), version, self.stats[n], start, start + seconds, True) for n, s in zip(names, sockets)
+            )
+            gathered = asyncio.gather(*tabs)
+            running.append((asyncio.get_running_loop(), gathered))
+            with contextlib.suppress(asyncio.CancelledError):
+                await gathered
+
+        self._running = running
+        self._thread = threading.Thread(target=asyncio.run, args=(run(),), daemon=True)
+        self._thread.start()
+
+    def walking_since(self, name: str, since: float) -> bool:
+        """Whether ``name``'s tab has shown its robot's simulated time since ``since`` (time.perf_counter)."""
+        return any(wall > since for wall, _ in self.stats[name].sim_times)
+
+    def stop(self) -> None:
+        """Close every tab."""
+        for loop, gathered in self._running:
+            if not loop.is_closed():  # else their time is up: they closed
+                loop.call_soon_threadsafe(gathered.cancel)
+        self._thread.join(timeout=30)

@@ -331,7 +331,8 @@ class TeacherPage:
 
         def download(event: viser.GuiEvent) -> None:
             if event.client is not None:
-                event.client.send_file_download(RESULTS_FILE, results_csv(*classroom.snapshot()).encode())
+                content = results_csv(*classroom.snapshot()).encode()
+                event.client.send_file_download(RESULTS_FILE, content, save_immediately=True)
 
         self.download.on_click(download)
 

@@ -13,7 +13,8 @@ from dataclasses import replace
 from typing import Any
 from urllib.parse import urlsplit
 
-from app.hall.process import ShardProcess
+from app.hall.hall import Fleet, Shard
+from app.hall.process import ShardProcess, Spares
 from app.hall.shard import ShardLostError, ShardOptions
 from biped.extras import require
 
@@ -31,7 +32,8 @@ class ShardActor:
         host = urlsplit(distributed.get_worker().address).hostname or "127.0.0.1"
         listen = options.host if options.host in ("0.0.0.0", "::") else host
         self._host = host
-        self._shard = ShardProcess(name, replace(options, host=listen))
+        self._spares = Spares(options.workers)
+        self._shard = ShardProcess(name, replace(options, host=listen), self._spares)
 
     def address(self) -> str:
         return self._shard.address(self._host)
@@ -47,6 +49,11 @@ class ShardActor:
 
     def stop(self) -> None:
         self._shard.stop()
+
+    def retire(self) -> None:
+        """Stop its shard and let its spare go: the hall is closing."""
+        self._shard.stop()
+        self._spares.close()
 
 
 class DaskShard:
@@ -96,17 +103,29 @@ class DaskShard:
         with contextlib.suppress(ShardLostError):  # Its worker is gone, and its process with it.
             self._ask("stop", timeout=START_SECONDS)
 
+    def retire(self) -> None:
+        with contextlib.suppress(ShardLostError):
+            self._ask("retire", timeout=START_SECONDS)
 
-def cluster_shards(scheduler: str, count: int | None, options: ShardOptions) -> list[DaskShard]:
-    """``count`` shards (None: one a worker) spread over the workers of the cluster at ``scheduler``."""
+
+def cluster_shards(scheduler: str, count: int | None, options: ShardOptions) -> Fleet:
+    """``count`` shards (None: one a worker) spread over the workers of the cluster at ``scheduler``; the fleet's
+    release closes the client."""
     distributed = require("distributed", "cluster", "--scheduler")
     client = distributed.Client(scheduler, timeout="10s")
     workers = sorted(client.scheduler_info()["workers"])
     if not workers:
         raise ShardLostError(f"the cluster at {scheduler} has no worker")
     count = count or len(workers)
-    return [
+    shards = [
         DaskShard(client, str(i + 1), replace(options, port=options.port + i if options.port else 0), worker)
         for i in range(count)
         for worker in (workers[i % len(workers)],)
     ]
+
+    def release() -> None:
+        for shard in shards:
+            shard.retire()
+        client.close()
+
+    return Fleet(list[Shard](shards), release)

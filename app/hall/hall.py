@@ -11,6 +11,7 @@ from __future__ import annotations
 import contextlib
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
@@ -46,6 +47,14 @@ class Shard(Protocol):
 
 
 @dataclass
+class Fleet:
+    """The shards of a hall, and what frees what they share once they have stopped (a cluster's client)."""
+
+    shards: list[Shard]
+    release: Callable[[], None] = lambda: None
+
+
+@dataclass
 class _Seen:
     """What the hall knows of one shard."""
 
@@ -71,10 +80,10 @@ class _Seen:
 class Hall:
     """Every shard's class as one (`app.classroom.teacher.Class`), and the tabs' placement over the shards."""
 
-    def __init__(self, shards: list[Shard], max_tabs: int | None = None) -> None:
+    def __init__(self, fleet: Fleet, max_tabs: int | None = None) -> None:
         """``max_tabs``: the most student tabs in the whole class (None: no limit)."""
-        self._shards, self.max_tabs = shards, max_tabs
-        self._seen = {shard.name: _Seen() for shard in shards}
+        self._shards, self._release, self.max_tabs = list(fleet.shards), fleet.release, max_tabs
+        self._seen = {shard.name: _Seen() for shard in self._shards}
         self._rules = ClassRules()
         self._restarting: set[str] = set()
         self._lock = threading.Lock()
@@ -215,3 +224,4 @@ class Hall:
         self._watcher.join(timeout=5.0)
         for shard in self._shards:
             shard.stop()
+        self._release()

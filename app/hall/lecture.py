@@ -10,10 +10,11 @@ import viser
 
 from app.classroom.teacher import TeacherPage
 from app.hall.front import Front
-from app.hall.hall import Hall, Shard
+from app.hall.hall import Fleet, Hall
 from app.lab import Lab
 from app.page.atlas import Atlas
 from app.page.session import Session
+from app.sim.workers import WorkerPool
 
 TEACHER = "teacher"
 """The loop's key of the teacher's own robot."""
@@ -26,21 +27,21 @@ class LectureHall:
         self,
         host: str,
         port: int,
-        start_shards: Callable[[str], list[Shard]],
+        start_shards: Callable[[str], Fleet],
         teacher_port: int | None,
         lan: str | None = None,
         max_tabs: int | None = None,
         record_dir: Path | None = None,
         atlas: Atlas | None = None,
     ) -> None:
-        """``start_shards(class_url)``: the shards, told the class URL their links give; ``teacher_port``: the
+        """``start_shards(class_url)``: the shards (`Fleet`), told the class URL their links give; ``teacher_port``: the
         teacher's page on 127.0.0.1 (None: none; 0: any free port); ``lan``: this machine's address on the class
         network, when listening on all interfaces; ``max_tabs``: the most student tabs in the whole class."""
         self.host, self.lan = host, lan
         self.hall: Hall | None = None
         self.front = Front(host, port, self._place, max_tabs)
         self.hall = Hall(start_shards(self.class_url()), max_tabs)
-        self.lab = Lab(1, record_dir=record_dir, atlas=atlas)
+        self.lab = Lab(WorkerPool(1), record_dir=record_dir, atlas=atlas)
         self.teacher: TeacherPage | None = None
         if teacher_port is not None:
             lan_url = self.url(lan) if lan else None

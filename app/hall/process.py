@@ -16,7 +16,8 @@ from dataclasses import replace
 from multiprocessing.managers import BaseProxy
 from typing import Any
 
-from app.hall.shard import EXPOSED, KEY_VARIABLE, ControlManager, ShardLostError, ShardOptions, options_argument
+from app.hall.hall import Fleet, Shard
+from app.hall.shard import EXPOSED, KEY_VARIABLE, ControlManager, ShardLostError, ShardOptions
 
 START_SECONDS = 60.0
 """Longest wait for a shard to say it serves (its first start imports the whole app)."""
@@ -29,12 +30,41 @@ CALL_ERRORS = (OSError, EOFError)
 """What a call to a shard that died raises (a refused or reset connection, a closed pipe)."""
 
 
-class ShardProcess:
-    """One shard process, ``python -m app.hall.shard``; its port stays the same across restarts."""
+class Spares:
+    """Shard processes started ahead (``python -m app.hall.shard``): one is always waiting, its app imported and
+    its workers started, to become the next shard started."""
 
-    def __init__(self, name: str, options: ShardOptions) -> None:
-        self.name, self._options = name, options
-        self._key = secrets.token_bytes(16)
+    def __init__(self, workers: int) -> None:
+        self._workers = workers
+        self.key = secrets.token_bytes(16)
+        """The key of every shard's control channel."""
+        self._lock = threading.Lock()
+        self._ready: subprocess.Popen[str] | None = None
+
+    def _spawn(self) -> subprocess.Popen[str]:
+        environment = {**os.environ, KEY_VARIABLE: self.key.hex()}
+        command = [sys.executable, "-m", "app.hall.shard", str(self._workers)]
+        return subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=environment)
+
+    def take(self) -> subprocess.Popen[str]:
+        """A spare (started now if the one waiting died), and a new one started to wait in its place."""
+        with self._lock:
+            ready, self._ready = self._ready, self._spawn()
+        return ready if ready is not None and ready.poll() is None else self._spawn()
+
+    def close(self) -> None:
+        """Let the waiting spare go (it stops its workers and exits)."""
+        with self._lock:
+            ready, self._ready = self._ready, None
+        if ready is not None:
+            _close(ready)
+
+
+class ShardProcess:
+    """One shard process, a spare given its options; its port stays the same across restarts."""
+
+    def __init__(self, name: str, options: ShardOptions, spares: Spares) -> None:
+        self.name, self._options, self._spares = name, options, spares
         self._process: subprocess.Popen[str] | None = None
         self._proxy: BaseProxy | None = None
         self._lock = threading.Lock()
@@ -50,10 +80,14 @@ class ShardProcess:
         return self._process.pid if self._process is not None else None
 
     def start(self) -> None:
-        """Start the process and wait until it serves (`ShardLostError` if it does not)."""
-        environment = {**os.environ, KEY_VARIABLE: self._key.hex()}
-        command = [sys.executable, "-m", "app.hall.shard", options_argument(self._options)]
-        process = subprocess.Popen(command, stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True, env=environment)
+        """Give a spare this shard's options and wait until it serves (`ShardLostError` if it does not)."""
+        process = self._spares.take()
+        assert process.stdin is not None
+        try:
+            process.stdin.write(self._options.line())
+            process.stdin.flush()
+        except OSError:
+            pass  # It died: it says nothing, and that is reported below.
         line = _first_line(process, START_SECONDS)
         try:
             said = json.loads(line)
@@ -61,7 +95,7 @@ class ShardProcess:
             process.kill()
             raise ShardLostError(f"shard {self.name} did not start (it said {line!r})") from None
         self._options = replace(self._options, port=said["port"])  # the same port when it is restarted
-        manager = ControlManager(address=("127.0.0.1", said["control"]), authkey=self._key)
+        manager = ControlManager(address=("127.0.0.1", said["control"]), authkey=self._spares.key)
         manager.connect()
         with self._lock:
             self._process, self._proxy = process, manager.classroom()
@@ -84,16 +118,20 @@ class ShardProcess:
         """Close its input (it stops as a server does on Ctrl-C), and kill it if it has not stopped in time."""
         with self._lock:
             process, self._process, self._proxy = self._process, None, None
-        if process is None:
-            return
-        if process.stdin is not None:
-            with contextlib.suppress(OSError):  # It died: nothing reads it.
-                process.stdin.close()
-        try:
-            process.wait(timeout=STOP_SECONDS)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        if process is not None:
+            _close(process)
+
+
+def _close(process: subprocess.Popen[str]) -> None:
+    """Close its input (it stops as a server does on Ctrl-C), and kill it if it has not stopped in time."""
+    if process.stdin is not None:
+        with contextlib.suppress(OSError):  # It died: nothing reads it.
+            process.stdin.close()
+    try:
+        process.wait(timeout=STOP_SECONDS)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        process.wait()
 
 
 def _first_line(process: subprocess.Popen[str], timeout: float) -> str:
@@ -125,13 +163,14 @@ def workers_per_shard(shards: int) -> int:
     return max(1, cores() // shards - 1)
 
 
-def local_shards(count: int, options: ShardOptions) -> list[ShardProcess]:
-    """``count`` shards on this machine, started side by side; the first on ``options.port`` (0: any free port)
-    and each next one on the port after."""
+def local_shards(count: int, options: ShardOptions) -> Fleet:
+    """``count`` shards on this machine, started side by side, and a spare; the first on ``options.port`` (0: any
+    free port) and each next one on the port after."""
+    spares = Spares(options.workers)
 
-    def start(index: int) -> ShardProcess:
+    def start(index: int) -> Shard:
         port = options.port + index if options.port else 0
-        return ShardProcess(str(index + 1), replace(options, port=port))
+        return ShardProcess(str(index + 1), replace(options, port=port), spares)
 
     with ThreadPoolExecutor(max_workers=count) as pool:
-        return list(pool.map(start, range(count)))
+        return Fleet(list(pool.map(start, range(count))), spares.close)

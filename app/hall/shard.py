@@ -1,9 +1,12 @@
 """One shard of a lecture hall: a class server (`app.server.App`) in a process of its own, its class reachable by
 its parent through a `multiprocessing.managers.BaseManager` on the loopback.
 
-``python -m app.hall.shard '{"port": 8082, ...}'`` starts it (the key of its control channel in the
-environment's ``BIPED_LAB_SHARD_KEY``), prints one JSON line with the ports it listens on, and runs
-until its standard input closes (its parent stopped or died), then stops as ``python -m app`` does.
+``python -m app.hall.shard WORKERS`` starts a spare: it imports the app and starts its simulation
+workers, then waits for one JSON line of `ShardOptions` on its standard input (the key of its
+control channel in the environment's ``BIPED_LAB_SHARD_KEY``). Given them, it serves, prints one
+JSON line with the ports it listens on, and runs until its standard input closes (its parent
+stopped or died), then stops as ``python -m app`` does. A spare lets a lost shard be replaced in
+the time a server takes to open its port.
 """
 
 from __future__ import annotations
@@ -36,6 +39,10 @@ class ShardOptions:
     record_dir: str | None = None  # where recordings are also kept
     atlas: str | None = None  # a `biped sweep` CSV for the Atlas tab (None: each engine's own)
 
+    def line(self) -> str:
+        """The options as the line a spare reads."""
+        return json.dumps(asdict(self)) + "\n"
+
 
 class ShardLostError(Exception):
     """A shard cannot be reached: it did not start, it died, or its machine did."""
@@ -45,19 +52,29 @@ class ControlManager(BaseManager):
     """The control channel of a shard: one object, its `Classroom`."""
 
 
-def serve(options: ShardOptions) -> None:
-    """Run one shard until standard input closes."""
-    from app.page.atlas import load_atlas
-    from app.server import App
-    from app.sim.memory import collect_rarely
-
+def serve(workers: int) -> None:
+    """Wait as a spare with ``workers`` started, then run the shard its options describe until standard input
+    closes."""
     said = os.fdopen(os.dup(sys.stdout.fileno()), "w")  # the pipe its parent reads the ports from
     os.dup2(sys.stderr.fileno(), sys.stdout.fileno())  # What viser or anything else prints goes to the terminal.
+    from app.page.atlas import load_atlas
+    from app.server import ICONS, App
+    from app.sim.memory import collect_rarely
+    from app.sim.workers import WorkerPool
+    from app.viser_internals import warm_up
+
     collect_rarely()
+    warm_up(ICONS)
+    pool = WorkerPool(workers)
+    line = sys.stdin.readline()
+    if not line:  # The hall stopped before it needed this spare.
+        pool.close()
+        return
+    options = ShardOptions(**json.loads(line))
     atlas = load_atlas(options.atlas) if options.atlas else None
     record_dir = Path(options.record_dir) if options.record_dir else None
-    app = App(host=options.host, port=options.port, record_dir=record_dir, workers=options.workers,
-              atlas=atlas, front=options.front)  # fmt: skip
+    app = App(host=options.host, port=options.port, record_dir=record_dir, atlas=atlas, front=options.front,
+              pool=pool)  # fmt: skip
     ControlManager.register("classroom", callable=lambda: app.classroom, exposed=EXPOSED)
     manager = ControlManager(address=("127.0.0.1", 0), authkey=bytes.fromhex(os.environ[KEY_VARIABLE]))
     server = manager.get_server()
@@ -70,14 +87,5 @@ def serve(options: ShardOptions) -> None:
         app.stop()
 
 
-def main() -> None:
-    serve(ShardOptions(**json.loads(sys.argv[1])))
-
-
-def options_argument(options: ShardOptions) -> str:
-    """``options`` as the command-line argument of ``python -m app.hall.shard``."""
-    return json.dumps(asdict(options))
-
-
 if __name__ == "__main__":
-    main()
+    serve(int(sys.argv[1]))

@@ -22,9 +22,10 @@ def test_the_class_csv_has_each_run_and_each_checked_exercise() -> None:
     table = list(csv.DictReader(io.StringIO(results_csv(rows, runs))))
     assert tuple(table[0]) == COLUMNS
     assert [(r["student"], r["record"], r["run"]) for r in table] == [
-        ("Ann", "run", "2"), ("Bo", "run", "1"), ("Bo", "exercise", ""),
+        ("Ann", "student", ""), ("Bo", "student", ""), ("Bo", "exercise", ""), ("Ann", "run", "2"), ("Bo", "run", "1"),
     ]  # fmt: skip
-    ann, bo_run, bo_exercise = table
+    ann_now, bo_now, bo_exercise, ann, bo_run = table
+    assert (ann_now["state"], ann_now["steps"], bo_now["mean_speed"]) == ("fallen", "3", "0.61")
     assert (ann["fell"], ann["mean_speed"], ann["engine"], ann["shard"]) == ("1", "", "box2d", "1")
     assert (bo_run["v_d"], bo_run["T_step"], bo_run["mean_speed"]) == ("0.6", "0.4", "0.61")
     assert (bo_exercise["exercise"], bo_exercise["prediction"], bo_exercise["passed"]) == ("speed", "about 0.6", "1")

@@ -10,7 +10,7 @@ import pytest
 from helpers import wait_until
 
 from app.classroom.room import Row, RunPoint
-from app.hall.hall import PENDING_SECONDS, Hall
+from app.hall.hall import PENDING_SECONDS, Fleet, Hall
 from app.hall.shard import ShardLostError
 
 
@@ -63,7 +63,7 @@ def shards() -> list[FakeShard]:
 
 @pytest.fixture
 def hall(shards: list[FakeShard]) -> Iterator[Hall]:
-    hall = Hall(list(shards), max_tabs=5)
+    hall = Hall(Fleet(list(shards)), max_tabs=5)
     yield hall
     hall.stop()
 
@@ -92,7 +92,7 @@ def test_max_tabs_holds_for_the_whole_class(hall: Hall, shards: list[FakeShard])
 
 
 def test_a_tab_that_never_came_stops_counting(shards: list[FakeShard], monkeypatch: pytest.MonkeyPatch) -> None:
-    hall = Hall(list(shards), max_tabs=1)
+    hall = Hall(Fleet(list(shards)), max_tabs=1)
     try:
         assert hall.place("h") is not None and hall.place("h") is None
         later = time.monotonic() + PENDING_SECONDS + 1
