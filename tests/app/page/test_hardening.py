@@ -184,6 +184,9 @@ def test_a_browser_can_only_address_its_own_robot() -> None:
         (["--record-dir", "/proc/no/such"], "cannot write recordings"),
         (["--workers", "0"], "1 or more"),
         (["--max-tabs", "two"], "1 or more"),
+        (["--shards", "0"], "1 or more"),
+        (["--shards", "2", "--shared"], "cannot be split over shards"),
+        (["--scheduler", "tcp://127.0.0.1:1", "--port", "0", "--teacher-port", "0"], "did not start"),
     ],
 )
 def test_bad_command_lines_exit_2_with_one_line(args: list[str], names: str) -> None:
