@@ -12,6 +12,7 @@ import contextlib
 import threading
 import time
 from collections.abc import Callable
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
@@ -222,6 +223,6 @@ class Hall:
         with self._lock:
             self._stop.set()
         self._watcher.join(timeout=5.0)
-        for shard in self._shards:
-            shard.stop()
+        with ThreadPoolExecutor(max_workers=len(self._shards) or 1) as stopping:  # each keeps its recordings
+            list(stopping.map(lambda shard: shard.stop(), self._shards))
         self._release()

@@ -23,9 +23,9 @@ START_SECONDS = 60.0
 """Longest wait for a shard to say it serves (its first start imports the whole app)."""
 STOP_SECONDS = 10.0
 """Longest wait for a shard to stop cleanly (keeping running recordings) before it is killed."""
-CORES_PER_SHARD = 4
+CORES_PER_SHARD = 2
 """A shard's server takes about a core at its capacity and its simulation workers about as much again
-(docs/experiments.md, "A lecture hall"): one shard per this many cores."""
+(docs/design.md, "A lecture hall"): one shard per this many cores."""
 CALL_ERRORS = (OSError, EOFError)
 """What a call to a shard that died raises (a refused or reset connection, a closed pipe)."""
 
