@@ -36,6 +36,8 @@ CHROMIUM_ARGS = [
     "--disable-sync",
     "--no-first-run",
 ]
+DESKTOP = {"width": 1280, "height": 800}
+"""A laptop's screen, the size of the screenshots in docs/."""
 SMALL_VIEWPORT = {"width": 800, "height": 600}
 """For the tabs no screenshot is taken of: software WebGL costs CPU per pixel."""
 FRAME = 1 / 30

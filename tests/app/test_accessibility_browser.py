@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 from axe_playwright_python.sync_playwright import Axe
-from helpers import ROOT, wait_until
+from helpers import DESKTOP, ROOT, wait_until
 from playwright import sync_api
 
 from app.classroom.scenario import Scenario, scenario_link
@@ -31,7 +31,7 @@ from app.server import App
 WCAG = ["wcag2a", "wcag2aa", "wcag21a", "wcag21aa"]
 """axe's tags of the WCAG 2.0 and 2.1 level A and AA rules."""
 DOC = ROOT / "docs" / "accessibility.md"
-DESKTOP, SMALL, PHONE = {"width": 1280, "height": 800}, {"width": 1000, "height": 700}, {"width": 390, "height": 844}
+SMALL, PHONE = {"width": 1000, "height": 700}, {"width": 390, "height": 844}
 """The pages scanned at a laptop's size and a phone's; the others smaller (software WebGL costs CPU per pixel)."""
 STUDENT_TABS = {
     "Live plots": ".uplot",
@@ -89,34 +89,6 @@ def assert_only_viser_violations(page: sync_api.Page, name: str) -> None:
     assert not unexplained, f"{name}: violations the app must fix:\n" + "\n".join(unexplained)
 
 
-@pytest.fixture(scope="module")
-def app() -> Iterator[App]:
-    app = App(host="127.0.0.1", port=0, teacher_port=0)
-    yield app
-    app.stop()
-
-
-@pytest.fixture(scope="module")
-def open_page(app: App, browser: sync_api.Browser) -> Callable[..., tuple[sync_api.Page, Session | None]]:
-    """Open a URL in a fresh context: the page, and the student session it got (None for the teacher's page).
-    Close it when done (``page.context.close()``): software WebGL draws every open page."""
-
-    def open_page(url: str, viewport: dict[str, int] = SMALL) -> tuple[sync_api.Page, Session | None]:
-        known = set(app.sessions)
-        context = browser.new_context(viewport=viewport)
-        context.set_default_timeout(60_000)
-        page = context.new_page()
-        page.goto(url)
-        page.get_by_role("button", name="Reset", exact=True).first.wait_for()
-        if app.teacher is not None and url == app.teacher.url():
-            return page, None
-        wait_until(lambda: set(app.sessions) - known, 30, "a session for the new tab")
-        (key,) = set(app.sessions) - known
-        return page, app.sessions[key]
-
-    return open_page
-
-
 def link(app: App, **switches: object) -> str:
     return scenario_link(app.class_url(), Scenario(**switches))
 
@@ -138,7 +110,7 @@ def described(app: App, open_page) -> Iterator[sync_api.Page]:
 @pytest.fixture(scope="class")
 def linked(app: App, open_page) -> Iterator[tuple[sync_api.Page, Session]]:
     """A student page from a link with describe=1 and keys=off."""
-    page, session = open_page(link(app, describe=True, keys=False))
+    page, session = open_page(link(app, describe=True, keys=False), SMALL)
     assert session is not None
     yield page, session
     page.context.close()
@@ -156,7 +128,7 @@ def teacher(app: App, open_page) -> Iterator[sync_api.Page]:
 @pytest.fixture(scope="class")
 def keyboard(app: App, open_page) -> Iterator[tuple[sync_api.Page, Session]]:
     """A plain student page, driven from the keyboard."""
-    page, session = open_page(app.url())
+    page, session = open_page(app.url(), SMALL)
     assert session is not None
     yield page, session
     page.context.close()

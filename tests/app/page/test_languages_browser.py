@@ -9,10 +9,9 @@ or does not translate is listed in `NOT_MESSAGES` (docs/accessibility.md, "Langu
 from __future__ import annotations
 
 import re
-from collections.abc import Callable, Iterator
 
 import pytest
-from helpers import CHROMIUM, CHROMIUM_ARGS, keep_screenshot, wait_until
+from helpers import CHROMIUM, CHROMIUM_ARGS, DESKTOP, keep_screenshot, wait_until
 from playwright import sync_api
 
 from app.classroom.scenario import Scenario, scenario_link
@@ -22,7 +21,6 @@ from app.page.folders import PARAMS
 from app.page.help import HELP
 from app.page.inputs import slider_label
 from app.page.language import DEFAULT, LANGUAGES, PSEUDO, language
-from app.page.session import Session
 from app.server import App
 from biped.params import ENGINES, MOTORS, PARAM_SPECS, PRESETS, VARIANTS
 
@@ -35,7 +33,6 @@ NOT_MESSAGES = (
 """Lines the app shows as they are: thesis symbols with units, formulas, the page's name, viser's texts; also the
 help text's formulas, the names a choice has in links (laws, robot versions, presets, engines, grounds) and the
 languages' own names."""
-DESKTOP = {"width": 1280, "height": 800}
 SPANISH = "--accept-lang=es-ES,es"
 """Chromium's languages setting, which it sends as Accept-Language (with a websocket's request too)."""
 SHOTS = {"de": "screenshot-de.png", "zh": "screenshot-zh.png"}
@@ -57,37 +54,6 @@ def owned(line: str) -> bool:
     return (
         bool(re.search(r"[A-Za-z]{2}", line)) and line not in AS_IS and not any(p.fullmatch(line) for p in NOT_MESSAGES)
     )
-
-
-@pytest.fixture(scope="module")
-def app() -> Iterator[App]:
-    app = App(host="127.0.0.1", port=0, teacher_port=0)
-    yield app
-    app.stop()
-
-
-@pytest.fixture(scope="module")
-def open_page(app: App, browser: sync_api.Browser) -> Callable[..., tuple[sync_api.Page, Session | None]]:
-    """Open a URL in a fresh context of a browser set to ``locale``: the page, and the student session it got
-    (None for the teacher's page). Close it when done: software WebGL draws every open page."""
-
-    def open_page(
-        url: str, locale: str = "en-US", viewport: dict[str, int] = DESKTOP
-    ) -> tuple[sync_api.Page, Session | None]:
-        known = set(app.sessions)
-        context = browser.new_context(viewport=viewport, locale=locale)
-        context.set_default_timeout(90_000)
-        page = context.new_page()
-        page.goto(url)
-        if app.teacher is not None and url == app.teacher.url():
-            page.get_by_role("button", name="Send my setup to all").wait_for()
-            return page, None
-        page.locator(".uplot").first.wait_for()
-        wait_until(lambda: set(app.sessions) - known, 30, "a session for the new tab")
-        (key,) = set(app.sessions) - known
-        return page, app.sessions[key]
-
-    return open_page
 
 
 def link(app: App, **switches: object) -> str:
