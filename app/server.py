@@ -164,7 +164,9 @@ class App:
                     session.set_language(lang)  # the student's own: the class's language leaves it
                 self.classroom.join(client, session)
         except Exception as error:
-            client.gui.add_markdown(f"**Biped Lab could not start a robot for this tab:** `{error}`")
+            t = language(self.classroom.language_of(client)[0])
+            said = t("**Biped Lab could not start a robot for this tab:** `{error}`")
+            client.gui.add_markdown(said.format(error=error))
             raise
         with self._lock:
             if client.client_id in self.server.get_clients():

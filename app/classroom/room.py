@@ -53,6 +53,18 @@ class Pupil(GhostOwner, Protocol):
     def layout(self, gui: viser.GuiApi, camera: viser.CameraHandle | None = None) -> Layout: ...
 
 
+Change = tuple[tuple[str, dict[str, str]], ...]
+"""A change of setup on the teacher's table: phrases, each a message and its values (`change_text`)."""
+JOINED: Change = ((N_("joined"), {}),)
+RESET: Change = ((N_("reset"), {}),)
+CHANGED = {
+    (True, True): N_("{name} {old} → {new}"),
+    (True, False): N_("{name} {old} → default"),
+    (False, True): N_("{name} default → {new}"),
+}
+"""A value's change, by whether the setups before and after have it (else it is the default)."""
+
+
 @dataclass(frozen=True)
 class Row:
     """One student tab on the teacher's table."""
@@ -65,7 +77,7 @@ class Row:
     law: str
     variant: str
     engine: str  # pymunk or box2d
-    change: str  # the last change of setup
+    change: str  # the last change of setup, in the teacher page's language
     changed_at: float  # wall time (time.monotonic) of that change
     exercises: dict[str, bool]  # exercise key -> passed, for those checked
     predictions: dict[str, str] = field(default_factory=dict)  # exercise key -> what the student predicted
@@ -123,22 +135,27 @@ class Student:
     name: str
     results: dict[str, tuple[str, Verdict]] = field(default_factory=dict)  # key -> (prediction, verdict)
     setup: tuple[str, dict[str, Value]] | None = None
-    change: str = "joined"
+    change: Change = JOINED
     changed_at: float = field(default_factory=time.monotonic)
     ghost: GhostTab | None = None
     lesson: LessonTab | None = None
 
 
-def _describe(before: tuple[str, dict[str, Value]], after: tuple[str, dict[str, Value]]) -> str:
-    """What differs between two setups, in a few words."""
-    parts = [f"robot {after[0]}"] if before[0] != after[0] else []
+def _describe(before: tuple[str, dict[str, Value]], after: tuple[str, dict[str, Value]]) -> Change:
+    """What differs between two setups, a phrase each."""
+    parts = [(N_("robot {variant}"), {"variant": after[0]})] if before[0] != after[0] else []
     old, new = before[1], after[1]
     parts += [
-        f"{name} {old.get(name, 'default')} → {new.get(name, 'default')}"
+        (CHANGED[name in old, name in new], {"name": name, "old": str(old.get(name)), "new": str(new.get(name))})
         for name in dict.fromkeys([*new, *old])  # a value a link set off the panel may drop out
         if old.get(name) != new.get(name)
     ]
-    return ", ".join(parts[:3]) + (" …" if len(parts) > 3 else "") or "reset"
+    return tuple(parts) or RESET
+
+
+def change_text(change: Change, t: Translate = N_) -> str:
+    """A change of setup in ``t``'s language, in a few words: its first three phrases."""
+    return ", ".join(t(message).format(**values) for message, values in change[:3]) + (" …" if len(change) > 3 else "")
 
 
 class Classroom:
@@ -277,14 +294,14 @@ class Classroom:
             return list(self.rows.values()), dict(self.runs)
 
     # -- state, read in the loop thread ----------------------------------------------------
-    def refresh(self) -> None:
-        """Ask every session for its row and run point (they arrive within a frame)."""
+    def refresh(self, t: Translate = N_) -> None:
+        """Ask every session for its row and run point, in ``t``'s language (they arrive within a frame)."""
         with self._lock:
             students = dict(self.students)
         for client_id, student in students.items():
-            student.session.call_soon(lambda c=client_id, s=student: self._note(c, s))
+            student.session.call_soon(lambda c=client_id, s=student: self._note(c, s, t))
 
-    def _note(self, client_id: int, student: Student) -> None:
+    def _note(self, client_id: int, student: Student, t: Translate) -> None:
         session, run = student.session, student.session.runs
         setup = session.setup()
         if student.setup is not None and setup != student.setup:
@@ -297,10 +314,10 @@ class Classroom:
         else:
             state = "paused" if session.paused else "walking"
         gait = run.params.gait
-        name = student.name or f"tab {client_id}"
+        name = student.name or t("tab {number}").format(number=client_id)
         speed = run.mean_speed()
         robot = (run.params.variant, run.params.sim.engine)
-        row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, *robot, student.change,
+        row = Row(name, state, run.step_count, speed, gait.v_d, gait.strategy, *robot, change_text(student.change, t),
                   student.changed_at, {k: v.passed for k, (_, v) in student.results.items()},
                   {k: said for k, (said, _) in student.results.items() if said.strip()})  # fmt: skip
         point = RunPoint(name, gait.v_d, speed, run.fall is not None, gait.strategy, *robot, gait.T_step)

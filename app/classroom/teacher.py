@@ -30,6 +30,8 @@ from app.viser_internals import request_header
 
 TEACHER_HOST = "127.0.0.1"
 """The teacher's page listens on this machine's loopback only."""
+LABEL = N_("Biped Lab · teacher")
+"""The name at the top of the page's panel."""
 REFRESH_SECONDS, CHART_SECONDS = 1.0, 2.0
 """Wall seconds between table refreshes, and between class chart redraws (when a run changed)."""
 QR_MODULE_PX = 12
@@ -113,7 +115,7 @@ def table_html(rows: list[Row], now: float, t: Translate = N_) -> str:
             str(row.steps),
             f"{speed} / {row.v_d:.2f}",
             f"{escape(row.law)}<br><small>{escape(robot_text(row.variant, row.engine, t))}</small>",
-            f"{escape(t(row.change))}<br><small>{_ago(now - row.changed_at, t)}</small>",
+            f"{escape(row.change)}<br><small>{_ago(now - row.changed_at, t)}</small>",
             done or "–",
         )
         body.append("<tr>" + "".join(f"<td>{c}</td>" for c in cells) + "</tr>")
@@ -191,7 +193,7 @@ class TeacherPage:
         """``new_session``: the teacher's own robot, built on this page's server; ``class_url``: where students
         open the class; ``lan_url``: this machine's address on the class network (None: not listening there)."""
         self._classroom, self._class_url, self._lan_url = classroom, class_url, lan_url
-        self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label="Biped Lab · teacher", verbose=False)
+        self.server = viser.ViserServer(host=TEACHER_HOST, port=port, label=LABEL, verbose=False)
         set_up_page(self.server)
         self.session = new_session(self.server)
         self.session.set_paused(True)  # The teacher's robot costs the class nothing until Play.
@@ -255,6 +257,7 @@ class TeacherPage:
 
     def _say_again(self) -> None:
         """After a switch of the page's language: its texts made on the fly, in the new one."""
+        self.server.gui.set_panel_label(self._t(LABEL))
         self.show_join()
         self.qr.content = self._qr()
         self.said.content = ""
@@ -318,7 +321,7 @@ class TeacherPage:
         while not self._stop.wait(REFRESH_SECONDS):
             if self._redraw:
                 self._redraw, drawn, next_chart = False, None, 0.0
-            self._classroom.refresh()
+            self._classroom.refresh(self._t)
             if not self.server.get_clients():
                 continue  # Nobody watches: the table and chart are not drawn.
             now = time.monotonic()

@@ -80,4 +80,4 @@ class Recorder:
         """The tab closed: the recording's files are kept on the server."""
         recording, self.recording = self.recording, None
         if recording is not None:
-            self._delivery.send(recording, None, params, "the tab was closed", lambda: True)
+            self._delivery.send(recording, None, params, N_("the tab was closed"), lambda: True)

@@ -11,9 +11,10 @@ import viser
 from helpers import scenario_params
 
 from app.classroom.lesson import EXERCISES, check_point_feet, check_push, check_speed
-from app.classroom.room import _describe
+from app.classroom.room import _describe, change_text
 from app.classroom.scenario import Scenario, parse_scenario, scenario_link, scenario_query
 from app.classroom.teacher import class_figure, qr_image, table_html
+from app.page.language import language
 from app.sim.runs import RunLog
 from app.viser_internals import websocket_path
 from biped.engines.pymunk import Simulation
@@ -70,11 +71,12 @@ def test_only_what_differs_from_the_defaults_goes_in_the_link() -> None:
 
 def test_the_teachers_table_names_each_change_of_setup_one_dropped_too() -> None:
     before = ("feet-ankle-control", {"engine": "pymunk", "mu": 0.5, "v_d": 0.6})
-    assert (
-        _describe(before, ("feet-ankle-control", {"engine": "pymunk", "v_d": 0.7})) == "v_d 0.6 → 0.7, mu 0.5 → default"
-    )
-    assert _describe(before, ("point-feet", dict(before[1]))) == "robot point-feet"
-    assert _describe(before, before) == "reset"
+    dropped = _describe(before, ("feet-ankle-control", {"engine": "pymunk", "v_d": 0.7}))
+    assert change_text(dropped) == "v_d 0.6 → 0.7, mu 0.5 → default"
+    assert change_text(_describe(before, ("point-feet", dict(before[1])))) == "robot point-feet"
+    assert change_text(_describe(before, before)) == "reset"
+    german = change_text(dropped, language("de"))  # in the teacher page's language: its words, not the symbols
+    assert german.startswith("v_d 0.6 → 0.7, mu 0.5 → ") and "default" not in german
 
 
 def test_the_websocket_path_is_read_from_the_live_connection() -> None:
