@@ -220,6 +220,7 @@ class LessonTab:
         self._t = Texts.of(gui)
         gui.add_markdown(N_("Predict first, then do it in the simulation and press **Check my run**."))
         self.results: dict[str, viser.GuiMarkdownHandle] = {}
+        self._shown: dict[str, tuple[Exercise, str, RunLog]] = {}  # each verdict shown: the prediction, the run
         for exercise in EXERCISES:
             with gui.add_folder(exercise.title):  # Open: viser's folder header is not reachable by Tab.
                 gui.add_markdown(exercise.task)
@@ -227,12 +228,24 @@ class LessonTab:
                 button = gui.add_button(N_("Check my run"), hint=N_("Judges the run since the last Reset."))
                 self.results[exercise.key] = gui.add_markdown("")
                 button.on_click(lambda _, e=exercise, p=prediction: self._run_soon(lambda: self._check(e, p.value)))
+        self._t.on_switch(self._say_again)
 
     def _check(self, exercise: Exercise, prediction: str) -> None:
+        run = self._run_log().snapshot()
+        self._shown[exercise.key] = (exercise, prediction, run)
+        self._report(exercise.key, prediction, self._show(exercise, prediction, run))
+
+    def _show(self, exercise: Exercise, prediction: str, run: RunLog) -> Verdict:
+        """Show the verdict of ``exercise`` on ``run``, in the page's language."""
         t = self._t
-        verdict = exercise.check(self._run_log(), t=t)
-        mark = "✅ " + (t("**Passed**") if verdict.passed else t("**Not yet**"))
+        verdict = exercise.check(run, t=t)
+        mark = "✅ " + t("**Passed**") if verdict.passed else "❌ " + t("**Not yet**")
         why = "\n\n" + t("*Why:* {why}").format(why=t(exercise.why)) if verdict.passed else ""
         said = "\n\n" + t("You predicted: {prediction}").format(prediction=prediction) if prediction.strip() else ""
         self.results[exercise.key].content = f"{mark}: {verdict.detail}.{said}{why}"
-        self._report(exercise.key, prediction, verdict)
+        return verdict
+
+    def _say_again(self) -> None:
+        """After a switch of the page's language: the verdicts shown, in the new one (judged on the same runs)."""
+        for exercise, prediction, run in self._shown.values():
+            self._show(exercise, prediction, run)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 from collections import deque
 from dataclasses import dataclass
 
@@ -50,6 +51,12 @@ class RunLog:
             self.params = frame.params
         self.steps.extend(frame.steps)
         self.step_count, self.time, self.fall = frame.step_count, frame.time, frame.fall
+
+    def snapshot(self) -> RunLog:
+        """The run as it is now, apart from this log (which goes on growing)."""
+        run = copy.copy(self)
+        run.steps, run.pushes = deque(self.steps, maxlen=STEPS_KEPT), list(self.pushes)
+        return run
 
     def push(self, impulse: float, mass: float) -> None:
         self.pushes.append(PushRecord(impulse, mass, self.step_count))

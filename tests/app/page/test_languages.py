@@ -15,6 +15,7 @@ import viser
 from babel.messages.pofile import read_po
 from helpers import ROOT, Frames, page_session, shown_status
 
+from app.classroom.lesson import EXERCISES, LessonTab
 from app.page import choice
 from app.page.biped_texts import PARAM_DOCS, WHOLE, biped_text, translated_figure
 from app.page.folders import PARAMS
@@ -197,3 +198,19 @@ def test_the_sessions_notices_are_said_in_its_language(session: Session, monkeyp
     frames.run(0.05)
     assert session.notice.startswith("Ignoriert: engine='nonexistent' ist")
     assert "Ignoriert" in shown_status(session)
+
+
+def test_a_verdict_shown_is_said_again_in_the_new_language(session: Session) -> None:
+    """A Lesson verdict on the page is judged again on the run it judged (not the run now), in the new language."""
+    frames = Frames(session)
+    lesson = LessonTab(session.gui, session.call_soon, lambda: session.runs, lambda *_: None)
+    frames.run(1.0)
+    steps = session.runs.step_count
+    lesson._check(EXERCISES[0], "0.8 m/s")
+    shown = lesson.results[EXERCISES[0].key]
+    assert shown.content.startswith("❌ **Not yet**: walk at least") and "You predicted: 0.8 m/s" in shown.content
+    frames.run(1.0)  # the run goes on walking
+    session.set_language("de")
+    frames.run(0.05)
+    assert shown.content.startswith("❌ **Noch nicht**: laufe zuerst mindestens 10 Schritte")
+    assert f"(bisher {steps})" in shown.content and "Deine Vorhersage: 0.8 m/s" in shown.content
