@@ -8,33 +8,34 @@ from collections.abc import Callable
 
 import viser
 
+from app.page.actions import Actions
 from app.page.layout import Layout
 from app.page.robot_page import RobotPage
 from app.page.texts import Texts
 
 
 class PageFacade:
-    """The page's side of a session: ``page``, ``texts`` and ``notice`` are the session's, as are ``call_soon``
-    and ``_queue`` (a browser's action for the loop thread)."""
+    """The page's side of a session: ``page``, ``texts``, ``notice``, ``call_soon`` and ``actions`` (its queue
+    for the loop thread) are the session's."""
 
     page: RobotPage
     texts: Texts
     notice: str | None
     call_soon: Callable[[Callable[[], None]], None]
-    _queue: Callable[[Callable[[], None]], None]
+    actions: Actions
 
     def set_describe(self, on: bool) -> None:
         """The robot described in words under the status, or not (sent only while on)."""
-        self._queue(lambda: self.page.controls.set_describe(on))
+        self.actions.put(lambda: self.page.controls.set_describe(on))
 
     def set_keys(self, on: bool) -> None:
         """This tab's single-key shortcuts on or off."""
-        self._queue(lambda: self.page.controls.set_keys(on=on))
+        self.actions.put(lambda: self.page.controls.set_keys(on=on))
 
     def set_language(self, code: str, own: bool = True) -> None:
         """Show the page in the language ``code``: the student's own choice (a link, the dropdown), or
         (``own=False``) the class's, which a page whose student chose one keeps out of."""
-        self._queue(lambda: self.page.set_language(code, own))
+        self.actions.put(lambda: self.page.set_language(code, own))
 
     # -- in the loop thread, or while the tab is built --
     def say(self, notice: str) -> None:

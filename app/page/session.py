@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import queue
 import sys
 import threading
 import traceback
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import viser
 
+from app.page.actions import Actions
 from app.page.analysis import STEPS_SHOWN
 from app.page.atlas import Atlases
 from app.page.biped_texts import biped_text
@@ -49,8 +49,6 @@ STATUS_PERIOD = 0.5
 """Wall seconds between status refreshes."""
 LOST_RECENT = 30.0
 """Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
-MAX_QUEUED = 1000
-"""Actions from the browser a session holds; beyond them (a client flooding the server) they are dropped."""
 
 
 class Session(PageFacade):
@@ -84,7 +82,8 @@ class Session(PageFacade):
         self.owner = owner
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
-        self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
+        self.actions = Actions()
+        """What the browser, the class and the server ask of this session, for the loop thread."""
         self._commands: list[Command] = [Reset(self._base)]
         self._changes: dict[str, Value] = {}
         self._changes_lock = threading.Lock()
@@ -122,48 +121,43 @@ class Session(PageFacade):
             self._changes[name] = value
 
     def reset(self) -> None:
-        self._queue(self._reset, heavy=True)
+        self.actions.put(self._reset, heavy=True)
 
     def toggle_pause(self) -> None:
-        self._queue(self._toggle_pause)
+        self.actions.put(self._toggle_pause)
 
     def step_once(self) -> None:
-        self._queue(self._step_once)
+        self.actions.put(self._step_once)
 
     def set_speed(self, speed: float) -> None:
-        self._queue(lambda: setattr(self, "speed", speed))
+        self.actions.put(lambda: setattr(self, "speed", speed))
 
     def toggle_record(self, client: viser.ClientHandle | None) -> None:
-        self._queue(lambda: self.recorder.toggle(client, self.mirror.params, lambda: self.closed), heavy=True)
+        self.actions.put(lambda: self.recorder.toggle(client, self.mirror.params, lambda: self.closed), heavy=True)
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
-        self._queue(lambda: self._push(direction * self.push_impulse))
+        self.actions.put(lambda: self._push(direction * self.push_impulse))
 
     def set_push_impulse(self, impulse: float) -> None:
-        self._queue(lambda: self._set_push_impulse(impulse))
+        self.actions.put(lambda: self._set_push_impulse(impulse))
 
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
         """Switch robot version, preset or physics engine (`app.page.choice.chosen`), or (none) restore the
         defaults; restarts the run."""
-        self._queue(lambda: self._choose(variant, preset, engine), heavy=True)
+        self.actions.put(lambda: self._choose(variant, preset, engine), heavy=True)
 
     def load(self, variant: str, values: dict[str, Value]) -> None:
         """Switch to this robot version with these values over its defaults (checked already); restarts.
         An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`)."""
-        self._queue(lambda: self._load(variant, values), heavy=True)
+        self.actions.put(lambda: self._load(variant, values), heavy=True)
 
     def set_paused(self, paused: bool) -> None:
-        self._queue(lambda: self._toggle_pause() if self.paused != paused else None)
+        self.actions.put(lambda: self._toggle_pause() if self.paused != paused else None)
 
     def call_soon(self, action: Callable[[], None]) -> None:
         """Run ``action`` in the loop thread before the next frame (where the session's state may be read)."""
-        self._actions.put((action, False))
-
-    def _queue(self, action: Callable[[], None], heavy: bool = False) -> None:
-        """Queue a browser's action for the loop thread; dropped while MAX_QUEUED wait (a flood)."""
-        if self._actions.qsize() < MAX_QUEUED:
-            self._actions.put((action, heavy))
+        self.actions.soon(action)
 
     def setup(self) -> tuple[str, dict[str, Value]]:
         """The robot version, and the values of this run: the physics engine, any value off the panel
@@ -171,10 +165,10 @@ class Session(PageFacade):
         return self._base.variant, {"engine": self._base.sim.engine, **self._off_panel, **self._values}
 
     def set_follow(self, follow: bool) -> None:
-        self._queue(lambda: setattr(self, "follow", follow))
+        self.actions.put(lambda: setattr(self, "follow", follow))
 
     def set_auto_reset(self, auto_reset: bool) -> None:
-        self._queue(lambda: setattr(self, "auto_reset", auto_reset))
+        self.actions.put(lambda: setattr(self, "auto_reset", auto_reset))
 
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
@@ -182,11 +176,7 @@ class Session(PageFacade):
         with self._update_lock:
             if self.closed:
                 return ()
-            while not self._actions.empty():
-                action, heavy = self._actions.get()
-                action()
-                if heavy:  # One restart or recording toggle a frame (each rebuilds the run or the scene).
-                    break
+            self.actions.run()  # One restart or recording toggle a frame (each rebuilds the run or the scene).
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
             running = not (self.paused or self.mirror.fall or self.error)

@@ -22,8 +22,8 @@ from helpers import FRAME, ROOT, Downloads, Frames, page_session, shown_status
 
 import app.__main__ as cli
 from app.classroom.ghost import NONE, GhostTab
+from app.page import actions as actions_module
 from app.page import recording
-from app.page import session as session_module
 from app.page.analysis import STEPS_SHOWN
 from app.page.ground import GROUND_SLOTS
 from app.page.scene import TRAIL_SAMPLE, TRAIL_SECONDS
@@ -353,11 +353,11 @@ def test_a_flood_of_restarts_runs_one_a_frame_and_the_queue_is_bounded(
     session.toggle_pause()
     counts = [sum(type(c).__name__ == "Reset" for c in session.prepare(0.0, 0.0)) for _ in range(6)]
     assert counts == [1, 1, 1, 1, 1, 0] and session.paused
-    monkeypatch.setattr(session_module, "MAX_QUEUED", 3)
+    monkeypatch.setattr(actions_module, "MAX_QUEUED", 3)
     for _ in range(10):
         session.toggle_pause()
     session.call_soon(lambda: None)  # the server's own actions are never dropped
-    assert session._actions.qsize() == 4
+    assert len(session.actions) == 4
 
 
 def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_browser(
