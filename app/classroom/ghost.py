@@ -17,7 +17,7 @@ from typing import Protocol
 import numpy as np
 import viser
 
-from app.page.language import N_
+from app.page.language import N_, Notice
 from app.page.plots import SAMPLE_SECONDS, Strip
 from app.page.scene import add_boxes, box_poses
 from app.page.texts import Texts
@@ -55,7 +55,7 @@ class GhostOwner(Protocol):
     @property
     def world(self) -> object: ...
     def locked(self, *folders: str) -> bool: ...
-    def say(self, notice: str) -> None: ...
+    def say(self, notice: Notice) -> None: ...
     def reset(self) -> None: ...
     def call_soon(self, action: Callable[[], None]) -> None: ...
 
@@ -171,7 +171,7 @@ class GhostTab:
     def choose(self, strategy: str) -> None:
         """The student's choice (in the loop thread): a new ghost restarts the run, unless Run is locked."""
         if strategy in STRATEGIES and self._owner.locked("Run"):
-            self._owner.say(self._t("Ignored: a ghost restarts the run, and the Run folder is locked."))
+            self._owner.say(lambda t: t("Ignored: a ghost restarts the run, and the Run folder is locked."))
             self.law.value = self.strategy or self._t(NONE)
         else:
             self.show(strategy)

@@ -176,7 +176,8 @@ class Classroom:
     # -- joining and leaving (viser's connect and disconnect callbacks) --------------------
     def join(self, client: viser.ClientHandle, session: Pupil) -> Scenario:
         """Apply the tab's link to its session and add the classroom tabs; the scenario applied."""
-        scenario, notices = parse_scenario(urlsplit(websocket_path(self._server, client)).query, session.texts)
+        query = urlsplit(websocket_path(self._server, client)).query
+        scenario, notices = parse_scenario(query, session.texts)
         student = Student(session, scenario.name)
         if scenario.variant != session.setup()[0] or scenario.values:
             session.load(scenario.variant, scenario.values)
@@ -187,8 +188,8 @@ class Classroom:
             session.set_describe(True)
         if notices:
             session.say(
-                session.texts("**This link had values that do not fit; their defaults are used:** {notices}").format(
-                    notices="; ".join(notices)
+                lambda t: t("**This link had values that do not fit; their defaults are used:** {notices}").format(
+                    notices="; ".join(parse_scenario(query, t)[1])
                 )
             )
         gui = session.gui  # translates (`app.page.texts`)

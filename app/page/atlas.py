@@ -23,7 +23,7 @@ from app.data import data_path
 from app.page.biped_texts import biped_text
 from app.page.folders import FOLDER_OF, PARAMS, Value
 from app.page.images import image_html
-from app.page.language import N_
+from app.page.language import N_, Notice
 from app.page.texts import Texts
 from biped.atlas import Cells, fmt, plane_axes, slice_label
 from biped.params import PARAM_SPECS, ParamError, resolve
@@ -168,7 +168,7 @@ class AtlasCommands(Protocol):
     def set_param(self, name: str, value: Value) -> None: ...
     def reset(self) -> None: ...
     def locked(self, *folders: str) -> bool: ...
-    def say(self, notice: str) -> None: ...
+    def say(self, notice: Notice) -> None: ...
 
 
 class AtlasPanel:
@@ -266,7 +266,7 @@ class AtlasPanel:
         a folder the teacher or a link locked, nor a restart with the Run folder locked."""
         point: dict[str, Value] = {**self.slices.get(self.slice.value, {}), self.x[0]: x_value, self.y[0]: y_value}
         if self._commands.locked("Run", *(FOLDER_OF[name] for name in point if name in FOLDER_OF)):
-            self._commands.say(self._t("Ignored: this cell's values go into folders that are locked."))
+            self._commands.say(lambda t: t("Ignored: this cell's values go into folders that are locked."))
             return
         for name, value in point.items():
             self._commands.set_param(name, value)

@@ -9,6 +9,7 @@ from collections.abc import Callable
 import viser
 
 from app.page.actions import Actions
+from app.page.language import Notice
 from app.page.layout import Layout
 from app.page.robot_page import RobotPage
 from app.page.texts import Texts
@@ -20,7 +21,7 @@ class PageFacade:
 
     page: RobotPage
     texts: Texts
-    notice: str | None
+    notice: Notice | None
     call_soon: Callable[[Callable[[], None]], None]
     actions: Actions
 
@@ -38,8 +39,8 @@ class PageFacade:
         self.actions.put(lambda: self.page.set_language(code, own))
 
     # -- in the loop thread, or while the tab is built --
-    def say(self, notice: str) -> None:
-        """Show ``notice`` in the status."""
+    def say(self, notice: Notice) -> None:
+        """Show ``notice`` in the status, in the page's language."""
         self.notice = notice
 
     def locked(self, *folders: str) -> bool:

@@ -22,6 +22,8 @@ PSEUDO = "en-XA"
 DEFAULT = "en"
 Translate = Callable[[str], str]
 """A translator: a message (its English text, the catalog's msgid) to the text shown."""
+Notice = Callable[[Translate], str]
+"""A notice for the status, made in the language it is shown in (so it is said again after a switch)."""
 
 
 def N_(message: str) -> str:

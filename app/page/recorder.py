@@ -9,7 +9,7 @@ import viser
 
 from app.page.biped_texts import biped_text
 from app.page.delivery import Delivery
-from app.page.language import N_, Translate
+from app.page.language import N_, Notice
 from app.page.recording import MIN_SECONDS, Recording
 from app.viser_internals import replay_serializer
 from biped.params import Params
@@ -17,20 +17,18 @@ from biped.params import Params
 
 class Recorder:
     """Starts and stops one session's recordings (in the loop thread); ``say`` shows a line in its status,
-    ``shown`` the seconds recorded (None: not recording), ``resend`` sends the whole scene again; ``t`` is the
-    page's translator."""
+    ``shown`` the seconds recorded (None: not recording), ``resend`` sends the whole scene again."""
 
     def __init__(
         self,
         server: viser.ViserServer,
         owner: viser.ClientHandle | None,
         delivery: Delivery,
-        say: Callable[[str], None],
+        say: Callable[[Notice], None],
         shown: Callable[[float | None], None],
         resend: Callable[[], None],
-        t: Translate = N_,
     ) -> None:
-        self._server, self._owner, self._delivery, self._t = server, owner, delivery, t
+        self._server, self._owner, self._delivery = server, owner, delivery
         self._say, self._shown, self._resend = say, shown, resend
         self.recording: Recording | None = None
         self._numbers = itertools.count(1)
@@ -45,7 +43,7 @@ class Recorder:
         if self.recording is not None:
             self.stop(client, params, closed)
         elif self._delivery.busy:  # A click storm queues no more.
-            self._say(self._t("The last recording's files are still on their way: press Record again in a moment."))
+            self._say(lambda t: t("The last recording's files are still on their way: press Record again in a moment."))
         else:
             self.start(client)
 
@@ -69,11 +67,14 @@ class Recorder:
         recording, self.recording = self.recording, None
         self._shown(None)
         if recording is not None and recording.seconds < MIN_SECONDS:  # A double click, or a click storm.
-            self._say(self._t("Recording dropped: shorter than {seconds} s.").format(seconds=f"{MIN_SECONDS:g}"))
+            self._say(lambda t: t("Recording dropped: shorter than {seconds} s.").format(seconds=f"{MIN_SECONDS:g}"))
         elif recording is not None:
             if limit is not None:
-                limited = biped_text(limit, self._t)
-                self._say(self._t("**Recording stopped by itself:** {limit}. Its files follow.").format(limit=limited))
+                self._say(
+                    lambda t: t("**Recording stopped by itself:** {limit}. Its files follow.").format(
+                        limit=biped_text(limit, t)
+                    )
+                )
             self._delivery.send(recording, client or recording.client, params, limit, closed)
 
     def keep(self, params: Params) -> None:

@@ -29,7 +29,7 @@ from app.page.controls import PUSH_IMPULSE, push_impulse
 from app.page.delivery import Delivery
 from app.page.facade import PageFacade
 from app.page.folders import PARAMS, Value
-from app.page.language import DEFAULT, language
+from app.page.language import DEFAULT, Notice, language
 from app.page.plots import SAMPLE_SECONDS
 from app.page.recorder import Recorder
 from app.page.robot_page import RobotPage
@@ -101,7 +101,7 @@ class Session(PageFacade):
         self.auto_reset = False
         self.push_impulse = PUSH_IMPULSE
         self.error: str | None = None
-        self.notice: str | None = None
+        self.notice: Notice | None = None
         self.closed = False
         self._fell_at: float | None = None
         self._next_status = 0.0
@@ -110,10 +110,8 @@ class Session(PageFacade):
         """What the current run did, for the lesson's checks and the class."""
         self.page = RobotPage(gui, scene, self, self._values, self.mirror, files, atlases)
         self.page.show_push(self.push_impulse, self.mirror.params)
-        delivery = Delivery(files, releaser, record_dir, self._report, self.texts)
-        self.recorder = Recorder(
-            server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend, self.texts
-        )
+        delivery = Delivery(files, releaser, record_dir, self._report)
+        self.recorder = Recorder(server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend)
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -233,7 +231,7 @@ class Session(PageFacade):
             self.closed = True
         self.recorder.keep(self.mirror.params)
 
-    def _report(self, notice: str) -> None:
+    def _report(self, notice: Notice) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
         self.call_soon(lambda: setattr(self, "notice", notice))
 
@@ -282,7 +280,7 @@ class Session(PageFacade):
         base, missing = loaded(variant, values)
         self._use(base, None)
         if missing:
-            self.notice = self.texts(
+            self.notice = lambda t: t(
                 "This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
             ).format(missing=missing)
 
@@ -320,7 +318,7 @@ class Session(PageFacade):
 
     def _ignored(self, error: str) -> None:
         """A change refused for ``error`` (biped's English, translated): say so, show the values in use."""
-        self.notice = self.texts("Ignored: {error}").format(error=biped_text(error, self.texts))
+        self.notice = lambda t: t("Ignored: {error}").format(error=biped_text(error, t))
         self._show_values(self._preset)
 
     def _show_values(self, preset: str | None) -> None:
@@ -357,6 +355,6 @@ class Session(PageFacade):
             auto_reset=self.auto_reset,
             error=self.error,
             pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
-            notice=self.notice,
+            notice=self.notice(self.texts) if self.notice is not None else None,
             texts=self.texts,
         )

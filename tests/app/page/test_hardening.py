@@ -386,6 +386,6 @@ def test_a_new_recording_waits_for_the_last_ones_files_and_a_restart_keeps_its_b
 
 def test_a_notice_shows_a_links_markup_as_text(server: viser.ViserServer, files: ThreadPoolExecutor) -> None:
     session = recorded(server, files, None)
-    session.notice = 'Ignored: hide=<img src=x onerror="alert(1)"> **bold**'
+    session.say(lambda t: 'Ignored: hide=<img src=x onerror="alert(1)"> **bold**')
     text = shown_status(session)
     assert "<img" not in text and "&lt;img" in text and "**bold**" in text

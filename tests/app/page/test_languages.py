@@ -187,17 +187,26 @@ def test_the_sessions_notices_are_said_in_its_language(session: Session, monkeyp
     session.set_language("de")
     session.load("point-feet", {"engine": "box2d", "v_d": 0.3})
     frames.run(0.5)
-    assert session.notice is not None and session.notice.startswith("Die Engine dieser Einstellung fehlt (pip")
+    assert said(session).startswith("Die Engine dieser Einstellung fehlt (pip")
     assert session.mirror.params.sim.engine == "pymunk" and session.mirror.params.gait.v_d == 0.3
     session.toggle_record(None)
     frames.run(0.05)
     session.toggle_record(None)
     frames.run(0.05)
-    assert session.notice == "Aufnahme verworfen: kürzer als 0.2 s."
+    assert said(session) == "Aufnahme verworfen: kürzer als 0.2 s."
     session.choose(engine="nonexistent")
     frames.run(0.05)
-    assert session.notice.startswith("Ignoriert: engine='nonexistent' ist")
+    assert said(session).startswith("Ignoriert: engine='nonexistent' ist")
     assert "Ignoriert" in shown_status(session)
+    session.set_language("fr")  # the last notice is said again in the new language
+    frames.run(0.05)
+    assert said(session).startswith("Ignoré") and "Ignoriert" not in shown_status(session)
+
+
+def said(session: Session) -> str:
+    """The session's last notice, as its page shows it now."""
+    assert session.notice is not None
+    return session.notice(session.texts)
 
 
 def test_a_verdict_shown_is_said_again_in_the_new_language(session: Session) -> None:
