@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import contextlib
 import math
-import queue
 import sys
 import threading
 import traceback
@@ -21,6 +20,7 @@ from pathlib import Path
 
 import viser
 
+from app.page.actions import Actions
 from app.page.analysis import STEPS_SHOWN
 from app.page.atlas import Atlases
 from app.page.biped_texts import biped_text
@@ -29,7 +29,7 @@ from app.page.controls import PUSH_IMPULSE, push_impulse
 from app.page.delivery import Delivery
 from app.page.facade import PageFacade
 from app.page.folders import PARAMS, Value
-from app.page.language import DEFAULT, language
+from app.page.language import DEFAULT, Notice, language
 from app.page.plots import SAMPLE_SECONDS
 from app.page.recorder import Recorder
 from app.page.robot_page import RobotPage
@@ -49,8 +49,6 @@ STATUS_PERIOD = 0.5
 """Wall seconds between status refreshes."""
 LOST_RECENT = 30.0
 """Wall seconds for which the status says what the run has lost to a busy server after it last lost some."""
-MAX_QUEUED = 1000
-"""Actions from the browser a session holds; beyond them (a client flooding the server) they are dropped."""
 
 
 class Session(PageFacade):
@@ -84,7 +82,8 @@ class Session(PageFacade):
         self.owner = owner
         self._atomic = server.atomic if owner is None else owner.atomic
         self._base = params_for_variant(Params().variant)
-        self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
+        self.actions = Actions()
+        """What the browser, the class and the server ask of this session, for the loop thread."""
         self._commands: list[Command] = [Reset(self._base)]
         self._changes: dict[str, Value] = {}
         self._changes_lock = threading.Lock()
@@ -102,7 +101,7 @@ class Session(PageFacade):
         self.auto_reset = False
         self.push_impulse = PUSH_IMPULSE
         self.error: str | None = None
-        self.notice: str | None = None
+        self.notice: Notice | None = None
         self.closed = False
         self._fell_at: float | None = None
         self._next_status = 0.0
@@ -111,10 +110,8 @@ class Session(PageFacade):
         """What the current run did, for the lesson's checks and the class."""
         self.page = RobotPage(gui, scene, self, self._values, self.mirror, files, atlases)
         self.page.show_push(self.push_impulse, self.mirror.params)
-        delivery = Delivery(files, releaser, record_dir, self._report, self.texts)
-        self.recorder = Recorder(
-            server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend, self.texts
-        )
+        delivery = Delivery(files, releaser, record_dir, self._report)
+        self.recorder = Recorder(server, owner, delivery, self.say, self.page.controls.show_recording, self.page.resend)
 
     # -- commands: called from GUI callbacks, they only store values or queue actions --
     def set_param(self, name: str, value: Value) -> None:
@@ -122,48 +119,43 @@ class Session(PageFacade):
             self._changes[name] = value
 
     def reset(self) -> None:
-        self._queue(self._reset, heavy=True)
+        self.actions.put(self._reset, heavy=True)
 
     def toggle_pause(self) -> None:
-        self._queue(self._toggle_pause)
+        self.actions.put(self._toggle_pause)
 
     def step_once(self) -> None:
-        self._queue(self._step_once)
+        self.actions.put(self._step_once)
 
     def set_speed(self, speed: float) -> None:
-        self._queue(lambda: setattr(self, "speed", speed))
+        self.actions.put(lambda: setattr(self, "speed", speed))
 
     def toggle_record(self, client: viser.ClientHandle | None) -> None:
-        self._queue(lambda: self.recorder.toggle(client, self.mirror.params, lambda: self.closed), heavy=True)
+        self.actions.put(lambda: self.recorder.toggle(client, self.mirror.params, lambda: self.closed), heavy=True)
 
     def push(self, direction: float) -> None:
         """Push the torso forward (+1) or back (-1) with the impulse of the slider."""
-        self._queue(lambda: self._push(direction * self.push_impulse))
+        self.actions.put(lambda: self._push(direction * self.push_impulse))
 
     def set_push_impulse(self, impulse: float) -> None:
-        self._queue(lambda: self._set_push_impulse(impulse))
+        self.actions.put(lambda: self._set_push_impulse(impulse))
 
     def choose(self, variant: str | None = None, preset: str | None = None, engine: str | None = None) -> None:
         """Switch robot version, preset or physics engine (`app.page.choice.chosen`), or (none) restore the
         defaults; restarts the run."""
-        self._queue(lambda: self._choose(variant, preset, engine), heavy=True)
+        self.actions.put(lambda: self._choose(variant, preset, engine), heavy=True)
 
     def load(self, variant: str, values: dict[str, Value]) -> None:
         """Switch to this robot version with these values over its defaults (checked already); restarts.
         An ``engine`` among the values brings that engine's defaults first (`biped.params.resolve`)."""
-        self._queue(lambda: self._load(variant, values), heavy=True)
+        self.actions.put(lambda: self._load(variant, values), heavy=True)
 
     def set_paused(self, paused: bool) -> None:
-        self._queue(lambda: self._toggle_pause() if self.paused != paused else None)
+        self.actions.put(lambda: self._toggle_pause() if self.paused != paused else None)
 
     def call_soon(self, action: Callable[[], None]) -> None:
         """Run ``action`` in the loop thread before the next frame (where the session's state may be read)."""
-        self._actions.put((action, False))
-
-    def _queue(self, action: Callable[[], None], heavy: bool = False) -> None:
-        """Queue a browser's action for the loop thread; dropped while MAX_QUEUED wait (a flood)."""
-        if self._actions.qsize() < MAX_QUEUED:
-            self._actions.put((action, heavy))
+        self.actions.soon(action)
 
     def setup(self) -> tuple[str, dict[str, Value]]:
         """The robot version, and the values of this run: the physics engine, any value off the panel
@@ -171,10 +163,10 @@ class Session(PageFacade):
         return self._base.variant, {"engine": self._base.sim.engine, **self._off_panel, **self._values}
 
     def set_follow(self, follow: bool) -> None:
-        self._queue(lambda: setattr(self, "follow", follow))
+        self.actions.put(lambda: setattr(self, "follow", follow))
 
     def set_auto_reset(self, auto_reset: bool) -> None:
-        self._queue(lambda: setattr(self, "auto_reset", auto_reset))
+        self.actions.put(lambda: setattr(self, "auto_reset", auto_reset))
 
     # -- the loop's side ---------------------------------------------------------------
     def prepare(self, now: float, wall_dt: float) -> tuple[Command, ...]:
@@ -182,11 +174,7 @@ class Session(PageFacade):
         with self._update_lock:
             if self.closed:
                 return ()
-            while not self._actions.empty():
-                action, heavy = self._actions.get()
-                action()
-                if heavy:  # One restart or recording toggle a frame (each rebuilds the run or the scene).
-                    break
+            self.actions.run()  # One restart or recording toggle a frame (each rebuilds the run or the scene).
             if self._changes:  # Also while paused, so Step and the status see them.
                 self._apply_changes()
             running = not (self.paused or self.mirror.fall or self.error)
@@ -243,7 +231,7 @@ class Session(PageFacade):
             self.closed = True
         self.recorder.keep(self.mirror.params)
 
-    def _report(self, notice: str) -> None:
+    def _report(self, notice: Notice) -> None:
         """Show ``notice`` in the status (from any thread: the loop thread sets it)."""
         self.call_soon(lambda: setattr(self, "notice", notice))
 
@@ -292,7 +280,7 @@ class Session(PageFacade):
         base, missing = loaded(variant, values)
         self._use(base, None)
         if missing:
-            self.notice = self.texts(
+            self.notice = lambda t: t(
                 "This setup's engine is missing ({missing}): it runs on pymunk, with the thesis's gains."
             ).format(missing=missing)
 
@@ -330,7 +318,7 @@ class Session(PageFacade):
 
     def _ignored(self, error: str) -> None:
         """A change refused for ``error`` (biped's English, translated): say so, show the values in use."""
-        self.notice = self.texts("Ignored: {error}").format(error=biped_text(error, self.texts))
+        self.notice = lambda t: t("Ignored: {error}").format(error=biped_text(error, t))
         self._show_values(self._preset)
 
     def _show_values(self, preset: str | None) -> None:
@@ -367,6 +355,6 @@ class Session(PageFacade):
             auto_reset=self.auto_reset,
             error=self.error,
             pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
-            notice=self.notice,
+            notice=self.notice(self.texts) if self.notice is not None else None,
             texts=self.texts,
         )
