@@ -25,7 +25,7 @@ from app.classroom.ghost import GhostOwner, GhostTab
 from app.classroom.lesson import EXERCISES, LessonTab, Verdict
 from app.classroom.scenario import FOLDER_KEYS, NAME_LENGTH, Scenario, parse_scenario, scenario_link
 from app.page.folders import Value
-from app.page.language import N_, Translate, choose
+from app.page.language import DEFAULT, N_, Translate, choose, language
 from app.page.layout import Layout
 from app.sim.loop import RealTimeLoop
 from app.sim.runs import RunLog
@@ -319,8 +319,9 @@ class Classroom:
         return []
 
     # -- state, read in the loop thread ----------------------------------------------------
-    def refresh(self, t: Translate = N_) -> None:
-        """Ask every session for its row and run point, in ``t``'s language (they arrive within a frame)."""
+    def refresh(self, lang: str = DEFAULT) -> None:
+        """Ask every session for its row and run point, in the language ``lang`` (they arrive within a frame)."""
+        t = language(lang)
         with self._lock:
             students = dict(self.students)
         for client_id, student in students.items():

@@ -138,7 +138,8 @@ def shards_html(shards: list[ShardState], now: float, t: Translate = N_) -> str:
     lines = []
     for shard in shards:
         tabs = t("{count} tabs").format(count=shard.tabs) if shard.tabs is not None else t("unreachable")
-        line = f"<b>{escape(t('Shard {name}').format(name=shard.name))}</b> · {tabs}"
+        title = t("Shard {name}").format(name=shard.name)
+        line = f"<b>{escape(title)}</b> · {tabs}"
         if shard.lost_at is not None:
             lost = t("lost {ago} with {count} students").format(ago=_ago(now - shard.lost_at, t), count=shard.lost)
             back = t("restarting") if shard.back_at is None else t("serving again")
@@ -211,7 +212,10 @@ class Class(Protocol):
     def arrange_all(self, hidden: frozenset[str], locked: frozenset[str]) -> None: ...
     def allow_keys(self, allowed: bool) -> None: ...
     def set_language(self, code: str | None) -> None: ...
-    def refresh(self) -> None: ...
+    def refresh(self, lang: str) -> None:
+        """Rows and runs anew, their texts in the language ``lang``."""
+        ...
+
     def snapshot(self) -> tuple[list[Row], dict[tuple, RunPoint]]: ...
     def shards(self) -> list[ShardState]: ...
 
@@ -371,7 +375,7 @@ class TeacherPage:
         while not self._stop.wait(REFRESH_SECONDS):
             if self._redraw:
                 self._redraw, drawn, next_chart = False, None, 0.0
-            self._classroom.refresh(self._t)
+            self._classroom.refresh(self._t.code)
             if not self.server.get_clients():
                 continue  # Nobody watches: the table and chart are not drawn.
             now = time.monotonic()

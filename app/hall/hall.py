@@ -19,6 +19,7 @@ from typing import Any, Protocol
 from app.classroom.room import ClassRules, Row, RunPoint, ShardState
 from app.hall.shard import ShardLostError
 from app.page.folders import Value
+from app.page.language import DEFAULT
 
 WATCH_SECONDS = 0.25
 """Wall seconds between looks at every shard (alive, and how many tabs it serves)."""
@@ -150,12 +151,13 @@ class Hall:
             shard.call("set_language", rules.language)
 
     # -- the class's state ------------------------------------------------------------------
-    def refresh(self) -> None:
-        """Each shard's rows and runs as it last refreshed them; ask them to refresh (they do within a frame)."""
+    def refresh(self, lang: str = DEFAULT) -> None:
+        """Each shard's rows and runs as it last refreshed them; ask them to refresh in the language ``lang`` (they
+        do within a frame)."""
         for shard in self._shards:
             try:
                 rows, runs = shard.call("snapshot")
-                shard.call("refresh")
+                shard.call("refresh", lang)
             except ShardLostError:
                 continue
             with self._lock:

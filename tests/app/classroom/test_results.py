@@ -6,7 +6,9 @@ import csv
 import io
 
 from app.classroom.results import COLUMNS, results_csv
-from app.classroom.room import Row, RunPoint
+from app.classroom.room import Row, RunPoint, ShardState
+from app.classroom.teacher import shards_html
+from app.page.language import language
 
 
 def test_the_class_csv_has_each_run_and_each_checked_exercise() -> None:
@@ -30,3 +32,12 @@ def test_the_class_csv_has_each_run_and_each_checked_exercise() -> None:
     assert (bo_run["v_d"], bo_run["T_step"], bo_run["mean_speed"]) == ("0.6", "0.4", "0.61")
     assert (bo_exercise["exercise"], bo_exercise["prediction"], bo_exercise["passed"]) == ("speed", "about 0.6", "1")
     assert bo_exercise["verdict"] == "mean 0.61 m/s against 0.6"
+
+
+def test_the_teacher_is_told_which_shard_was_lost_with_how_many_students() -> None:
+    shards = [ShardState("1", "h:8082", 12), ShardState("2", "h:8083", None, lost=3, lost_at=90.0)]
+    said = shards_html(shards, now=100.0)
+    assert "Shard 1</b> · 12 tabs" in said and "lost 10 s ago with 3 students</b></span>, restarting" in said
+    back = shards_html([ShardState("2", "h:8083", 2, lost=3, lost_at=90.0, back_at=95.0)], now=100.0, t=language("de"))
+    assert "2 Tabs" in back and "verloren vor 10 s mit 3 Lernenden</b></span>, läuft wieder" in back
+    assert shards_html([], now=100.0) == ""

@@ -28,12 +28,11 @@ def test_other_parameters_and_a_websocket_elsewhere_are_left_as_they_are() -> No
     assert parse_qs(urlsplit(elsewhere).query)["websocket"] == ["ws://other:9999/"]
 
 
-def get(port: int, path: str, language: str = "en") -> http.client.HTTPResponse:
+def get(port: int, path: str, language: str = "en") -> tuple[http.client.HTTPResponse, str]:
     connection = http.client.HTTPConnection("127.0.0.1", port, timeout=5)
     connection.request("GET", path, headers={"Accept-Language": language, "Host": f"localhost:{port}"})
     response = connection.getresponse()
-    response.read()
-    return response
+    return response, response.read().decode()
 
 
 def test_the_front_sends_a_tab_on_and_says_when_the_class_is_full() -> None:
@@ -46,11 +45,12 @@ def test_the_front_sends_a_tab_on_and_says_when_the_class_is_full() -> None:
 
     front = Front("127.0.0.1", 0, place, max_tabs=30)
     try:
-        sent = get(front.port, "/?name=Ann")
+        sent, _ = get(front.port, "/?name=Ann")
         assert sent.status == 303 and sent.getheader("Location") == "http://localhost:8082/?name=Ann"
-        full = get(front.port, "/", "de-DE,de;q=0.9")
-        assert full.status == 503
-        assert get(front.port, "/favicon.ico").status == 404  # not a tab: nothing placed
+        full, page = get(front.port, "/", "de-DE,de;q=0.9")
+        assert full.status == 503 and "Diese Klasse ist voll: alle 30 Plätze sind belegt." in page
+        assert '<html lang="de">' in page
+        assert get(front.port, "/favicon.ico")[0].status == 404  # not a tab: nothing placed
         assert asked == ["localhost", "localhost"]
     finally:
         front.stop()
