@@ -3,7 +3,10 @@
 viser's public setters check and copy every value and send one message per
 property. A frame of the robot changes the same few properties of the same
 nodes every time, so `place`, `update` and `set_chart_data` send them directly:
-one message per node, already in the types viser would send. `websocket_path`
+one message per node, already in the types viser would send. The messages of
+`place` and `update` also serialize themselves: viser's serializer walks every
+field of a message against its type hints, which cost a tab's frame more than
+encoding and compressing it. `websocket_path`
 reads what a scenario link put in the page's websocket URL, `request_header` a header of
 that request (the browser's Accept-Language). `replay_serializer`, `unregister_replay`
 and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
@@ -44,17 +47,41 @@ def accept_values_only(gui: viser.GuiApi) -> None:
     gui._websock_interface.register_handler(_messages.GuiUpdateMessage, values_only)
 
 
+class _Placed(_messages.SetPositionMessage):
+    """A SetPositionMessage that serializes itself: its position is already a tuple of floats."""
+
+    def redundancy_key(self) -> str:
+        return f"scene:{self.name}:update:SetPositionMessage"  # viser's own: it replaces the node's last position
+
+    def as_serializable_dict(self, binary_buffers: list[memoryview] | None = None) -> dict[str, Any]:
+        return {"name": self.name, "position": self.position, "owner": self.owner, "type": "SetPositionMessage"}
+
+
+class _Updated(_messages.SceneNodeUpdateMessage):
+    """A SceneNodeUpdateMessage of array properties that serializes itself, as viser lays arrays out."""
+
+    def as_serializable_dict(self, binary_buffers: list[memoryview] | None = None) -> dict[str, Any]:
+        updates: dict[str, Any] = {}
+        for name, array in self.updates.items():
+            if binary_buffers is None:
+                updates[name] = array.data
+            else:
+                updates[name] = {"__binary_index": len(binary_buffers), "dtype": array.dtype.str}
+                binary_buffers.append(array.data)
+        return {"name": self.name, "updates": updates, "owner": self.owner, "type": "SceneNodeUpdateMessage"}
+
+
 def place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:
     """``node.position = position`` without the per-call checks (``position`` floats, ``node`` not removed)."""
     node._impl.position[:] = position
-    node._impl.api._queue_scene_message(_messages.SetPositionMessage(node.name, position))
+    node._impl.api._queue_scene_message(_Placed(node.name, position))
 
 
-def update(node: viser.SceneNodeHandle, **props: Any) -> None:
-    """Set several properties of ``node`` in one message (values already of the types viser keeps)."""
+def update(node: viser.SceneNodeHandle, **props: np.ndarray) -> None:
+    """Set several array properties of ``node`` in one message (C-contiguous, of the dtypes viser keeps)."""
     for name, value in props.items():
         setattr(node._impl.props, name, value)
-    node._impl.api._queue_scene_message(_messages.SceneNodeUpdateMessage(node.name, props))
+    node._impl.api._queue_scene_message(_Updated(node.name, props))
 
 
 def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:

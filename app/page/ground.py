@@ -47,6 +47,8 @@ class Ground:
         self._chunks: dict[int, tuple[int, viser.FrameHandle, list[viser.LabelHandle]]] = {}
         """slot -> (chunk index, its frame, its labels)"""
         self.terrain = terrain
+        self._covered: tuple[int, int] | None = None
+        """The chunks last made sure of (first, last): while they stay the same, nothing to check."""
 
     def set_terrain(self, terrain: Terrain) -> None:
         """Draw this ground from now on (rebuilt only if it differs)."""
@@ -54,12 +56,16 @@ class Ground:
             for _, chunk, _ in self._chunks.values():
                 chunk.remove()
             self._chunks.clear()
+            self._covered = None
             self.terrain = terrain
 
     def cover(self, x: float) -> None:
         """Make sure the ground around ``x`` exists."""
         first = math.floor((x - GROUND_BEHIND) / GROUND_CHUNK)
         last = math.floor((x + GROUND_AHEAD) / GROUND_CHUNK)
+        if (first, last) == self._covered:
+            return
+        self._covered = (first, last)
         for index in range(first, last + 1):
             slot = index % GROUND_SLOTS
             held = self._chunks.get(slot)
@@ -75,6 +81,7 @@ class Ground:
     def forget(self) -> None:
         """The nodes are gone (their parent was removed)."""
         self._chunks.clear()
+        self._covered = None
 
     def _move(self, slot: int, index: int) -> None:
         """Reuse the flat chunk in ``slot`` for chunk ``index`` (same colour: GROUND_SLOTS is even)."""

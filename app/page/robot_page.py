@@ -10,6 +10,7 @@ import contextlib
 import math
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
+from itertools import islice
 
 import viser
 
@@ -23,7 +24,7 @@ from app.page.language import N_, language
 from app.page.layout import Layout
 from app.page.plots import LivePlots
 from app.page.recording import Recording
-from app.page.scene import RobotScene
+from app.page.scene import LANDINGS_SHOWN, RobotScene
 from app.page.status import Status, status_text
 from app.page.texts import Texts
 from app.sim.mirror import SimMirror
@@ -103,7 +104,10 @@ class RobotPage:
             if all(map(math.isfinite, view.overlay.hip)):
                 if recording is not None:
                     recording.frame(mirror.time)
-                landings = [(step.x_target, step.x_touchdown) for step in mirror.steps]
+                landings = [
+                    (step.x_target, step.x_touchdown) for step in islice(reversed(mirror.steps), LANDINGS_SHOWN)
+                ]
+                landings.reverse()
                 self.scene.draw(mirror.time, view.poses, view.overlay, follow, view.lipm_path, landings)
             self._drawn, self.dirty = mirror.time, False
         self.plots.refresh(now)

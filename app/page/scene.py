@@ -84,8 +84,10 @@ def body_node(body: str) -> str:
 
 def pitch_quaternions(angles: np.ndarray) -> np.ndarray:
     """(N, 4) wxyz of counter-clockwise rotations by ``angles`` in the x-z plane, as seen from -y."""
-    half, zero = angles / 2, np.zeros(len(angles))
-    return np.column_stack((np.cos(half), zero, -np.sin(half), zero)).astype(np.float32)
+    half = angles / 2
+    wxyzs = np.zeros((len(angles), 4), dtype=np.float32)
+    wxyzs[:, 0], wxyzs[:, 2] = np.cos(half), -np.sin(half)
+    return wxyzs
 
 
 def box_poses(poses: np.ndarray, depths: np.ndarray | float, shift: float = 0.0) -> dict[str, np.ndarray]:
@@ -346,14 +348,14 @@ class RobotScene:
         """All boxes and rods in one message, and the torso frame, when their rounded values changed."""
         if self._bodies is None or self._torso is None:
             return
-        if not all(name in poses for name in self._sizes):
+        try:
+            rows = [poses[name] for name in self._sizes]
+        except KeyError:
             return  # Poses of another robot (the frame before a Reset's first one).
         (px, pz), (hx, hz), capture = overlay.pivot, overlay.hip, overlay.capture_point
-        rods = (
-            ((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)),  # Its long (z) axis from pivot to hip.
-            (capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0),
-        )
-        steps = np.rint(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP)
+        rows.append(((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)))  # The leg rod: pivot to hip.
+        rows.append((capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0))
+        steps = np.rint(np.array(rows) / _POSE_STEP)
         if self._sent.changed("bodies", "poses", (steps.tobytes(), self._shift)):
             props = box_poses(steps * _POSE_STEP, self._depths, self._shift)
             leg = _round(math.hypot(hx - px, hz - pz), ROD_LENGTH_STEP)

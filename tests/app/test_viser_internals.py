@@ -55,6 +55,44 @@ def test_place_and_update_set_the_handles_in_one_message_each(server: viser.Vise
     assert np.array_equal(boxes.batched_positions, positions) and np.array_equal(boxes.batched_wxyzs, wxyzs)
 
 
+def test_place_and_update_serialize_as_viser_serializes_its_own_messages(server: viser.ViserServer) -> None:
+    """Fails if viser's messages gain, lose or rename a field, or viser keys a position's slot anew."""
+    frame = server.scene.add_frame("/robot/torso", show_axes=False)
+    boxes = server.scene.add_batched_meshes_simple(
+        "/robot/bodies",
+        np.zeros((3, 3), np.float32),
+        np.array([[0, 1, 2]], np.uint32),
+        batched_wxyzs=np.tile(np.float32([1, 0, 0, 0]), (2, 1)),
+        batched_positions=np.zeros((2, 3), np.float32),
+    )
+    sent: list[viser.infra.Message] = []
+    websock = server.scene._websock_interface
+    original, websock.queue_message = websock.queue_message, sent.append
+    try:
+        place(frame, (0.5, 0.0, 1.0))
+        update(
+            boxes, batched_positions=np.float32([[1, 2, 3], [4, 5, 6]]), batched_wxyzs=np.float32([[0, 0, 1, 0]] * 2)
+        )
+    finally:
+        websock.queue_message = original
+    placed, updated = sent
+    theirs = (
+        _messages.SetPositionMessage(placed.name, placed.position),
+        _messages.SceneNodeUpdateMessage(updated.name, updated.updates, updated.owner),
+    )
+    theirs[0].owner = placed.owner
+    for ours, viser_own in zip(sent, theirs):
+        assert isinstance(ours, type(viser_own))
+        assert ours.redundancy_key() == viser_own.redundancy_key()
+        our_buffers: list[memoryview] = []
+        their_buffers: list[memoryview] = []
+        assert ours.as_serializable_dict(our_buffers) == viser_own.as_serializable_dict(their_buffers)
+        assert [bytes(b) for b in our_buffers] == [bytes(b) for b in their_buffers]
+        assert msgspec.msgpack.encode(ours.as_serializable_dict()) == msgspec.msgpack.encode(
+            viser_own.as_serializable_dict()
+        )  # Arrays inline, as a recording keeps them.
+
+
 def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserServer) -> None:
     series = (viser.uplot.Series(label="t"), viser.uplot.Series(label="y"))
     chart = server.gui.add_uplot(data=(np.zeros(0), np.zeros(0)), series=series)
