@@ -12,7 +12,9 @@ that request (the browser's Accept-Language). `replay_serializer`, `unregister_r
 and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
 a tab (the page's language changed). `set_marks` moves a slider's marks ("thesis" or
 "tuned") to the robot version's values.
-`send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
+`send_at_once` sends a tab's frame without viser's batching delay; `queued_and_taken` tells how far
+viser's sender got with what was queued for one browser; `one_wakeup` holds every tab's
+frame until all are drawn and then wakes viser's sender once for them all; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
 otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser from
 setting anything of a GUI handle but its value.
@@ -20,7 +22,8 @@ setting anything of a GUI handle but its value.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import contextlib
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 import msgspec
@@ -179,6 +182,48 @@ def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
     state = server._websock_server._client_state_from_id.get(client.client_id)
     if state is not None:
         state.message_buffer.window_duration_sec = 0.0
+
+
+@contextlib.contextmanager
+def one_wakeup(server: viser.ViserServer) -> Iterator[None]:
+    """Hold what is queued for every browser inside the block, then wake viser's sender once for all of them.
+
+    Each ``client.atomic()`` that ends wakes viser's event loop from the caller's thread; woken
+    once a tab while the loop thread draws the next, the two threads pass the interpreter back
+    and forth forty times a frame. Held here, the sender wakes once and sends every tab's frame
+    in one go. A browser that connects inside the block is not held.
+    """
+    states = list(server._websock_server._client_state_from_id.values())
+    for state in states:
+        state.message_buffer.atomic_start()
+    try:
+        yield
+    finally:
+        for state in states:
+            buffer = state.message_buffer
+            with buffer.buffer_lock:
+                buffer.atomic_counter -= 1
+        if states:
+            with contextlib.suppress(RuntimeError):  # The server stopped: nothing to wake.
+                states[0].message_buffer.event_loop.call_soon_threadsafe(
+                    _wake, [state.message_buffer for state in states]
+                )
+
+
+def _wake(buffers: list[Any]) -> None:
+    """In viser's event loop: let each buffer's sender take what was queued."""
+    for buffer in buffers:
+        buffer.message_event.set()
+
+
+def queued_and_taken(server: viser.ViserServer, client: viser.ClientHandle) -> tuple[int, int] | None:
+    """The id of the last message queued for this browser, and of the last one viser's sender has taken to send
+    it (None: the browser is gone). The sender takes all that is queued at once, into one websocket message."""
+    state = server._websock_server._client_state_from_id.get(client.client_id)
+    if state is None:
+        return None
+    buffer = state.message_buffer
+    return buffer.message_counter - 1, buffer.generator_cursors.get(client.client_id, -1)
 
 
 def behind(server: viser.ViserServer) -> int:

@@ -5,9 +5,11 @@ from __future__ import annotations
 import asyncio
 import importlib.metadata
 import re
+import time
 
 import msgspec
 import numpy as np
+import pytest
 import viser
 import viser.infra
 import viser.uplot
@@ -21,7 +23,9 @@ from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,
     behind,
+    one_wakeup,
     place,
+    queued_and_taken,
     request_header,
     send_at_once,
     set_chart_data,
@@ -147,6 +151,27 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
 
 
+def test_one_wakeup_holds_every_browsers_frame_until_the_block_ends(server: viser.ViserServer) -> None:
+    version = importlib.metadata.version("viser")
+    url = f"ws://127.0.0.1:{server.get_port()}"
+    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
+        ws.send(msgspec.msgpack.encode(CAMERA))
+        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
+        client = next(iter(server.get_clients().values()))
+        send_at_once(server, client)
+        frame = client.scene.add_frame("/robot/torso", show_axes=False)
+        wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
+        with pytest.raises(RuntimeError), one_wakeup(server):
+            with client.atomic():  # What each tab's frame does inside.
+                place(frame, (1.0, 0.0, 0.0))
+            queued, taken = queued_and_taken(server, client) or (0, 0)
+            time.sleep(0.1)
+            assert queued_and_taken(server, client) == (queued, taken) and taken < queued  # Held.
+            raise RuntimeError("a frame failed")
+        wait_until(lambda: (lambda q: q is not None and q[1] == q[0])(queued_and_taken(server, client)), what="sent")
+    wait_until(lambda: queued_and_taken(server, client) is None, what="the browser gone")
+
+
 def test_request_header_reads_the_websocket_requests_accept_language(server: viser.ViserServer) -> None:
     version = importlib.metadata.version("viser")
     url = f"ws://127.0.0.1:{server.get_port()}"
@@ -209,6 +234,10 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "message buffer .window_duration_sec": websock._broadcast_buffer,
         "message buffer .generator_cursors": websock._broadcast_buffer,
         "message buffer .message_counter": websock._broadcast_buffer,
+        "message buffer .atomic_start": websock._broadcast_buffer,
+        "message buffer .atomic_counter": websock._broadcast_buffer,
+        "message buffer .message_event": websock._broadcast_buffer,
+        "message buffer .event_loop": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,
