@@ -171,8 +171,8 @@ def set_tab_label(tab: viser.GuiTabHandle, label: str) -> None:
         tab._parent._rebuild_tab_props()
 
 
-def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
-    """Send what is queued for this browser as soon as viser's sender is woken.
+def send_at_once(server: viser.ViserServer, client: viser.ClientHandle, wait: float = 0.0) -> None:
+    """Send what is queued for this browser as soon as viser's sender is woken (or ``wait`` s after its last send).
 
     viser's sender waits a window (1/60 s) after each wake-up and each send for
     more messages to batch. A frame of the robot is queued all at once inside
@@ -181,7 +181,7 @@ def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
     """
     state = server._websock_server._client_state_from_id.get(client.client_id)
     if state is not None:
-        state.message_buffer.window_duration_sec = 0.0
+        state.message_buffer.window_duration_sec = wait
 
 
 @contextlib.contextmanager

@@ -8,7 +8,8 @@ Per client it reports the rate of scene frames (websocket messages that move
 a node of the robot or the world), the real-time factor of its simulation measured from the
 simulated time in its status panel against the wall clock, the factor the app
 itself reports, the bytes received, and what its status says of overload (the
-"server at capacity" line) or of a full class. JSON on stdout; "holds" is the
+"server at capacity" lines: the simulations' and the view's, "this view shows N frames a second") or of a
+full class. JSON on stdout; "holds" is the
 classroom target: every client at real time (RTF >= 0.98), >= 25 scene frames a
 second and at most 50 kB/s.
 
@@ -38,6 +39,7 @@ import zstandard
 SIM_TIME = re.compile(r"t = (-?[0-9.]+) s")
 APP_RTF = re.compile(r"real-time factor \*\*([0-9.]+)\*\*")
 CAPACITY = re.compile(r"server at capacity: ([0-9]+ tabs?, running at [0-9.]+x real time|this run lost [0-9.]+ s)")
+SLOW_VIEW = re.compile(r"this view shows [0-9]+ frames a second")
 FULL = "This class is full"
 HOLDS_RTF, HOLDS_SCENE_HZ, HOLDS_KBYTES = 0.98, 25.0, 50.0
 """The classroom target every client must meet."""
@@ -55,6 +57,7 @@ class ClientStats:
     sim_times: list[tuple[float, float]] = field(default_factory=list)  # (wall, simulated time)
     app_rtf: float | None = None
     capacity: str | None = None  # the status's overload line, as last seen
+    slow_view: str | None = None  # the status's line that the view is slow, as last seen while shown
     full: bool = False  # told the class is full
     connected_at: float | None = None
     error: str | None = None
@@ -123,6 +126,8 @@ async def run_client(ws_url: str, version: str, stats: ClientStats, start: float
                             stats.sim_times.append((arrived, float(t.group(1))))
                             found = CAPACITY.search(text)
                             stats.capacity = None if found is None else found.group(0)
+                            if (slow := SLOW_VIEW.search(text)) is not None:
+                                stats.slow_view = slow.group(0)
                         if (rtf := APP_RTF.search(text)) is not None:
                             stats.app_rtf = float(rtf.group(1))
                 if camera_moved:
@@ -198,6 +203,7 @@ async def benchmark(
             "messages_per_s": round(s.messages / seconds, 1),
             "connect_s": None if s.connected_at is None else round(s.connected_at - begin, 3),
             "capacity_notice": s.capacity,
+            "slow_view_notice": s.slow_view,
             "told_full": s.full,
             "error": s.error,
         }
@@ -220,6 +226,8 @@ async def benchmark(
         "holds": min(rtfs) >= HOLDS_RTF and min(rates) >= HOLDS_SCENE_HZ and max(kbytes) <= HOLDS_KBYTES,
         "told_at_capacity": sum(c["capacity_notice"] is not None for c in served),
         "capacity_notice_example": next((c["capacity_notice"] for c in served if c["capacity_notice"]), None),
+        "told_slow_view": sum(c["slow_view_notice"] is not None for c in served),
+        "slow_view_notice_example": next((c["slow_view_notice"] for c in served if c["slow_view_notice"]), None),
         "server_cpu_cores": None if cpu is None else round(cpu, 3),
         "worker_cpu_cores": None if worker_cpu is None else round(worker_cpu, 3),
         "worker_cpu_cores_each": workers,

@@ -33,6 +33,7 @@ from app.page.language import DEFAULT, language
 from app.page.plots import SAMPLE_SECONDS
 from app.page.recorder import Recorder
 from app.page.robot_page import RobotPage
+from app.page.scene_rate import SceneRate
 from app.page.status import Status, pending_settings, run_status
 from app.page.texts import Texts, TranslatedGui
 from app.sim.host import Command, Failure, Push, Reset, Result, Run, SetParams
@@ -40,6 +41,7 @@ from app.sim.loop import Capacity, SimClock
 from app.sim.memory import Releaser
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
+from app.viser_internals import queued_and_taken
 from biped.params import ParamError, Params, params_for_variant, with_overrides
 from biped.robot import total_mass
 
@@ -83,6 +85,11 @@ class Session(PageFacade):
         self.key = key
         self.owner = owner
         self._atomic = server.atomic if owner is None else owner.atomic
+        self._sender: Callable[[], tuple[int, int] | None] = (
+            (lambda: None) if owner is None else (lambda: queued_and_taken(server, owner))
+        )
+        self.scene_rate = SceneRate()
+        """The scene frames a second the tab's browser is really sent (measured only for a tab of its own)."""
         self._base = params_for_variant(Params().variant)
         self._actions: queue.SimpleQueue[tuple[Callable[[], None], bool]] = queue.SimpleQueue()
         self._commands: list[Command] = [Reset(self._base)]
@@ -207,9 +214,14 @@ class Session(PageFacade):
     def draw(self, now: float) -> None:
         """Send the scene, plots and status of the last frame received to the browser(s), all at once."""
         with self._update_lock:
-            if not self.closed:
-                with self._atomic():  # The browser applies one frame's updates together.
-                    self._draw_frame(now)
+            if self.closed:
+                return
+            before = self._sender()
+            with self._atomic():  # The browser applies one frame's updates together.
+                self._draw_frame(now)
+            if before is not None and (after := self._sender()) is not None:
+                queued, taken = before
+                self.scene_rate.drew(now, taken, queued, after[0])
 
     def receive(self, result: Result | None) -> None:
         """Take the simulation's new frame: its ticks feed the plots and any recording."""
@@ -368,5 +380,6 @@ class Session(PageFacade):
             error=self.error,
             pending=pending_settings({name: self._values[name] for name in PARAMS}, self._run_params),
             notice=self.notice,
+            scene_hz=self.scene_rate.hz,
             texts=self.texts,
         )

@@ -8,6 +8,7 @@ from html import escape
 
 from app.page.biped_texts import biped_text
 from app.page.language import N_, Translate
+from app.page.scene_rate import SLOW_HZ
 from app.sim.mirror import SimMirror
 from biped.analysis import hip_energy, v_d_meaning
 from biped.engines.core import Fall
@@ -47,6 +48,7 @@ class Status:
     notice: str | None  # the last message for the user (an ignored value, a recording's files)
     engine: str | None = None  # what runs the robot when it is not pymunk (`engine_line`)
     limits: tuple[str, ...] = ()  # what the setting asks that the robot cannot do (`biped.reach.limits`)
+    scene_hz: float | None = None  # scene frames a second the tab's browser is sent (`app.page.scene_rate`)
 
     @property
     def mean_velocity(self) -> float:
@@ -66,6 +68,7 @@ def run_status(
     error: str | None,
     pending: tuple[str, ...],
     notice: str | None,
+    scene_hz: float | None = None,
     texts: Translate = N_,
 ) -> Status:
     """The status of the run ``mirror`` shows, with what the session adds to it (its engine line in
@@ -96,6 +99,7 @@ def run_status(
         notice=notice,
         engine=engine_line(params, texts),
         limits=limits(params),
+        scene_hz=scene_hz,
     )
 
 
@@ -146,6 +150,12 @@ def status_text(s: Status, t: Translate = N_) -> str:
         lines.append(
             t("**server at capacity: this run lost {lost:.1f} s** of real time while the server was busy.").format(
                 lost=s.lost
+            )
+        )
+    if s.scene_hz is not None and s.scene_hz < SLOW_HZ:
+        lines.append(
+            t("**server at capacity: this view shows {hz:.0f} frames a second**, so the robot moves in jumps.").format(
+                hz=s.scene_hz
             )
         )
     lines += [

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import re
 import subprocess
 import sys
 import threading
@@ -11,10 +12,12 @@ import types
 from collections.abc import Iterator
 
 import pytest
+import viser
 from helpers import ROOT
 
 import app.server as server_module
 from app.server import App
+from app.viser_internals import send_at_once
 
 pytestmark = pytest.mark.slow  # servers, processes or a cluster of their own
 
@@ -28,8 +31,8 @@ def app() -> Iterator[App]:
     app.stop()
 
 
-def run_benchmark(app: App, clients: int) -> dict:
-    args = ["--url", app.url(), "--clients", str(clients), "--seconds", "3", "--warmup", "1.5"]
+def run_benchmark(app: App, clients: int, seconds: float = 3.0, warmup: float = 1.5) -> dict:
+    args = ["--url", app.url(), "--clients", str(clients), "--seconds", str(seconds), "--warmup", str(warmup)]
     result = subprocess.run([sys.executable, str(BENCHMARK), *args], capture_output=True, text=True, timeout=60)
     assert result.returncode == 0, result.stderr
     return json.loads(result.stdout)
@@ -56,6 +59,31 @@ def test_a_tab_beyond_max_tabs_is_told_the_class_is_full_and_the_others_run() ->
     served = [c for c in report["per_client"] if not c["told_full"]]
     assert len(served) == 2 and all(c["rtf"] > 0 for c in served)
     assert report["told_at_capacity"] == 0
+
+
+def test_a_tab_whose_view_falls_below_20_frames_a_second_is_told_so(monkeypatch: pytest.MonkeyPatch) -> None:
+    throttled: list[int] = []
+
+    def send_slowly_to_the_first(server: viser.ViserServer, client: viser.ClientHandle) -> None:
+        if not throttled:  # The first tab's sender waits 0.1 s after each send: at most 10 sends a second.
+            throttled.append(client.client_id)
+            send_at_once(server, client, wait=0.1)
+        else:
+            send_at_once(server, client)
+
+    monkeypatch.setattr(server_module, "send_at_once", send_slowly_to_the_first)
+    app = App(host="127.0.0.1", port=0, workers=1)
+    try:
+        report = run_benchmark(app, clients=2, seconds=4.0, warmup=3.0)
+    finally:
+        app.stop()
+    slow, other = sorted(report["per_client"], key=lambda c: c["scene_hz"])
+    assert slow["scene_hz"] < 12 and slow["rtf"] > 0.9  # What the browser got; the robot kept its pace.
+    told = re.fullmatch(r"this view shows ([0-9]+) frames a second", slow["slow_view_notice"] or "")
+    assert told is not None and int(told.group(1)) < 20, slow
+    if other["scene_hz"] >= 25:  # The machine kept up with the other tab: it is told nothing.
+        assert other["slow_view_notice"] is None
+    assert report["told_slow_view"] == 1 + (other["slow_view_notice"] is not None)
 
 
 def test_tabs_connecting_together_build_their_panels_one_at_a_time(monkeypatch: pytest.MonkeyPatch) -> None:

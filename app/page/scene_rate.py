@@ -1,0 +1,53 @@
+"""How many scene frames a second one browser really gets: the loop's draws, less those viser's sender merged.
+
+viser's sender takes everything queued for a browser at once and sends it in one websocket
+message. A frame queued before the sender took the one before it goes out with it, and the
+browser shows one frame for the two. So a frame counts as seen when, by the time the next
+frame is drawn, the sender has taken its last message; the browser's rate is the loop's rate
+of drawing times the share of the frames that were seen.
+"""
+
+from __future__ import annotations
+
+import collections
+
+WINDOW = 2.0
+"""Wall seconds the rate is measured over."""
+SLOW_HZ = 20.0
+"""Scene frames a second below which a tab's status says its view is slow."""
+
+
+class SceneRate:
+    """The rate of scene frames one browser is sent, from the sender's cursor at each frame the loop draws."""
+
+    def __init__(self, window: float = WINDOW) -> None:
+        self._window = window
+        self._draws: collections.deque[float] = collections.deque()  # wall times of the loop's draws
+        self._sent: collections.deque[tuple[float, bool]] = collections.deque()  # (drawn at, seen) of frames sent
+        self._pending: tuple[float, int] | None = None  # the last frame that sent something: (at, its last message)
+
+    def drew(self, now: float, taken: int, before: int, after: int) -> None:
+        """A frame drawn at wall time ``now``: when it began, the sender had taken the browser's messages up to id
+        ``taken``, and its own messages took the last id queued from ``before`` to ``after`` (equal: none)."""
+        if self._pending is not None:
+            at, last = self._pending
+            self._sent.append((at, taken >= last))
+            self._pending = None
+        if after > before:
+            self._pending = (now, after)
+        self._draws.append(now)
+        start = now - self._window
+        while self._draws[0] < start:
+            self._draws.popleft()
+        while self._sent and self._sent[0][0] < start:
+            self._sent.popleft()
+
+    @property
+    def hz(self) -> float | None:
+        """Scene frames a second the browser got over the window (None until half a window was measured)."""
+        if len(self._draws) < 2 or self._draws[-1] - self._draws[0] < self._window / 2:
+            return None
+        drawn = (len(self._draws) - 1) / (self._draws[-1] - self._draws[0])
+        if not self._sent:
+            return drawn
+        return drawn * sum(seen for _, seen in self._sent) / len(self._sent)
