@@ -20,7 +20,7 @@ from app.page.session import Session
 from app.sim.loop import Capacity, RealTimeLoop
 from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool, default_workers
-from app.viser_internals import accept_values_only, behind, one_wakeup, send_at_once, warm_up
+from app.viser_internals import accept_values_only, behind, lean_senders, one_wakeup, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -59,6 +59,7 @@ class App:
         self.host, self.lan = host, lan
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
+        lean_senders(self.server)
         self.workers = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
         self.loop: RealTimeLoop[Session] = RealTimeLoop(

@@ -12,7 +12,8 @@ that request (the browser's Accept-Language). `replay_serializer`, `unregister_r
 and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
 a tab (the page's language changed). `set_marks` moves a slider's marks ("thesis" or
 "tuned") to the robot version's values.
-`send_at_once` sends a tab's frame without viser's batching delay; `queued_and_taken` tells how far
+`send_at_once` sends a tab's frame without viser's batching delay, and `lean_senders` without the
+bookkeeping of viser's wait; `queued_and_taken` tells how far
 viser's sender got with what was queued for one browser; `one_wakeup` holds every tab's
 frame until all are drawn and then wakes viser's sender once for them all; `behind` counts the browsers
 whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
@@ -22,8 +23,9 @@ setting anything of a GUI handle but its value.
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
-from collections.abc import Iterable, Iterator
+from collections.abc import AsyncIterator, Iterable, Iterator
 from typing import Any
 
 import msgspec
@@ -182,6 +184,59 @@ def send_at_once(server: viser.ViserServer, client: viser.ClientHandle, wait: fl
     state = server._websock_server._client_state_from_id.get(client.client_id)
     if state is not None:
         state.message_buffer.window_duration_sec = wait
+
+
+def lean_senders(server: viser.ViserServer) -> None:
+    """Give each browser that connects from now on a lean loop taking what is queued for it.
+
+    viser's loop (``AsyncMessageBuffer.window_generator``) waits its batching window twice for every
+    message it sends, through ``asyncio.wait`` on a flush task, also when the window is zero
+    (`send_at_once`): that bookkeeping cost a tab's frame more than compressing and sending it.
+    This one takes what is queued the same way (not inside ``atomic()``, at most ``max_window_size``
+    messages, moving the cursor viser's garbage collector reads), waits for the buffer's event
+    when there is nothing, and sleeps the buffer's window after a send only when it is not zero.
+    """
+
+    def install(connection: viser.infra.WebsockClientConnection) -> None:
+        buffer = connection._state.message_buffer
+        if buffer.persistent_messages:
+            return
+        viser_own = buffer.window_generator
+
+        def windows(client_id: int, backlog_done_message: Any = None) -> AsyncIterator[list[Any]]:
+            if backlog_done_message is not None:  # A replay's end to mark: only viser's loop does that.
+                return viser_own(client_id, backlog_done_message)
+            return _windows(buffer, client_id)
+
+        buffer.window_generator = windows
+
+    server._websock_server.on_client_connect(install)
+
+
+async def _windows(buffer: Any, client_id: int) -> AsyncIterator[list[Any]]:
+    """What viser's window generator yields for one browser's buffer (which keeps no messages once sent)."""
+    sent = -1
+    buffer.generator_cursors[client_id] = sent
+    try:
+        while not buffer.done:
+            window: list[Any] = []
+            newest = buffer.message_counter - 1
+            while sent < newest and len(window) < buffer.max_window_size and buffer.atomic_counter == 0:
+                sent += 1
+                with buffer.buffer_lock:
+                    message = buffer.pop_message_locked(sent)
+                if message is not None and message.excluded_self_client != client_id:
+                    window.append(message)
+            buffer.generator_cursors[client_id] = sent
+            if window:
+                yield window
+                if buffer.window_duration_sec > 0:
+                    await asyncio.sleep(buffer.window_duration_sec)
+            else:
+                await buffer.message_event.wait()
+                buffer.message_event.clear()
+    finally:
+        buffer.generator_cursors.pop(client_id, None)
 
 
 @contextlib.contextmanager

@@ -15,6 +15,7 @@ import viser.infra
 import viser.uplot
 import websockets
 import websockets.sync.client
+import zstandard
 from helpers import ROOT, wait_until
 from viser import _icons, _messages  # the modules the app's internals use
 
@@ -23,6 +24,7 @@ from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,
     behind,
+    lean_senders,
     one_wakeup,
     place,
     queued_and_taken,
@@ -172,6 +174,49 @@ def test_one_wakeup_holds_every_browsers_frame_until_the_block_ends(server: vise
     wait_until(lambda: queued_and_taken(server, client) is None, what="the browser gone")
 
 
+def received_positions(ws: websockets.sync.client.ClientConnection, name: str, last: float) -> list[float]:
+    """The x of each position of node ``name`` a browser receives, until it receives ``last``."""
+    unzstd, xs = zstandard.ZstdDecompressor(), []
+    while not xs or xs[-1] != last:
+        frame = ws.recv(timeout=5.0)
+        assert isinstance(frame, bytes)
+        inner = unzstd.decompress(frame[16 : 16 + int.from_bytes(frame[8:16], "little")])
+        messages = msgspec.msgpack.decode(inner)["messages"]
+        xs += [m["position"][0] for m in messages if m["type"] == "SetPositionMessage" and m["name"] == name]
+    return xs
+
+
+def test_lean_senders_send_what_is_queued_as_viser_does(server: viser.ViserServer) -> None:
+    lean_senders(server)
+    version = importlib.metadata.version("viser")
+    url = f"ws://127.0.0.1:{server.get_port()}"
+    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
+        ws.send(msgspec.msgpack.encode(CAMERA))
+        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
+        client = next(iter(server.get_clients().values()))
+        send_at_once(server, client)
+        frame = client.scene.add_frame("/probe", show_axes=False)
+        for x in range(5):
+            place(frame, (float(x), 0.0, 0.0))
+        assert received_positions(ws, "/probe", 4.0)[-1] == 4.0
+        with client.atomic():
+            place(frame, (5.0, 0.0, 0.0))
+            queued, taken = queued_and_taken(server, client) or (0, 0)
+            time.sleep(0.1)
+            assert taken < queued and queued_and_taken(server, client) == (queued, taken)  # Held, as viser holds.
+        assert received_positions(ws, "/probe", 5.0) == [5.0]
+        assert queued_and_taken(server, client) == (queued, queued)  # The cursor viser's garbage collector reads.
+        send_at_once(server, client, wait=0.2)  # A window: one send, then nothing for 0.2 s.
+        place(frame, (6.0, 0.0, 0.0))
+        received_positions(ws, "/probe", 6.0)
+        start = time.perf_counter()
+        for x in (7.0, 8.0):
+            place(frame, (x, 0.0, 0.0))
+        assert received_positions(ws, "/probe", 8.0) == [8.0]  # Queued during the wait: 8 replaced 7, as in viser.
+        assert time.perf_counter() - start > 0.1
+    wait_until(lambda: queued_and_taken(server, client) is None, what="the browser gone")
+
+
 def test_request_header_reads_the_websocket_requests_accept_language(server: viser.ViserServer) -> None:
     version = importlib.metadata.version("viser")
     url = f"ws://127.0.0.1:{server.get_port()}"
@@ -238,6 +283,11 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "message buffer .atomic_counter": websock._broadcast_buffer,
         "message buffer .message_event": websock._broadcast_buffer,
         "message buffer .event_loop": websock._broadcast_buffer,
+        "message buffer .window_generator": websock._broadcast_buffer,
+        "message buffer .pop_message_locked": websock._broadcast_buffer,
+        "message buffer .max_window_size": websock._broadcast_buffer,
+        "message buffer .persistent_messages": websock._broadcast_buffer,
+        "message buffer .done": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,
