@@ -1,24 +1,20 @@
 """The viser 1.1 internals the app uses, in one place (pinned in pyproject; tests/app/test_viser_internals.py).
 
-viser's public setters check and copy every value and send one message per
-property. A frame of the robot changes the same few properties of the same
-nodes every time, so `place`, `update` and `set_chart_data` send them directly:
-one message per node, already in the types viser would send. The messages of
-`place` and `update` also serialize themselves: viser's serializer walks every
-field of a message against its type hints, which cost a tab's frame more than
-encoding and compressing it. `websocket_path`
-reads what a scenario link put in the page's websocket URL, `request_header` a header of
-that request (the browser's Accept-Language). `replay_serializer`, `unregister_replay`
-and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
-a tab (the page's language changed). `set_marks` moves a slider's marks ("thesis" or
-"tuned") to the robot version's values.
-`send_at_once` sends a tab's frame without viser's batching delay, and `lean_senders` without the
-bookkeeping of viser's wait; `queued_and_taken` tells how far
-viser's sender got with what was queued for one browser; `one_wakeup` holds every tab's
-frame until all are drawn and then wakes viser's sender once for them all; `behind` counts the browsers
-whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
-otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser from
-setting anything of a GUI handle but its value.
+viser's public setters check and copy every value and send one message per property. A
+frame of the robot changes the same few properties of the same nodes every time, so
+`place`, `update` and `set_chart_data` send them directly: one message per node, already in
+the types viser would send, and the first two serialize themselves (viser's serializer
+walks every field against its type hints). `websocket_path` reads what a scenario link put
+in the page's websocket URL, `request_header` a header of that request (the browser's
+Accept-Language). `replay_serializer`, `unregister_replay` and `replay_size` record what one
+browser sees, for a 3D replay. `set_tab_label` renames a tab (the page's language changed).
+`set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
+`send_at_once` sends a tab's frame without viser's batching delay, `lean_senders` without the
+bookkeeping of viser's wait, `one_wakeup` wakes viser's sender once for every tab's frame;
+`queued_and_taken` tells how far one browser's sender got, `behind` counts the browsers whose
+sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
+otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser
+from setting anything of a GUI handle but its value.
 """
 
 from __future__ import annotations
