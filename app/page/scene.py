@@ -8,7 +8,8 @@ makes far dearer), and the user's own orbit and zoom are never overridden. Every
 node is set only when its rounded value changed, so a frame sends only what
 moved: the robot's boxes with the two overlays that move every frame (the LIPM
 leg and the capture point, thin rods among the boxes) in one message, the
-torso's frame in another, the overlays that change once a step in a third.
+world's shift in another, the overlays that change once a step in a third; the
+bare torso frame goes with the hip trail's samples, a few times a second.
 """
 
 from __future__ import annotations
@@ -209,7 +210,7 @@ class RobotScene:
     The robot's boxes are the instances of one batched mesh (``/robot/bodies``), followed
     by two rods: the LIPM leg from the pivot to the hip and the capture point's mark. A
     frame moves them all in one message. ``/robot/torso`` is a bare frame at the torso's
-    position, for tools that track the robot.
+    position, for tools that track the robot, moved at each sample of the hip's trail.
     """
 
     def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
@@ -306,11 +307,12 @@ class RobotScene:
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, hip = self._overlays, overlay.hip
-        if sim_time >= self._trail_next:
+        if sim_time >= self._trail_next:  # A sample of the hip's trail, and of the torso for its frame.
             self._trail_next = sim_time + TRAIL_SAMPLE
             self._trail.append(hip)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
             update(nodes.trail, points=_segments(self._trail))
+            self._place_torso(poses)
         if changed("target", "raw", overlay.target_foot):
             target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
             if changed("target", "x", target):
@@ -345,8 +347,8 @@ class RobotScene:
             )
 
     def _draw_robot(self, poses: Mapping[str, Pose], overlay: Overlay) -> None:
-        """All boxes and rods in one message, and the torso frame, when their rounded values changed."""
-        if self._bodies is None or self._torso is None:
+        """All boxes and rods in one message, when their rounded poses changed."""
+        if self._bodies is None:
             return
         try:
             rows = [poses[name] for name in self._sizes]
@@ -363,6 +365,11 @@ class RobotScene:
                 props["batched_scales"] = scales = self._scales.copy()  # New: a queued message keeps its array.
                 scales[-2, 2] = max(leg, ROD_LENGTH_STEP)
             update(self._bodies, **props)
+
+    def _place_torso(self, poses: Mapping[str, Pose]) -> None:
+        """Move the bare torso frame to the torso, if its rounded position changed."""
+        if self._torso is None:
+            return
         x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
         x, z = _round(x, POSITION_STEP), _round(z, POSITION_STEP)
         if self._sent.changed("torso", "position", (x, z)):

@@ -439,14 +439,16 @@ def test_a_frame_moves_the_whole_robot_in_one_message_and_keeps_the_torso_node(
     replay = server.get_scene_serializer()  # What the browsers are sent from now on.
     snapshot = len(replay._messages)
     frames.run(FRAME)
+    robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
+    assert [m["type"] for m in robot] in (["SceneNodeUpdateMessage"], ["SceneNodeUpdateMessage", "SetPositionMessage"])
+    assert set(robot[0]["updates"]) - {"batched_scales"} == {"batched_positions", "batched_wxyzs"}  # scales: the leg
+    snapshot = len(replay._messages)
+    frames.run(1.0)
     assert session.mirror.view is not None
     x, z, _ = session.mirror.view.poses["torso"]  # What the last frame received and drew.
-    robot = [m for _, m in replay._messages[snapshot:] if m.get("name", "").startswith("/robot/")]
-    assert [m["type"] for m in robot] == ["SceneNodeUpdateMessage", "SetPositionMessage"]
-    batch, torso = robot  # Its scales go too when the leg rod's length changed.
-    assert set(batch["updates"]) - {"batched_scales"} == {"batched_positions", "batched_wxyzs"}
-    assert torso["name"] == "/robot/torso"
-    assert torso["position"] == pytest.approx((x, 0.0, z), abs=2e-3)
+    torso = [m["position"] for _, m in replay._messages[snapshot:] if m.get("name") == "/robot/torso"]
+    assert 3 <= len(torso) <= 6  # With the hip trail's samples, every TRAIL_SAMPLE of simulated time.
+    assert torso[-1] == pytest.approx((x, 0.0, z), abs=0.15)  # Within what the robot walks in one sample (0.2 s).
 
 
 def test_the_analysis_panel_redraws_once_a_step_while_shown(session: Session, files: ThreadPoolExecutor) -> None:
