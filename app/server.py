@@ -20,7 +20,7 @@ from app.page.session import Session
 from app.sim.loop import Capacity, RealTimeLoop
 from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool, default_workers
-from app.viser_internals import accept_values_only, behind, lean_senders, one_wakeup, send_at_once, warm_up
+from app.viser_internals import accept_values_only, behind, lean_senders, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -62,9 +62,7 @@ class App:
         lean_senders(self.server)
         self.workers = WorkerPool(default_workers() if workers is None else workers)
         """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(
-            self.workers, behind=lambda: behind(self.server), drawing=lambda: one_wakeup(self.server)
-        )
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=lambda: behind(self.server))
         self.max_tabs = max_tabs
         self._admitted: set[int] = set()
         self._lock = threading.Lock()

@@ -10,18 +10,16 @@ Accept-Language). `replay_serializer`, `unregister_replay` and `replay_size` rec
 browser sees, for a 3D replay. `set_tab_label` renames a tab (the page's language changed).
 `set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
 `send_at_once` sends a tab's frame without viser's batching delay, `lean_senders` without the
-bookkeeping of viser's wait, `one_wakeup` wakes viser's sender once for every tab's frame;
-`queued_and_taken` tells how far one browser's sender got, `behind` counts the browsers whose
-sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
-otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser
-from setting anything of a GUI handle but its value.
+bookkeeping of viser's wait; `queued_and_taken` tells how far one browser's sender got,
+`behind` counts the browsers whose sender has not yet taken what was queued for them.
+`warm_up` does at start-up what viser otherwise does while the first tab's panel is built.
+`accept_values_only` keeps a browser from setting anything of a GUI handle but its value.
 """
 
 from __future__ import annotations
 
 import asyncio
-import contextlib
-from collections.abc import AsyncIterator, Iterable, Iterator
+from collections.abc import AsyncIterator, Iterable
 from typing import Any
 
 import msgspec
@@ -233,38 +231,6 @@ async def _windows(buffer: Any, client_id: int) -> AsyncIterator[list[Any]]:
                 buffer.message_event.clear()
     finally:
         buffer.generator_cursors.pop(client_id, None)
-
-
-@contextlib.contextmanager
-def one_wakeup(server: viser.ViserServer) -> Iterator[None]:
-    """Hold what is queued for every browser inside the block, then wake viser's sender once for all of them.
-
-    Each ``client.atomic()`` that ends wakes viser's event loop from the caller's thread; woken
-    once a tab while the loop thread draws the next, the two threads pass the interpreter back
-    and forth forty times a frame. Held here, the sender wakes once and sends every tab's frame
-    in one go. A browser that connects inside the block is not held.
-    """
-    states = list(server._websock_server._client_state_from_id.values())
-    for state in states:
-        state.message_buffer.atomic_start()
-    try:
-        yield
-    finally:
-        for state in states:
-            buffer = state.message_buffer
-            with buffer.buffer_lock:
-                buffer.atomic_counter -= 1
-        if states:
-            with contextlib.suppress(RuntimeError):  # The server stopped: nothing to wake.
-                states[0].message_buffer.event_loop.call_soon_threadsafe(
-                    _wake, [state.message_buffer for state in states]
-                )
-
-
-def _wake(buffers: list[Any]) -> None:
-    """In viser's event loop: let each buffer's sender take what was queued."""
-    for buffer in buffers:
-        buffer.message_event.set()
 
 
 def queued_and_taken(server: viser.ViserServer, client: viser.ClientHandle) -> tuple[int, int] | None:

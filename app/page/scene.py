@@ -312,7 +312,10 @@ class RobotScene:
             self._trail.append(hip)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
             update(nodes.trail, points=_segments(self._trail))
-            self._place_torso(poses)
+            x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
+            torso = (_round(x, POSITION_STEP), 0.0, _round(z, POSITION_STEP))
+            if self._torso is not None and changed("torso", "position", torso):
+                place(self._torso, torso)
         if changed("target", "raw", overlay.target_foot):
             target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
             if changed("target", "x", target):
@@ -365,15 +368,6 @@ class RobotScene:
                 props["batched_scales"] = scales = self._scales.copy()  # New: a queued message keeps its array.
                 scales[-2, 2] = max(leg, ROD_LENGTH_STEP)
             update(self._bodies, **props)
-
-    def _place_torso(self, poses: Mapping[str, Pose]) -> None:
-        """Move the bare torso frame to the torso, if its rounded position changed."""
-        if self._torso is None:
-            return
-        x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
-        x, z = _round(x, POSITION_STEP), _round(z, POSITION_STEP)
-        if self._sent.changed("torso", "position", (x, z)):
-            place(self._torso, (x, 0.0, z))
 
     def _footprint(self) -> tuple[float, float, float]:
         """The target footstep marker's size: the robot's foot (a small square for point feet)."""

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import collections
-import contextlib
 import itertools
 import math
 import sys
@@ -160,13 +159,12 @@ class RealTimeLoop(Generic[S]):
         cpu_clock: Callable[[], float] = time.process_time,
         sleep: Callable[[float], None] = time.sleep,
         behind: Callable[[], int] = lambda: 0,
-        drawing: Callable[[], contextlib.AbstractContextManager[object]] = contextlib.nullcontext,
     ) -> None:
         """``cpu_clock``: this process's CPU time (all threads: the frame's work includes what
         viser's sender spends on it); ``behind``: how many tabs have not yet been sent what was
-        drawn for them; ``drawing``: a context the frame's drawing of every session runs in."""
+        drawn for them."""
         self.runner: BatchRunner = runner or InProcessRunner()
-        self._behind, self._drawing = behind, drawing
+        self._behind = behind
         self._hold = 1.0  # how much longer than its work asks the period is, while the sender lags
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
@@ -232,9 +230,8 @@ class RealTimeLoop(Generic[S]):
         for session in sessions.values():
             batch[session.key] = self._guard(session, session.prepare, now, wall_dt) or ()
         self.runner.submit(batch)
-        with self._drawing():
-            for session in sessions.values():
-                self._guard(session, session.draw, now)
+        for session in sessions.values():
+            self._guard(session, session.draw, now)
         self._keep_pace(now, wall_dt, tabs)
         self.frame_seconds = self._clock() - now
         cpu_at = self._cpu_clock()

@@ -9,7 +9,6 @@ import time
 
 import msgspec
 import numpy as np
-import pytest
 import viser
 import viser.infra
 import viser.uplot
@@ -25,7 +24,6 @@ from app.viser_internals import (
     accept_values_only,
     behind,
     lean_senders,
-    one_wakeup,
     place,
     queued_and_taken,
     request_header,
@@ -153,27 +151,6 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
 
 
-def test_one_wakeup_holds_every_browsers_frame_until_the_block_ends(server: viser.ViserServer) -> None:
-    version = importlib.metadata.version("viser")
-    url = f"ws://127.0.0.1:{server.get_port()}"
-    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
-        ws.send(msgspec.msgpack.encode(CAMERA))
-        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
-        client = next(iter(server.get_clients().values()))
-        send_at_once(server, client)
-        frame = client.scene.add_frame("/robot/torso", show_axes=False)
-        wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
-        with pytest.raises(RuntimeError), one_wakeup(server):
-            with client.atomic():  # What each tab's frame does inside.
-                place(frame, (1.0, 0.0, 0.0))
-            queued, taken = queued_and_taken(server, client) or (0, 0)
-            time.sleep(0.1)
-            assert queued_and_taken(server, client) == (queued, taken) and taken < queued  # Held.
-            raise RuntimeError("a frame failed")
-        wait_until(lambda: (lambda q: q is not None and q[1] == q[0])(queued_and_taken(server, client)), what="sent")
-    wait_until(lambda: queued_and_taken(server, client) is None, what="the browser gone")
-
-
 def received_positions(ws: websockets.sync.client.ClientConnection, name: str, last: float) -> list[float]:
     """The x of each position of node ``name`` a browser receives, until it receives ``last``."""
     unzstd, xs = zstandard.ZstdDecompressor(), []
@@ -279,10 +256,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "message buffer .window_duration_sec": websock._broadcast_buffer,
         "message buffer .generator_cursors": websock._broadcast_buffer,
         "message buffer .message_counter": websock._broadcast_buffer,
-        "message buffer .atomic_start": websock._broadcast_buffer,
-        "message buffer .atomic_counter": websock._broadcast_buffer,
         "message buffer .message_event": websock._broadcast_buffer,
-        "message buffer .event_loop": websock._broadcast_buffer,
         "message buffer .window_generator": websock._broadcast_buffer,
         "message buffer .pop_message_locked": websock._broadcast_buffer,
         "message buffer .max_window_size": websock._broadcast_buffer,
