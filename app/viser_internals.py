@@ -77,7 +77,8 @@ def place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> 
 
 
 def update(node: viser.SceneNodeHandle, **props: np.ndarray) -> None:
-    """Set several array properties of ``node`` in one message (C-contiguous, of the dtypes viser keeps)."""
+    """Set several array properties of ``node`` in one message (of the dtypes viser keeps)."""
+    props = {name: np.ascontiguousarray(value) for name, value in props.items()}  # sent as their buffers
     for name, value in props.items():
         setattr(node._impl.props, name, value)
     node._impl.api._queue_scene_message(_Updated(node.name, props))
@@ -184,7 +185,7 @@ def lean_senders(server: viser.ViserServer) -> None:
     """Give each browser that connects from now on a lean loop taking what is queued for it.
 
     viser's loop (``AsyncMessageBuffer.window_generator``) waits its batching window twice for every
-    message it sends, through ``asyncio.wait`` on a flush task, also when the window is zero
+    websocket message it sends, through ``asyncio.wait`` on a flush task, also when the window is zero
     (`send_at_once`): that bookkeeping cost a tab's frame more than compressing and sending it.
     This one takes what is queued the same way (not inside ``atomic()``, at most ``max_window_size``
     messages, moving the cursor viser's garbage collector reads), waits for the buffer's event
