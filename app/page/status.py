@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from html import escape
@@ -155,7 +156,7 @@ def status_text(s: Status, t: Translate = N_) -> str:
     if s.scene_hz is not None and s.scene_hz < SLOW_HZ:
         lines.append(
             t("**server at capacity: this view shows {hz:.0f} frames a second**, so the robot moves in jumps.").format(
-                hz=s.scene_hz
+                hz=math.floor(s.scene_hz)  # below 20, never rounded up to it
             )
         )
     lines += [

@@ -90,6 +90,10 @@ def test_the_rate_recovers_once_the_sender_keeps_up_again() -> None:
     assert rate.hz == pytest.approx(30.0, rel=0.03)
 
 
+def test_a_rate_just_below_20_is_not_said_as_20() -> None:
+    assert "this view shows 19 frames a second" in status_text(a_status(SLOW_HZ - 0.3))
+
+
 @pytest.mark.parametrize(("hz", "told"), [(None, False), (29.7, False), (SLOW_HZ + 0.5, False), (12.4, True)])
 def test_the_status_says_when_the_view_is_slow(hz: float | None, told: bool) -> None:
     assert ("**server at capacity: this view shows 12 frames a second**" in status_text(a_status(hz))) == told
