@@ -18,7 +18,7 @@ from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
 from app.sim.workers import WorkerPool, default_workers
-from app.viser_internals import accept_values_only, behind, send_at_once, warm_up
+from app.viser_internals import accept_values_only, behind, lean_senders, send_at_once, warm_up
 
 SHARED, TEACHER = "shared", "teacher"
 """Keys of the one session in --shared mode, and of the teacher's own robot."""
@@ -61,6 +61,7 @@ class App:
         self.host, self.lan, self._front = host, lan, front
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)
+        lean_senders(self.server)
         pool = pool or WorkerPool(default_workers() if workers is None else workers)
         self.lab = Lab(pool, lambda: behind(self.server), record_dir, atlas)
         """The loop, its workers and what builds a robot."""

@@ -1,23 +1,25 @@
 """The viser 1.1 internals the app uses, in one place (pinned in pyproject; tests/app/test_viser_internals.py).
 
-viser's public setters check and copy every value and send one message per
-property. A frame of the robot changes the same few properties of the same
-nodes every time, so `place`, `update` and `set_chart_data` send them directly:
-one message per node, already in the types viser would send. `websocket_path`
-reads what a scenario link put in the page's websocket URL, `request_header` a header of
-that request (the browser's Accept-Language). `replay_serializer`, `unregister_replay`
-and `replay_size` record what one browser sees, for a 3D replay. `set_tab_label` renames
-a tab (the page's language changed). `set_marks` moves a slider's marks ("thesis" or
-"tuned") to the robot version's values.
-`send_at_once` sends a tab's frame without viser's batching delay; `behind` counts the browsers
-whose sender has not yet taken what was queued for them. `warm_up` does at start-up what viser
-otherwise does while the first tab's panel is built. `accept_values_only` keeps a browser from
-setting anything of a GUI handle but its value.
+viser's public setters check and copy every value and send one message per property. A
+frame of the robot changes the same few properties of the same nodes every time, so
+`place`, `update` and `set_chart_data` send them directly: one message per node, already in
+the types viser would send, and the first two serialize themselves (viser's serializer
+walks every field against its type hints). `websocket_path` reads what a scenario link put
+in the page's websocket URL, `request_header` a header of that request (the browser's
+Accept-Language). `replay_serializer`, `unregister_replay` and `replay_size` record what one
+browser sees, for a 3D replay. `set_tab_label` renames a tab (the page's language changed).
+`set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
+`send_at_once` sends a tab's frame without viser's batching delay, `lean_senders` without the
+bookkeeping of viser's wait; `queued_and_taken` tells how far one browser's sender got,
+`behind` counts the browsers whose sender has not yet taken what was queued for them.
+`warm_up` does at start-up what viser otherwise does while the first tab's panel is built.
+`accept_values_only` keeps a browser from setting anything of a GUI handle but its value.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+import asyncio
+from collections.abc import AsyncIterator, Iterable
 from typing import Any
 
 import msgspec
@@ -44,17 +46,42 @@ def accept_values_only(gui: viser.GuiApi) -> None:
     gui._websock_interface.register_handler(_messages.GuiUpdateMessage, values_only)
 
 
+class _Placed(_messages.SetPositionMessage):
+    """A SetPositionMessage that serializes itself: its position is already a tuple of floats."""
+
+    def redundancy_key(self) -> str:
+        return f"scene:{self.name}:update:SetPositionMessage"  # viser's own: it replaces the node's last position
+
+    def as_serializable_dict(self, binary_buffers: list[memoryview] | None = None) -> dict[str, Any]:
+        return {"name": self.name, "position": self.position, "owner": self.owner, "type": "SetPositionMessage"}
+
+
+class _Updated(_messages.SceneNodeUpdateMessage):
+    """A SceneNodeUpdateMessage of array properties that serializes itself, as viser lays arrays out."""
+
+    def as_serializable_dict(self, binary_buffers: list[memoryview] | None = None) -> dict[str, Any]:
+        updates: dict[str, Any] = {}
+        for name, array in self.updates.items():
+            if binary_buffers is None:
+                updates[name] = array.data
+            else:
+                updates[name] = {"__binary_index": len(binary_buffers), "dtype": array.dtype.str}
+                binary_buffers.append(array.data)
+        return {"name": self.name, "updates": updates, "owner": self.owner, "type": "SceneNodeUpdateMessage"}
+
+
 def place(node: viser.SceneNodeHandle, position: tuple[float, float, float]) -> None:
     """``node.position = position`` without the per-call checks (``position`` floats, ``node`` not removed)."""
     node._impl.position[:] = position
-    node._impl.api._queue_scene_message(_messages.SetPositionMessage(node.name, position))
+    node._impl.api._queue_scene_message(_Placed(node.name, position))
 
 
-def update(node: viser.SceneNodeHandle, **props: Any) -> None:
-    """Set several properties of ``node`` in one message (values already of the types viser keeps)."""
+def update(node: viser.SceneNodeHandle, **props: np.ndarray) -> None:
+    """Set several array properties of ``node`` in one message (of the dtypes viser keeps)."""
+    props = {name: np.ascontiguousarray(value) for name, value in props.items()}  # sent as their buffers
     for name, value in props.items():
         setattr(node._impl.props, name, value)
-    node._impl.api._queue_scene_message(_messages.SceneNodeUpdateMessage(node.name, props))
+    node._impl.api._queue_scene_message(_Updated(node.name, props))
 
 
 def set_chart_data(chart: viser.GuiUplotHandle, columns: np.ndarray) -> None:
@@ -141,8 +168,8 @@ def set_tab_label(tab: viser.GuiTabHandle, label: str) -> None:
         tab._parent._rebuild_tab_props()
 
 
-def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
-    """Send what is queued for this browser as soon as viser's sender is woken.
+def send_at_once(server: viser.ViserServer, client: viser.ClientHandle, wait: float = 0.0) -> None:
+    """Send what is queued for this browser as soon as viser's sender is woken (or ``wait`` s after its last send).
 
     viser's sender waits a window (1/60 s) after each wake-up and each send for
     more messages to batch. A frame of the robot is queued all at once inside
@@ -151,7 +178,70 @@ def send_at_once(server: viser.ViserServer, client: viser.ClientHandle) -> None:
     """
     state = server._websock_server._client_state_from_id.get(client.client_id)
     if state is not None:
-        state.message_buffer.window_duration_sec = 0.0
+        state.message_buffer.window_duration_sec = wait
+
+
+def lean_senders(server: viser.ViserServer) -> None:
+    """Give each browser that connects from now on a lean loop taking what is queued for it.
+
+    viser's loop (``AsyncMessageBuffer.window_generator``) waits its batching window twice for every
+    websocket message it sends, through ``asyncio.wait`` on a flush task, also when the window is zero
+    (`send_at_once`): that bookkeeping cost a tab's frame more than compressing and sending it.
+    This one takes what is queued the same way (not inside ``atomic()``, at most ``max_window_size``
+    messages, moving the cursor viser's garbage collector reads), waits for the buffer's event
+    when there is nothing, and sleeps the buffer's window after a send only when it is not zero.
+    """
+
+    def install(connection: viser.infra.WebsockClientConnection) -> None:
+        buffer = connection._state.message_buffer
+        if buffer.persistent_messages:
+            return
+        viser_own = buffer.window_generator
+
+        def windows(client_id: int, backlog_done_message: Any = None) -> AsyncIterator[list[Any]]:
+            if backlog_done_message is not None:  # A replay's end to mark: only viser's loop does that.
+                return viser_own(client_id, backlog_done_message)
+            return _windows(buffer, client_id)
+
+        buffer.window_generator = windows
+
+    server._websock_server.on_client_connect(install)
+
+
+async def _windows(buffer: Any, client_id: int) -> AsyncIterator[list[Any]]:
+    """What viser's window generator yields for one browser's buffer (which keeps no messages once sent)."""
+    sent = -1
+    buffer.generator_cursors[client_id] = sent
+    try:
+        while not buffer.done:
+            window: list[Any] = []
+            newest = buffer.message_counter - 1
+            while sent < newest and len(window) < buffer.max_window_size and buffer.atomic_counter == 0:
+                sent += 1
+                with buffer.buffer_lock:
+                    message = buffer.pop_message_locked(sent)
+                if message is not None and message.excluded_self_client != client_id:
+                    window.append(message)
+            buffer.generator_cursors[client_id] = sent
+            if window:
+                yield window
+                if buffer.window_duration_sec > 0:
+                    await asyncio.sleep(buffer.window_duration_sec)
+            else:
+                await buffer.message_event.wait()
+                buffer.message_event.clear()
+    finally:
+        buffer.generator_cursors.pop(client_id, None)
+
+
+def queued_and_taken(server: viser.ViserServer, client: viser.ClientHandle) -> tuple[int, int] | None:
+    """The id of the last message queued for this browser, and of the last one viser's sender has taken to send
+    it (None: the browser is gone). The sender takes all that is queued at once, into one websocket message."""
+    state = server._websock_server._client_state_from_id.get(client.client_id)
+    if state is None:
+        return None
+    buffer = state.message_buffer
+    return buffer.message_counter - 1, buffer.generator_cursors.get(client.client_id, -1)
 
 
 def behind(server: viser.ViserServer) -> int:

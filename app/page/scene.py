@@ -8,7 +8,8 @@ makes far dearer), and the user's own orbit and zoom are never overridden. Every
 node is set only when its rounded value changed, so a frame sends only what
 moved: the robot's boxes with the two overlays that move every frame (the LIPM
 leg and the capture point, thin rods among the boxes) in one message, the
-torso's frame in another, the overlays that change once a step in a third.
+world's shift in another, the overlays that change once a step in a third; the
+bare torso frame goes with the hip trail's samples, a few times a second.
 """
 
 from __future__ import annotations
@@ -84,8 +85,10 @@ def body_node(body: str) -> str:
 
 def pitch_quaternions(angles: np.ndarray) -> np.ndarray:
     """(N, 4) wxyz of counter-clockwise rotations by ``angles`` in the x-z plane, as seen from -y."""
-    half, zero = angles / 2, np.zeros(len(angles))
-    return np.column_stack((np.cos(half), zero, -np.sin(half), zero)).astype(np.float32)
+    half = angles / 2
+    wxyzs = np.zeros((len(angles), 4), dtype=np.float32)
+    wxyzs[:, 0], wxyzs[:, 2] = np.cos(half), -np.sin(half)
+    return wxyzs
 
 
 def box_poses(poses: np.ndarray, depths: np.ndarray | float, shift: float = 0.0) -> dict[str, np.ndarray]:
@@ -207,7 +210,7 @@ class RobotScene:
     The robot's boxes are the instances of one batched mesh (``/robot/bodies``), followed
     by two rods: the LIPM leg from the pivot to the hip and the capture point's mark. A
     frame moves them all in one message. ``/robot/torso`` is a bare frame at the torso's
-    position, for tools that track the robot.
+    position, for tools that track the robot, moved at each sample of the hip's trail.
     """
 
     def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
@@ -304,11 +307,15 @@ class RobotScene:
         if self._overlays is None:
             self._overlays = self._add_overlays(overlay)
         nodes, hip = self._overlays, overlay.hip
-        if sim_time >= self._trail_next:
+        if sim_time >= self._trail_next:  # A sample of the hip's trail, and of the torso for its frame.
             self._trail_next = sim_time + TRAIL_SAMPLE
             self._trail.append(hip)
             del self._trail[: -int(TRAIL_SECONDS / TRAIL_SAMPLE)]
             update(nodes.trail, points=_segments(self._trail))
+            x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
+            torso = (_round(x, POSITION_STEP), 0.0, _round(z, POSITION_STEP))
+            if self._torso is not None and changed("torso", "position", torso):
+                place(self._torso, torso)
         if changed("target", "raw", overlay.target_foot):
             target = tuple(_round(v, POSITION_STEP) for v in overlay.target_foot)
             if changed("target", "x", target):
@@ -343,17 +350,17 @@ class RobotScene:
             )
 
     def _draw_robot(self, poses: Mapping[str, Pose], overlay: Overlay) -> None:
-        """All boxes and rods in one message, and the torso frame, when their rounded values changed."""
-        if self._bodies is None or self._torso is None:
+        """All boxes and rods in one message, when their rounded poses changed."""
+        if self._bodies is None:
             return
-        if not all(name in poses for name in self._sizes):
+        try:
+            rows = [poses[name] for name in self._sizes]
+        except KeyError:
             return  # Poses of another robot (the frame before a Reset's first one).
         (px, pz), (hx, hz), capture = overlay.pivot, overlay.hip, overlay.capture_point
-        rods = (
-            ((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)),  # Its long (z) axis from pivot to hip.
-            (capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0),
-        )
-        steps = np.rint(np.array([*(poses[name] for name in self._sizes), *rods]) / _POSE_STEP)
+        rows.append(((px + hx) / 2, (pz + hz) / 2, math.atan2(px - hx, hz - pz)))  # The leg rod: pivot to hip.
+        rows.append((capture, self._ground.terrain.height(capture) + CAPTURE_HEIGHT / 2, 0.0))
+        steps = np.rint(np.array(rows) / _POSE_STEP)
         if self._sent.changed("bodies", "poses", (steps.tobytes(), self._shift)):
             props = box_poses(steps * _POSE_STEP, self._depths, self._shift)
             leg = _round(math.hypot(hx - px, hz - pz), ROD_LENGTH_STEP)
@@ -361,10 +368,6 @@ class RobotScene:
                 props["batched_scales"] = scales = self._scales.copy()  # New: a queued message keeps its array.
                 scales[-2, 2] = max(leg, ROD_LENGTH_STEP)
             update(self._bodies, **props)
-        x, z, _ = poses.get("torso", (0.0, 0.0, 0.0))
-        x, z = _round(x, POSITION_STEP), _round(z, POSITION_STEP)
-        if self._sent.changed("torso", "position", (x, z)):
-            place(self._torso, (x, 0.0, z))
 
     def _footprint(self) -> tuple[float, float, float]:
         """The target footstep marker's size: the robot's foot (a small square for point feet)."""

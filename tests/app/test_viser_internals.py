@@ -5,6 +5,7 @@ from __future__ import annotations
 import asyncio
 import importlib.metadata
 import re
+import time
 
 import msgspec
 import numpy as np
@@ -13,6 +14,7 @@ import viser.infra
 import viser.uplot
 import websockets
 import websockets.sync.client
+import zstandard
 from helpers import ROOT, wait_until
 from viser import _icons, _messages  # the modules the app's internals use
 
@@ -21,7 +23,9 @@ from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,
     behind,
+    lean_senders,
     place,
+    queued_and_taken,
     request_header,
     send_at_once,
     set_chart_data,
@@ -53,6 +57,44 @@ def test_place_and_update_set_the_handles_in_one_message_each(server: viser.Vise
     assert set(sent[1]["updates"]) == {"batched_positions", "batched_wxyzs"}
     assert tuple(frame.position) == (0.5, 0.0, 1.0)
     assert np.array_equal(boxes.batched_positions, positions) and np.array_equal(boxes.batched_wxyzs, wxyzs)
+
+
+def test_place_and_update_serialize_as_viser_serializes_its_own_messages(server: viser.ViserServer) -> None:
+    """Fails if viser's messages gain, lose or rename a field, or viser keys a position's slot anew."""
+    frame = server.scene.add_frame("/robot/torso", show_axes=False)
+    boxes = server.scene.add_batched_meshes_simple(
+        "/robot/bodies",
+        np.zeros((3, 3), np.float32),
+        np.array([[0, 1, 2]], np.uint32),
+        batched_wxyzs=np.tile(np.float32([1, 0, 0, 0]), (2, 1)),
+        batched_positions=np.zeros((2, 3), np.float32),
+    )
+    sent: list[viser.infra.Message] = []
+    websock = server.scene._websock_interface
+    original, websock.queue_message = websock.queue_message, sent.append
+    try:
+        place(frame, (0.5, 0.0, 1.0))
+        update(
+            boxes, batched_positions=np.float32([[1, 2, 3], [4, 5, 6]]), batched_wxyzs=np.float32([[0, 0, 1, 0]] * 2)
+        )
+    finally:
+        websock.queue_message = original
+    placed, updated = sent
+    theirs = (
+        _messages.SetPositionMessage(placed.name, placed.position),
+        _messages.SceneNodeUpdateMessage(updated.name, updated.updates, updated.owner),
+    )
+    theirs[0].owner = placed.owner
+    for ours, viser_own in zip(sent, theirs):
+        assert isinstance(ours, type(viser_own))
+        assert ours.redundancy_key() == viser_own.redundancy_key()
+        our_buffers: list[memoryview] = []
+        their_buffers: list[memoryview] = []
+        assert ours.as_serializable_dict(our_buffers) == viser_own.as_serializable_dict(their_buffers)
+        assert [bytes(b) for b in our_buffers] == [bytes(b) for b in their_buffers]
+        assert msgspec.msgpack.encode(ours.as_serializable_dict()) == msgspec.msgpack.encode(
+            viser_own.as_serializable_dict()
+        )  # Arrays inline, as a recording keeps them.
 
 
 def test_chart_data_is_kept_as_the_public_setter_keeps_it(server: viser.ViserServer) -> None:
@@ -107,6 +149,49 @@ def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.
         assert buffer.window_duration_sec == 0.0
         assert server._websock_server._broadcast_buffer.window_duration_sec > 0  # Other buffers keep theirs.
         wait_until(lambda: behind(server) == 0, what="viser's sender to take the backlog")
+
+
+def received_positions(ws: websockets.sync.client.ClientConnection, name: str, last: float) -> list[float]:
+    """The x of each position of node ``name`` a browser receives, until it receives ``last``."""
+    unzstd, xs = zstandard.ZstdDecompressor(), []
+    while not xs or xs[-1] != last:
+        frame = ws.recv(timeout=5.0)
+        assert isinstance(frame, bytes)
+        inner = unzstd.decompress(frame[16 : 16 + int.from_bytes(frame[8:16], "little")])
+        messages = msgspec.msgpack.decode(inner)["messages"]
+        xs += [m["position"][0] for m in messages if m["type"] == "SetPositionMessage" and m["name"] == name]
+    return xs
+
+
+def test_lean_senders_send_what_is_queued_as_viser_does(server: viser.ViserServer) -> None:
+    lean_senders(server)
+    version = importlib.metadata.version("viser")
+    url = f"ws://127.0.0.1:{server.get_port()}"
+    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
+        ws.send(msgspec.msgpack.encode(CAMERA))
+        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
+        client = next(iter(server.get_clients().values()))
+        send_at_once(server, client)
+        frame = client.scene.add_frame("/probe", show_axes=False)
+        for x in range(5):
+            place(frame, (float(x), 0.0, 0.0))
+        assert received_positions(ws, "/probe", 4.0)[-1] == 4.0
+        with client.atomic():
+            place(frame, (5.0, 0.0, 0.0))
+            queued, taken = queued_and_taken(server, client) or (0, 0)
+            time.sleep(0.1)
+            assert taken < queued and queued_and_taken(server, client) == (queued, taken)  # Held, as viser holds.
+        assert received_positions(ws, "/probe", 5.0) == [5.0]
+        assert queued_and_taken(server, client) == (queued, queued)  # The cursor viser's garbage collector reads.
+        send_at_once(server, client, wait=0.2)  # A window: one send, then nothing for 0.2 s.
+        place(frame, (6.0, 0.0, 0.0))
+        received_positions(ws, "/probe", 6.0)
+        start = time.perf_counter()
+        for x in (7.0, 8.0):
+            place(frame, (x, 0.0, 0.0))
+        assert received_positions(ws, "/probe", 8.0) == [8.0]  # Queued during the wait: 8 replaced 7, as in viser.
+        assert time.perf_counter() - start > 0.1
+    wait_until(lambda: queued_and_taken(server, client) is None, what="the browser gone")
 
 
 def test_request_header_reads_the_websocket_requests_accept_language(server: viser.ViserServer) -> None:
@@ -171,6 +256,12 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "message buffer .window_duration_sec": websock._broadcast_buffer,
         "message buffer .generator_cursors": websock._broadcast_buffer,
         "message buffer .message_counter": websock._broadcast_buffer,
+        "message buffer .message_event": websock._broadcast_buffer,
+        "message buffer .window_generator": websock._broadcast_buffer,
+        "message buffer .pop_message_locked": websock._broadcast_buffer,
+        "message buffer .max_window_size": websock._broadcast_buffer,
+        "message buffer .persistent_messages": websock._broadcast_buffer,
+        "message buffer .done": websock._broadcast_buffer,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,
