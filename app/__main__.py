@@ -8,7 +8,6 @@ import signal
 import socket
 import sys
 import tempfile
-import threading
 from collections.abc import Sequence
 from dataclasses import replace
 from pathlib import Path
@@ -197,7 +196,7 @@ def main(argv: Sequence[str] | None = None) -> None:
     print(f"{args.workers} simulation worker process{'es' if args.workers > 1 else ''}{each}{limit}.")
     print("Press Ctrl-C to stop.", flush=True)
     try:
-        threading.Event().wait()
+        (app.sleep_forever if isinstance(app, LectureHall) else app.server.sleep_forever)()
     except KeyboardInterrupt:
         print("Stopping.")
     finally:

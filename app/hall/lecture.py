@@ -3,6 +3,7 @@ teacher's own robot in this process."""
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable
 from pathlib import Path
 
@@ -66,6 +67,10 @@ class LectureHall:
         session = self.lab.session(server, None, None)
         self.lab.loop.add(TEACHER, session)
         return session
+
+    def sleep_forever(self) -> None:
+        """Serve until interrupted (Ctrl-C)."""
+        threading.Event().wait()
 
     def stop(self) -> None:
         """Stop the front, every shard (each keeps its running recordings), the teacher's page and robot."""
