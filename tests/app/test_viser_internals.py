@@ -38,7 +38,8 @@ from biped.params import GroundParams
 from biped.terrain import terrain_profile
 
 
-def test_place_and_update_set_the_handles_in_one_message_each(server: viser.ViserServer) -> None:
+def torso_and_bodies(server: viser.ViserServer) -> tuple[viser.FrameHandle, viser.BatchedMeshHandle]:
+    """A frame and two batched boxes, as the robot's scene has them."""
     frame = server.scene.add_frame("/robot/torso", show_axes=False)
     boxes = server.scene.add_batched_meshes_simple(
         "/robot/bodies",
@@ -47,6 +48,11 @@ def test_place_and_update_set_the_handles_in_one_message_each(server: viser.Vise
         batched_wxyzs=np.tile(np.float32([1, 0, 0, 0]), (2, 1)),
         batched_positions=np.zeros((2, 3), np.float32),
     )
+    return frame, boxes
+
+
+def test_place_and_update_set_the_handles_in_one_message_each(server: viser.ViserServer) -> None:
+    frame, boxes = torso_and_bodies(server)
     replay = server.get_scene_serializer()
     snapshot = len(replay._messages)
     positions, wxyzs = np.float32([[1, 2, 3], [4, 5, 6]]), np.tile(np.float32([0, 0, 1, 0]), (2, 1))
@@ -61,14 +67,7 @@ def test_place_and_update_set_the_handles_in_one_message_each(server: viser.Vise
 
 def test_place_and_update_serialize_as_viser_serializes_its_own_messages(server: viser.ViserServer) -> None:
     """Fails if viser's messages gain, lose or rename a field, or viser keys a position's slot anew."""
-    frame = server.scene.add_frame("/robot/torso", show_axes=False)
-    boxes = server.scene.add_batched_meshes_simple(
-        "/robot/bodies",
-        np.zeros((3, 3), np.float32),
-        np.array([[0, 1, 2]], np.uint32),
-        batched_wxyzs=np.tile(np.float32([1, 0, 0, 0]), (2, 1)),
-        batched_positions=np.zeros((2, 3), np.float32),
-    )
+    frame, boxes = torso_and_bodies(server)
     sent: list[viser.infra.Message] = []
     websock = server.scene._websock_interface
     original, websock.queue_message = websock.queue_message, sent.append
