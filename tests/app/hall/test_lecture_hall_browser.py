@@ -96,12 +96,12 @@ def test_the_teacher_sees_every_shards_students_sends_them_a_setup_and_downloads
         students.stop()
 
 
+@pytest.mark.parametrize("lecture", ["local"], indirect=True)  # a shard process this test can kill
 def test_a_shard_killed_mid_class_is_named_and_its_tabs_have_robots_again_within_10_s(
     lecture: tuple[LectureHall, list[Shard]], teacher_page: sync_api.Page
 ) -> None:
     hall, shards = lecture
-    if not isinstance(shards[1], ShardProcess):
-        pytest.skip("the shard's process is on a Dask worker: killed in the local hall")
+    assert isinstance(shards[1], ShardProcess)
     students = HeadlessStudents(hall.class_url(), ["Di", "Ed", "Flo", "Gus"])
     try:
         victim = shards[1]
