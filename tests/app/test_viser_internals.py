@@ -3,9 +3,11 @@
 from __future__ import annotations
 
 import asyncio
+import contextlib
 import importlib.metadata
 import re
 import time
+from collections.abc import Iterator
 
 import msgspec
 import numpy as np
@@ -135,13 +137,21 @@ CAMERA |= {"up_direction": [0.0, 0.0, 1.0]}
 """What a browser sends first: viser counts a client from then on."""
 
 
-def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.ViserServer) -> None:
-    version = importlib.metadata.version("viser")
+@contextlib.contextmanager
+def browser_tab(
+    server: viser.ViserServer, headers: dict[str, str] | None = None
+) -> Iterator[tuple[websockets.sync.client.ClientConnection, viser.ClientHandle]]:
+    """A websocket that opens as a browser's does, and the client viser counts it as."""
+    protocols = [websockets.Subprotocol(f"viser-v{importlib.metadata.version('viser')}")]
     url = f"ws://127.0.0.1:{server.get_port()}"
-    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
+    with websockets.sync.client.connect(url, subprotocols=protocols, additional_headers=headers) as ws:
         ws.send(msgspec.msgpack.encode(CAMERA))
         wait_until(lambda: len(server.get_clients()) == 1, what="the client")
-        client = next(iter(server.get_clients().values()))
+        yield ws, next(iter(server.get_clients().values()))
+
+
+def test_send_at_once_drops_the_batching_wait_of_one_browser_only(server: viser.ViserServer) -> None:
+    with browser_tab(server) as (_, client):
         buffer = server._websock_server._client_state_from_id[client.client_id].message_buffer
         assert buffer.window_duration_sec > 0  # viser's default: wait for more messages.
         send_at_once(server, client)
@@ -164,12 +174,7 @@ def received_positions(ws: websockets.sync.client.ClientConnection, name: str, l
 
 def test_lean_senders_send_what_is_queued_as_viser_does(server: viser.ViserServer) -> None:
     lean_senders(server)
-    version = importlib.metadata.version("viser")
-    url = f"ws://127.0.0.1:{server.get_port()}"
-    with websockets.sync.client.connect(url, subprotocols=[websockets.Subprotocol(f"viser-v{version}")]) as ws:
-        ws.send(msgspec.msgpack.encode(CAMERA))
-        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
-        client = next(iter(server.get_clients().values()))
+    with browser_tab(server) as (ws, client):
         send_at_once(server, client)
         frame = client.scene.add_frame("/probe", show_axes=False)
         for x in range(5):
@@ -194,14 +199,8 @@ def test_lean_senders_send_what_is_queued_as_viser_does(server: viser.ViserServe
 
 
 def test_request_header_reads_the_websocket_requests_accept_language(server: viser.ViserServer) -> None:
-    version = importlib.metadata.version("viser")
-    url = f"ws://127.0.0.1:{server.get_port()}"
     headers = {"Accept-Language": "de-DE,de;q=0.9,en;q=0.8"}
-    protocols = [websockets.Subprotocol(f"viser-v{version}")]
-    with websockets.sync.client.connect(url, subprotocols=protocols, additional_headers=headers) as ws:
-        ws.send(msgspec.msgpack.encode(CAMERA))
-        wait_until(lambda: len(server.get_clients()) == 1, what="the client")
-        client = next(iter(server.get_clients().values()))
+    with browser_tab(server, headers) as (_, client):
         said = request_header(server, client, "Accept-Language")
         assert said == headers["Accept-Language"], "viser no longer keeps the websocket request's headers"
         assert request_header(server, client, "X-Absent") == ""
