@@ -17,6 +17,9 @@ from app.sim.loop import Capacity, RealTimeLoop
 from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool
 
+TEACHER = "teacher"
+"""The loop's key of the teacher's own robot."""
+
 
 class Lab:
     """The loop over the ``workers``' simulation processes, and a robot (`Session`) on any viser page."""
@@ -62,6 +65,12 @@ class Lab:
             capacity,
             lang=lang,
         )
+
+    def desk(self, server: viser.ViserServer) -> Session:
+        """The teacher's own robot on ``server``'s page, run by the loop (`TeacherPage`'s ``new_session``)."""
+        session = self.session(server, None, None)
+        self.loop.add(TEACHER, session)
+        return session
 
     def stop(self) -> None:
         """Stop the loop and its workers, and keep any running recordings (waits for the file worker)."""

@@ -11,7 +11,7 @@ import viser
 
 from app.classroom.room import Classroom
 from app.classroom.teacher import TeacherPage
-from app.lab import Lab
+from app.lab import TEACHER, Lab
 from app.page.atlas import Atlas
 from app.page.language import language
 from app.page.layout import set_up_page
@@ -20,8 +20,8 @@ from app.page.session import Session
 from app.sim.workers import WorkerPool, default_workers
 from app.viser_internals import accept_values_only, behind, lean_senders, send_at_once, warm_up
 
-SHARED, TEACHER = "shared", "teacher"
-"""Keys of the one session in --shared mode, and of the teacher's own robot."""
+SHARED = "shared"
+"""The key of the one session in --shared mode."""
 ICONS = (
     *(viser.Icon.REFRESH, viser.Icon.PLAYER_PAUSE, viser.Icon.PLAYER_PLAY, viser.Icon.PLAYER_TRACK_NEXT),
     *(viser.Icon.PLAYER_RECORD, viser.Icon.PLAYER_STOP, viser.Icon.CHART_LINE, viser.Icon.CHART_DOTS),
@@ -78,7 +78,7 @@ class App:
         self.teacher: TeacherPage | None = None
         if teacher_port is not None and not shared:
             lan_url = self.url(lan) if lan else None
-            self.teacher = TeacherPage(self.classroom, teacher_port, self._teacher_robot, self.class_url, lan_url)
+            self.teacher = TeacherPage(self.classroom, teacher_port, self.lab.desk, self.class_url, lan_url)
         if shared:
             self.loop.add(SHARED, self.lab.session(self.server, None, self.loop.capacity))
         else:
@@ -104,11 +104,6 @@ class App:
     def sessions(self) -> dict[object, Session]:
         """Live student sessions by client id (SHARED in --shared mode); not the teacher's nor any ghost."""
         return {k: s for k, s in self.loop.sessions().items() if isinstance(s, Session) and k != TEACHER}
-
-    def _teacher_robot(self, server: viser.ViserServer) -> Session:
-        session = self.lab.session(server, None, None)
-        self.loop.add(TEACHER, session)
-        return session
 
     def _look_from_the_side(self, client: viser.ClientHandle) -> None:
         send_at_once(self.server, client)

@@ -13,7 +13,7 @@ import threading
 import time
 from collections.abc import Callable
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from typing import Any, Protocol
 
 from app.classroom.room import ClassRules, Row, RunPoint, ShardState
@@ -61,21 +61,21 @@ class _Seen:
     """What the hall knows of one shard."""
 
     tabs: int | None = 0
-    pending: list[float] | None = None  # wall times of the tabs sent to it that it does not list yet
+    pending: list[float] = field(default_factory=list)  # wall times of the tabs sent to it that it does not list yet
     rows: tuple[list[Row], dict[tuple, RunPoint]] = ([], {})
     lost: int = 0
     lost_at: float | None = None
     back_at: float | None = None
 
     def load(self, now: float) -> int:
-        self.pending = [t for t in self.pending or [] if now - t < PENDING_SECONDS]
+        self.pending = [t for t in self.pending if now - t < PENDING_SECONDS]
         return (self.tabs or 0) + len(self.pending)
 
     def counted(self, tabs: int) -> None:
         """The shard lists ``tabs`` tabs: those it gained are no longer pending."""
         gained = tabs - (self.tabs or 0)
-        if gained > 0 and self.pending:
-            self.pending = self.pending[gained:]
+        if gained > 0:
+            del self.pending[:gained]
         self.tabs = tabs
 
 
@@ -103,7 +103,7 @@ class Hall:
             if not up or (self.max_tabs is not None and sum(loads.values()) >= self.max_tabs):
                 return None
             shard = min(up, key=lambda s: loads[s.name])
-            self._seen[shard.name].pending = [*(self._seen[shard.name].pending or []), now]
+            self._seen[shard.name].pending.append(now)
         return shard.address(front_host)
 
     # -- the teacher's commands -------------------------------------------------------------

@@ -7,18 +7,12 @@ import threading
 from collections.abc import Callable
 from pathlib import Path
 
-import viser
-
 from app.classroom.teacher import TeacherPage
 from app.hall.front import Front
 from app.hall.hall import Fleet, Hall
 from app.lab import Lab
 from app.page.atlas import Atlas
-from app.page.session import Session
 from app.sim.workers import WorkerPool
-
-TEACHER = "teacher"
-"""The loop's key of the teacher's own robot."""
 
 
 class LectureHall:
@@ -46,7 +40,7 @@ class LectureHall:
         self.teacher: TeacherPage | None = None
         if teacher_port is not None:
             lan_url = self.url(lan) if lan else None
-            self.teacher = TeacherPage(self.hall, teacher_port, self._teacher_robot, self.class_url, lan_url)
+            self.teacher = TeacherPage(self.hall, teacher_port, self.lab.desk, self.class_url, lan_url)
         self.lab.loop.start()
 
     @property
@@ -62,11 +56,6 @@ class LectureHall:
 
     def _place(self, front_host: str) -> str | None:
         return self.hall.place(front_host) if self.hall is not None else None
-
-    def _teacher_robot(self, server: viser.ViserServer) -> Session:
-        session = self.lab.session(server, None, None)
-        self.lab.loop.add(TEACHER, session)
-        return session
 
     def sleep_forever(self) -> None:
         """Serve until interrupted (Ctrl-C)."""

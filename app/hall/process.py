@@ -18,6 +18,7 @@ from typing import Any
 
 from app.hall.hall import Fleet, Shard
 from app.hall.shard import EXPOSED, KEY_VARIABLE, ControlManager, ShardLostError, ShardOptions
+from app.sim.workers import cores
 
 START_SECONDS = 60.0
 """Longest wait for a shard to say it serves (its first start imports the whole app)."""
@@ -28,6 +29,7 @@ CORES_PER_SHARD = 2
 (docs/design.md, "A lecture hall"): one shard per this many cores."""
 CALL_ERRORS = (OSError, EOFError)
 """What a call to a shard that died raises (a refused or reset connection, a closed pipe)."""
+ControlManager.register("classroom", exposed=EXPOSED)  # this end of every shard's control channel
 
 
 class Spares:
@@ -68,7 +70,6 @@ class ShardProcess:
         self._process: subprocess.Popen[str] | None = None
         self._proxy: BaseProxy | None = None
         self._lock = threading.Lock()
-        ControlManager.register("classroom", exposed=EXPOSED)
         self.start()
 
     def address(self, front_host: str) -> str:
@@ -83,11 +84,9 @@ class ShardProcess:
         """Give a spare this shard's options and wait until it serves (`ShardLostError` if it does not)."""
         process = self._spares.take()
         assert process.stdin is not None
-        try:
+        with contextlib.suppress(OSError):  # It died: it says nothing, and that is reported below.
             process.stdin.write(self._options.line())
             process.stdin.flush()
-        except OSError:
-            pass  # It died: it says nothing, and that is reported below.
         line = _first_line(process, START_SECONDS)
         try:
             said = json.loads(line)
@@ -142,14 +141,6 @@ def _first_line(process: subprocess.Popen[str], timeout: float) -> str:
         if not selector.select(timeout):
             return ""
     return process.stdout.readline().strip()
-
-
-def cores() -> int:
-    """The cores this process may run on."""
-    try:
-        return len(os.sched_getaffinity(0))
-    except AttributeError:  # Not Linux.
-        return os.cpu_count() or 1
 
 
 def default_shards() -> int:

@@ -123,13 +123,17 @@ class WorkerRunner:
         return process, ours
 
 
+def cores() -> int:
+    """The cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # Not Linux.
+        return os.cpu_count() or 1
+
+
 def default_workers() -> int:
     """Simulation workers for this machine: one per core but one (left to the server), at least one."""
-    try:
-        cores = len(os.sched_getaffinity(0))
-    except AttributeError:  # Not Linux.
-        cores = os.cpu_count() or 1
-    return max(1, cores - 1)
+    return max(1, cores() - 1)
 
 
 class WorkerPool:
