@@ -8,8 +8,10 @@ class chart that pools every student's runs.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
+import traceback
 from collections.abc import Callable
 from html import escape
 from typing import Protocol
@@ -375,16 +377,19 @@ class TeacherPage:
         while not self._stop.wait(REFRESH_SECONDS):
             if self._redraw:
                 self._redraw, drawn, next_chart = False, None, 0.0
-            self._classroom.refresh(self._t.code)
-            if not self.server.get_clients():
-                continue  # Nobody watches: the table and chart are not drawn.
-            now = time.monotonic()
-            rows, runs = self._classroom.snapshot()
-            self.hall.content = shards_html(self._classroom.shards(), now, self._t)
-            self.table.content = table_html(rows, now, self._t)
-            if now >= next_chart and runs != drawn:
-                next_chart, drawn = now + CHART_SECONDS, runs
-                self.chart.figure = class_figure(list(runs.values()), self._t)
+            try:
+                self._classroom.refresh(self._t.code)
+                if not self.server.get_clients():
+                    continue  # Nobody watches: the table and chart are not drawn.
+                now = time.monotonic()
+                rows, runs = self._classroom.snapshot()
+                self.hall.content = shards_html(self._classroom.shards(), now, self._t)
+                self.table.content = table_html(rows, now, self._t)
+                if now >= next_chart and runs != drawn:
+                    next_chart, drawn = now + CHART_SECONDS, runs
+                    self.chart.figure = class_figure(list(runs.values()), self._t)
+            except Exception as error:  # Say so on stderr and keep the page live: the next refresh tries again.
+                traceback.print_exception(error, file=sys.stderr)
 
     def stop(self) -> None:
         self._stop.set()

@@ -205,7 +205,7 @@ class Hall:
         with self._lock:
             seen = self._seen[shard.name]
             if seen.tabs is not None:
-                seen.lost, seen.lost_at, seen.back_at = len(seen.rows[0]) or seen.tabs, time.monotonic(), None
+                seen.lost, seen.lost_at, seen.back_at = seen.tabs, time.monotonic(), None  # at the last look
             seen.tabs, seen.pending, seen.rows = None, [], ([], {})
         try:
             shard.stop()

@@ -125,8 +125,8 @@ def test_the_class_is_every_shards_rows_each_named_with_its_shard(hall: Hall, sh
 def test_a_lost_shard_is_named_with_its_students_restarted_and_given_the_class_rules(
     hall: Hall, shards: list[FakeShard]
 ) -> None:
-    shards[1].rows = [row("Cy"), row("Di")]
-    hall.refresh()
+    shards[1].rows, shards[1].tabs = [row("Cy"), row("Di")], 2
+    wait_until(lambda: hall.shards()[1].tabs == 2, what="the hall to count shard 2's tabs")
     hall.arrange_all(frozenset({"Gait (LIPM)"}), frozenset())
     hall.allow_keys(False)
     shards[1].up = False

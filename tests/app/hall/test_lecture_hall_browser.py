@@ -110,6 +110,9 @@ def test_a_shard_killed_mid_class_is_named_and_its_tabs_have_robots_again_within
         kept = [name for name in students.stats if name not in lost]
         assert lost and kept
         table = teacher_page.locator(".class-table")
+        assert hall.hall is not None
+        served = {s.name: len(lost if s.name == victim.name else kept) for s in shards}
+        wait_until(lambda: {s.name: s.tabs for s in hall.hall.shards()} == served, 20 * MARGIN, "only these 4 tabs")
         wait_until(lambda: table.count() and table.inner_text().count("walking") >= 4, 20 * MARGIN, "4 walking")
         killed = time.perf_counter()
         assert victim.pid is not None
