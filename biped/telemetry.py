@@ -9,11 +9,13 @@ from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass
 from typing import Any
 
+from .pickling import pickled_by_fields
 from .robot import JOINTS
 
 SUMMARY_FROM_STEP = 10  # the mean velocity is averaged from this step to the end
 
 
+@pickled_by_fields
 @dataclass(slots=True)
 class Tick:
     """State at the end of one control tick (SI units, angles in rad). Not frozen: one is built every tick
@@ -36,6 +38,7 @@ class Tick:
     tau: tuple[float, ...]  # N m, joint torque of the tick's last physics step
 
 
+@pickled_by_fields
 @dataclass(frozen=True, slots=True)
 class StepRecord:
     """One walking step, recorded at the leg exchange that ends it."""

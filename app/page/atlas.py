@@ -26,7 +26,7 @@ from app.page.images import image_html
 from app.page.language import N_, Notice
 from app.page.texts import Texts
 from biped.atlas import Cells, fmt, plane_axes, slice_label
-from biped.params import PARAM_SPECS, ParamError, resolve
+from biped.params import PARAM_SPECS, ParamError, Params, resolve
 from biped.sweep import RESULT_FIELDS, Row, grid_points, read_rows
 
 SHIPPED = {"pymunk": data_path("atlas.csv"), "box2d": data_path("atlas_box2d.csv")}
@@ -207,6 +207,7 @@ class AtlasPanel:
             group.on_click(lambda event, y_value=y_value: self._clicked(x_labels.get(event.target.value), y_value))
             self.rows[y_value] = group
         self._shown: object = None
+        self._seen: Params | None = None  # the parameters of the last update
         self._t.on_switch(self._say_again)
 
     def _say_again(self) -> None:
@@ -273,8 +274,11 @@ class AtlasPanel:
             self._inputs[name].value = value  # What the panel sets itself its callbacks ignore.
         self._commands.reset()
 
-    def update(self, get: Any) -> None:
-        """From the loop: redraw the mark if the running setup (`get(name)`), its engine or the slice shown changed."""
+    def update(self, params: Params) -> None:
+        """From the loop: redraw the mark if the running setup, its engine or the slice shown changed."""
+        if params is self._seen and self._shown is not None:
+            return  # The same parameters as the frame before, and nothing to redraw.
+        self._seen, get = params, params.get
         self._follow(get("engine"))
         setup = {name: get(name) for name, _ in self.atlas.axes}
         key = (tuple(setup.items()), self.slice.value)

@@ -58,18 +58,23 @@ class Strip:
     def __init__(self, gui: viser.GuiApi, title: str, unit: str, specs: tuple, height: int) -> None:
         size = int(WINDOW_SECONDS / SAMPLE_SECONDS)
         self._data = np.full((len(specs) + 1, size), np.nan)
+        self._next = 0  # the column the next sample goes in
         self._count = 0
         self._dirty = False
         self._title, self._unit, self._specs = title, unit, specs
         self._handles: list[viser.GuiUplotHandle] = []
         self.view(gui, height)
 
+    def samples(self) -> np.ndarray:
+        """The window's samples, a row per series (time first), oldest first."""
+        size, data = self._data.shape[1], self._data
+        return np.concatenate((data[:, self._next :], data[:, : self._next]), axis=1)[:, size - self._count :]
+
     def _shown(self) -> np.ndarray:
-        """The window's samples (a row per series), rounded for compression; one blank point at t = 0 while
-        there are none."""
+        """The window's samples, rounded for compression; one blank point at t = 0 while there are none."""
         if not self._count:
             return np.vstack((np.zeros(1), np.full((len(self._specs), 1), np.nan)))
-        return np.round(self._data[:, self._data.shape[1] - self._count :] / QUANTUM) * QUANTUM
+        return np.round(self.samples() / QUANTUM) * QUANTUM
 
     def view(self, gui: viser.GuiApi, height: int, order: float | None = None) -> viser.GuiUplotHandle:
         """Another chart of the same samples where ``gui`` adds elements now (the first is made by the constructor)."""
@@ -88,14 +93,15 @@ class Strip:
         return handle
 
     def add(self, row: tuple[float, ...]) -> None:
-        self._data[:, :-1] = self._data[:, 1:]  # In place: np.roll would allocate a new array each sample.
-        self._data[:, -1] = row
-        self._count = min(self._count + 1, self._data.shape[1])
+        size = self._data.shape[1]
+        self._data[:, self._next] = row
+        self._next = (self._next + 1) % size
+        self._count = min(self._count + 1, size)
         self._dirty = True
 
     def clear(self) -> None:
         self._data[:] = np.nan
-        self._count = 0
+        self._next = self._count = 0
 
     def touch(self) -> None:
         self._dirty = True
