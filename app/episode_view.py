@@ -16,6 +16,7 @@ import viser
 
 from app.page.layout import set_up_page
 from app.page.scene import RobotScene, side_view
+from app.sim.scene_frame import SceneComposer
 from biped.engines.core import Overlay, SimulationCore
 from biped.lipm import capture_point, time_constant
 
@@ -32,6 +33,7 @@ class EpisodeView:
         self.server.on_client_connect(lambda client: side_view(client.camera))
         self._status = self.server.gui.add_markdown("Waiting for the episode…")
         self._scene: RobotScene | None = None
+        self._composer: SceneComposer | None = None
         self._terrain: object = None
         print(f"BipedLab-v0 episode: {self.url}", flush=True)
         desktop = sys.platform in ("darwin", "win32") or os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
@@ -44,16 +46,19 @@ class EpisodeView:
 
     def draw(self, sim: SimulationCore) -> None:
         """Show the simulation's current state."""
-        if self._scene is None or self._terrain is not sim.terrain:
+        if self._scene is None or self._composer is None or self._terrain is not sim.terrain:
             if self._scene is None:
                 self._scene = RobotScene(self.server.scene, sim.terrain)
             else:
                 self._scene.set_terrain(sim.terrain)
-                self._scene.clear_trail()
             self._terrain = sim.terrain
             self._scene.build(sim.body_sizes())
+            self._composer = SceneComposer(sim.body_sizes(), sim.terrain)
+        frame = self._composer.compose(sim.time, sim.poses(), policy_overlay(sim), [])
         with self.server.atomic():
-            self._scene.draw(sim.time, sim.poses(), policy_overlay(sim), True, [], [])
+            if frame is not None:
+                self._scene.take(frame)
+                self._scene.draw(follow=True)
             fall = f", fell: {sim.fall.reason}" if sim.fall is not None else ""
             self._status.content = f"**BipedLab-v0** t = {sim.time:.2f} s, {sim.climb():+.2f} m climbed{fall}"
 

@@ -16,6 +16,7 @@ from app.page.session import Session
 from app.sim.loop import Capacity, RealTimeLoop
 from app.sim.memory import Releaser
 from app.sim.workers import WorkerPool
+from app.viser_internals import wake_held
 
 TEACHER = "teacher"
 """The loop's key of the teacher's own robot."""
@@ -35,7 +36,7 @@ class Lab:
         ``record_dir``: where recordings are also kept; ``atlas``: the Atlas tab's (None: each engine's own)."""
         self.workers = workers
         """The worker processes that run the sessions' simulations."""
-        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=behind)
+        self.loop: RealTimeLoop[Session] = RealTimeLoop(self.workers, behind=behind, drawn=wake_held)
         self.files = ThreadPoolExecutor(max_workers=1, thread_name_prefix="biped-lab-files")
         """Writes recordings and frees memory, off the loop thread."""
         self.releaser = Releaser(self.files)

@@ -10,7 +10,8 @@ Accept-Language). `replay_serializer`, `unregister_replay` and `replay_size` rec
 browser sees, for a 3D replay. `set_tab_label` renames a tab (the page's language changed).
 `set_marks` moves a slider's marks ("thesis" or "tuned") to the robot version's values.
 `send_at_once` sends a tab's frame without viser's batching delay, `lean_senders` without the
-bookkeeping of viser's wait; `queued_and_taken` tells how far one browser's sender got,
+bookkeeping of viser's wait; `held` queues a frame as ``atomic()`` does and `wake_held` wakes the senders of
+every frame held, at once; `queued_and_taken` tells how far one browser's sender got,
 `behind` counts the browsers whose sender has not yet taken what was queued for them.
 `warm_up` does at start-up what viser otherwise does while the first tab's panel is built.
 `accept_values_only` keeps a browser from setting anything of a GUI handle but its value.
@@ -19,7 +20,9 @@ bookkeeping of viser's wait; `queued_and_taken` tells how far one browser's send
 from __future__ import annotations
 
 import asyncio
-from collections.abc import AsyncIterator, Iterable
+import contextlib
+import threading
+from collections.abc import AsyncIterator, Iterable, Iterator
 from typing import Any
 
 import msgspec
@@ -215,13 +218,14 @@ async def _windows(buffer: Any, client_id: int) -> AsyncIterator[list[Any]]:
     try:
         while not buffer.done:
             window: list[Any] = []
-            newest = buffer.message_counter - 1
-            while sent < newest and len(window) < buffer.max_window_size and buffer.atomic_counter == 0:
-                sent += 1
-                with buffer.buffer_lock:
-                    message = buffer.pop_message_locked(sent)
-                if message is not None and message.excluded_self_client != client_id:
-                    window.append(message)
+            with buffer.buffer_lock:  # Once for the window; atomic_start takes it too, so no frame is half-queued.
+                last = min(buffer.message_counter - 1, sent + buffer.max_window_size)
+                if buffer.atomic_counter == 0 and last > sent:
+                    for taken in range(sent + 1, last + 1):
+                        message = buffer.pop_message_locked(taken)
+                        if message is not None and message.excluded_self_client != client_id:
+                            window.append(message)
+                    sent = last
             buffer.generator_cursors[client_id] = sent
             if window:
                 yield window
@@ -232,6 +236,48 @@ async def _windows(buffer: Any, client_id: int) -> AsyncIterator[list[Any]]:
                 buffer.message_event.clear()
     finally:
         buffer.generator_cursors.pop(client_id, None)
+
+
+_HELD: list[Any] = []
+"""The message buffers `held` since the last `wake_held`."""
+_HELD_LOCK = threading.Lock()
+
+
+@contextlib.contextmanager
+def held(handle: viser.ViserServer | viser.ClientHandle) -> Iterator[None]:
+    """``handle.atomic()`` without the wake-up at its end: `wake_held` wakes the senders.
+
+    viser's ``atomic()`` ends with a ``call_soon_threadsafe`` on its event loop for each browser
+    (a write to the loop's wake-up socket, and a pass of its loop for each); the real-time loop draws
+    every tab's frame, then wakes them all in one call.
+    """
+    socket = handle._websock_server if isinstance(handle, viser.ViserServer) else handle._websock_connection
+    buffer = socket.get_message_buffer()
+    buffer.atomic_start()
+    try:
+        yield
+    finally:
+        with buffer.buffer_lock:
+            buffer.atomic_counter -= 1
+        with _HELD_LOCK:
+            _HELD.append(buffer)
+
+
+def wake_held() -> None:
+    """Wake the senders of every buffer `held` since the last call: one call to each event loop."""
+    with _HELD_LOCK:
+        buffers, _HELD[:] = list(_HELD), []
+    by_loop: dict[asyncio.AbstractEventLoop, dict[int, Any]] = {}
+    for buffer in buffers:
+        by_loop.setdefault(buffer.event_loop, {})[id(buffer)] = buffer
+    for loop, woken in by_loop.items():
+        with contextlib.suppress(RuntimeError):  # The server stopped: nothing is left to wake.
+            loop.call_soon_threadsafe(_set_events, woken.values())
+
+
+def _set_events(buffers: Iterable[Any]) -> None:
+    for buffer in buffers:
+        buffer.message_event.set()
 
 
 def queued_and_taken(server: viser.ViserServer, client: viser.ClientHandle) -> tuple[int, int] | None:

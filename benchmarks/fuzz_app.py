@@ -26,10 +26,11 @@ import sys
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import viser._gui_api
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-from headless import Element, Tab, numbers
+from headless import Element, Tab
 
 from app.page.session import Session
 from app.server import App
@@ -87,9 +88,14 @@ def check(session: Session) -> list[str]:
     if view is not None and not finite(v for pose in view.poses.values() for v in pose):
         faults.append("non-finite pose")
     for strip in (session.page.plots._velocity, session.page.plots._angles):
-        if not finite(strip._data[:, strip._data.shape[1] - strip._count :].ravel()):
+        if not finite(strip.samples().ravel()):
             faults.append("non-finite plot sample")
-    if not finite(numbers(list(session.page.scene._sent._values.values()))):
+    scene, shown = session.page.scene, []
+    if scene.bodies is not None:
+        shown += [scene.bodies.batched_positions, scene.bodies.batched_wxyzs, scene.bodies.batched_scales]
+    if scene.overlays is not None:
+        shown += [scene.overlays.trail.points, scene.overlays.steps.points, scene.overlays.target.position]
+    if not all(np.isfinite(values).all() for values in shown):
         faults.append("non-finite scene value")
     return faults
 

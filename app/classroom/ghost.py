@@ -19,12 +19,13 @@ import viser
 
 from app.page.language import N_, Notice
 from app.page.plots import SAMPLE_SECONDS, Strip
-from app.page.scene import add_boxes, box_poses
+from app.page.scene import add_boxes
 from app.page.texts import Texts
 from app.sim.host import Command, Failure, Reset, Result, Run, SetParams
 from app.sim.loop import RealTimeLoop, SimClock
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
+from app.sim.scene_frame import box_poses
 from app.viser_internals import update
 from biped.params import STRATEGIES, Params
 from biped.robot import body_sizes
@@ -120,7 +121,8 @@ class Ghost:
             poses = np.round(np.array([view.poses[name] for name in self._names]) / ROUND) * ROUND
             if not np.array_equal(poses, self._sent):
                 self._sent = poses
-                update(self._boxes, **box_poses(poses, GHOST_Y))
+                positions, wxyzs = box_poses(poses, GHOST_Y)
+                update(self._boxes, batched_positions=positions, batched_wxyzs=wxyzs)
         if mine is not None and tick is not None and mine.t >= self._next_sample:
             self._next_sample = mine.t + SAMPLE_SECONDS
             self._chart.add((mine.t, mine.v_d, mine.vx_com, tick.vx_com))

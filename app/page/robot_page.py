@@ -7,10 +7,8 @@ classroom reaches it only through the session (its `Pupil` methods).
 from __future__ import annotations
 
 import contextlib
-import math
 from collections.abc import Callable, Mapping
 from concurrent.futures import Executor
-from itertools import islice
 
 import viser
 
@@ -24,7 +22,7 @@ from app.page.language import N_, language
 from app.page.layout import Layout
 from app.page.plots import LivePlots
 from app.page.recording import Recording
-from app.page.scene import LANDINGS_SHOWN, RobotScene
+from app.page.scene import RobotScene
 from app.page.status import Status, status_text
 from app.page.texts import Texts
 from app.sim.mirror import SimMirror
@@ -81,7 +79,6 @@ class RobotPage:
     def restart(self, mirror: SimMirror, impulse: float) -> None:
         """A new run: empty charts, the new ground and robot, nothing drawn until its first frame."""
         self.plots.clear()
-        self.scene.clear_trail()
         self.scene.set_terrain(mirror.terrain)
         self.scene.build(mirror.body_sizes())
         self.show_push(impulse, mirror.params)
@@ -101,18 +98,14 @@ class RobotPage:
         the charts, analysis and atlas."""
         view = mirror.view
         if view is not None and not broken and (self.dirty or self._drawn != mirror.time):
-            if all(map(math.isfinite, view.overlay.hip)):
+            if view.scene is not None:
                 if recording is not None:
                     recording.frame(mirror.time)
-                landings = [
-                    (step.x_target, step.x_touchdown) for step in islice(reversed(mirror.steps), LANDINGS_SHOWN)
-                ]
-                landings.reverse()
-                self.scene.draw(mirror.time, view.poses, view.overlay, follow, view.lipm_path, landings)
+                self.scene.draw(follow)
             self._drawn, self.dirty = mirror.time, False
         self.plots.refresh(now)
         self.analysis.update(mirror.steps, mirror.params)
-        self.atlas.update(mirror.params.get)
+        self.atlas.update(mirror.params)
 
     def show_status(
         self, status: Status, params: Params, recorded: float | None, runs: RunLog, now: float | None

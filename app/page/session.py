@@ -41,7 +41,7 @@ from app.sim.loop import Capacity, SimClock
 from app.sim.memory import Releaser
 from app.sim.mirror import SimMirror
 from app.sim.runs import RunLog
-from app.viser_internals import queued_and_taken
+from app.viser_internals import held, queued_and_taken
 from biped.params import ParamError, Params, params_for_variant, with_overrides
 from biped.robot import total_mass
 
@@ -82,7 +82,7 @@ class Session(PageFacade):
         self._capacity = capacity
         self.key = key
         self.owner = owner
-        self._atomic = server.atomic if owner is None else owner.atomic
+        self._held = server if owner is None else owner
         self._sender: Callable[[], tuple[int, int] | None] = (
             (lambda: None) if owner is None else (lambda: queued_and_taken(server, owner))
         )
@@ -205,7 +205,7 @@ class Session(PageFacade):
             if self.closed:
                 return
             before = self._sender()
-            with self._atomic():  # The browser applies one frame's updates together.
+            with held(self._held):  # The browser applies one frame's updates together; the loop wakes its sender.
                 self._draw_frame(now)
             if before is not None and (after := self._sender()) is not None:
                 queued, taken = before
@@ -220,6 +220,8 @@ class Session(PageFacade):
                 self.error = self.error or result.error
                 return
             self.mirror.update(result)
+            if result.view is not None and result.view.scene is not None:
+                self.page.scene.take(result.view.scene)
             self.runs.add(result)
             completed = {step.index: step for step in result.steps}
             recording = self.recorder.recording

@@ -11,9 +11,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from app.sim.scene_frame import SceneComposer, SceneFrame
 from biped.engines import make_simulation, simulation_class
-from biped.engines.core import Fall, Overlay, SimulationCore
+from biped.engines.core import Fall, SimulationCore
 from biped.params import Params
+from biped.pickling import pickled_by_fields
 from biped.telemetry import StepRecord, Tick
 
 
@@ -59,16 +61,17 @@ Command = Reset | SetParams | Push | Run | Close
 Batch = dict[int, tuple[Command, ...]]
 
 
+@pickled_by_fields
 @dataclass(frozen=True, slots=True)
 class View:
     """What the scene draws of a simulation now."""
 
     poses: dict[str, tuple[float, float, float]]  # body name -> (x m, z m, pitch rad)
-    overlay: Overlay
-    lipm_path: list[tuple[float, float]]  # (x m, z m) the LIPM predicts for the hip this step
     stance_x: float  # m, world x of the stance ankle
+    scene: SceneFrame | None  # what the 3D view sends of this instant (None: nothing drawable)
 
 
+@pickled_by_fields
 @dataclass(frozen=True, slots=True)
 class Frame:
     """A session's simulation after one batch."""
@@ -107,6 +110,7 @@ class SimHost:
 
     def __init__(self) -> None:
         self._sims: dict[int, SimulationCore] = {}
+        self._scenes: dict[int, SceneComposer] = {}
         self._failures: dict[int, Failure] = {}
 
     def __len__(self) -> int:
@@ -120,6 +124,7 @@ class SimHost:
                 result = self._apply(key, commands)
             except Exception as error:  # Its simulation is dropped; Reset builds a new one.
                 self._sims.pop(key, None)
+                self._scenes.pop(key, None)
                 result = self._failures[key] = Failure(f"{type(error).__name__}: {error}")
             if result is not None:
                 results[key] = result
@@ -141,6 +146,7 @@ class SimHost:
         for command in commands:
             if isinstance(command, Close):
                 self._sims.pop(key, None)
+                self._scenes.pop(key, None)
                 self._failures.pop(key, None)
                 return None
             if isinstance(command, Reset):
@@ -150,6 +156,8 @@ class SimHost:
                     self._sims[key] = make_simulation(command.params, max_ticks=0, max_steps=1)
                 else:
                     sim.reset(command.params)
+                sim = self._sims[key]
+                self._scenes[key] = SceneComposer(sim.body_sizes(), sim.terrain)
                 ticks.clear()
                 steps.clear()
                 last = None
@@ -167,6 +175,9 @@ class SimHost:
         if sim is None:
             return self._stopped(key)
         moved = restarted or last is not None
+        scene = self._scenes[key]
+        for step in steps:
+            scene.landed(step)
         return Frame(
             time=sim.time,
             step_count=sim.step_count,
@@ -176,7 +187,7 @@ class SimHost:
             steps=tuple(steps),
             restarted=restarted,
             params=sim.params if changed else None,
-            view=_view(sim) if moved else None,
+            view=_view(sim, scene) if moved else None,
             last=last,
         )
 
@@ -201,5 +212,7 @@ def _run(sim: SimulationCore, run: Run, ticks: list[Tick], steps: list[StepRecor
     return last
 
 
-def _view(sim: SimulationCore) -> View:
-    return View(sim.poses(), sim.overlay(), sim.controller.lipm_path(), sim.controller.plan_.stance_x)
+def _view(sim: SimulationCore, scene: SceneComposer) -> View:
+    poses, overlay, predicted = sim.poses(), sim.overlay(), sim.controller.lipm_path()
+    drawn = scene.compose(sim.time, poses, overlay, predicted)
+    return View(poses, sim.controller.plan_.stance_x, drawn)

@@ -159,12 +159,13 @@ class RealTimeLoop(Generic[S]):
         cpu_clock: Callable[[], float] = time.process_time,
         sleep: Callable[[float], None] = time.sleep,
         behind: Callable[[], int] = lambda: 0,
+        drawn: Callable[[], None] = lambda: None,
     ) -> None:
         """``cpu_clock``: this process's CPU time (all threads: the frame's work includes what
         viser's sender spends on it); ``behind``: how many tabs have not yet been sent what was
-        drawn for them."""
+        drawn for them; ``drawn``: called once every session has drawn a frame (it wakes their senders)."""
         self.runner: BatchRunner = runner or InProcessRunner()
-        self._behind = behind
+        self._behind, self._drawn = behind, drawn
         self._hold = 1.0  # how much longer than its work asks the period is, while the sender lags
         self.period = self._fastest = 1.0 / frame_hz
         self._slowest = 1.0 / min_frame_hz
@@ -232,6 +233,7 @@ class RealTimeLoop(Generic[S]):
         self.runner.submit(batch)
         for session in sessions.values():
             self._guard(session, session.draw, now)
+        self._drawn()
         self._keep_pace(now, wall_dt, tabs)
         self.frame_seconds = self._clock() - now
         cpu_at = self._cpu_clock()

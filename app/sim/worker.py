@@ -1,8 +1,9 @@
 """The server's worker process: serves a SimHost over its end of a pipe from :class:`app.sim.workers.WorkerRunner`.
 
 Each batch is answered with its results and the number of simulations the worker
-holds. It imports ``biped``, :mod:`app.sim.host` and :mod:`app.sim.memory` only (no viser), and exits when
-the server closes its end of the pipe, so it never outlives the server.
+holds. It imports ``biped``, :mod:`app.sim.host` (with :mod:`app.sim.scene_frame`) and
+:mod:`app.sim.memory` only (no viser), and exits when the server closes its end of the
+pipe, so it never outlives the server.
 """
 
 from __future__ import annotations

@@ -26,10 +26,10 @@ from app.page import actions as actions_module
 from app.page import recording
 from app.page.analysis import STEPS_SHOWN
 from app.page.ground import GROUND_SLOTS
-from app.page.scene import TRAIL_SAMPLE, TRAIL_SECONDS
 from app.page.session import Session
 from app.server import App
 from app.sim.memory import Releaser
+from app.sim.scene_frame import TRAIL_SAMPLE, TRAIL_SECONDS
 
 BENCHMARKS = ROOT / "benchmarks"
 
@@ -235,7 +235,8 @@ def test_long_runs_keep_every_buffer_bounded(server: viser.ViserServer, files: T
     assert session.mirror.fall is None and session.mirror.time > 29.0
     assert len(session.mirror.steps) <= STEPS_SHOWN
     assert session.page.plots._velocity._count == session.page.plots._velocity._data.shape[1] == 200
-    assert len(session.page.scene._trail) <= TRAIL_SECONDS / TRAIL_SAMPLE
+    overlays = session.page.scene.overlays
+    assert overlays is not None and len(overlays.trail.points) < TRAIL_SECONDS / TRAIL_SAMPLE  # segments shown
     assert len(session.page.scene._ground._chunks) <= GROUND_SLOTS and len(session.clock._history) <= 2 / FRAME + 2
 
 

@@ -19,10 +19,10 @@ from helpers import FRAME, Downloads, Frames, page_session, shown_status
 
 from app.page.controls import PUSH_MAX
 from app.page.folders import PARAMS
-from app.page.scene import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.page.session import AUTO_RESET_AFTER, LOST_RECENT, Session
 from app.page.status import status_text
 from app.sim.loop import MAX_LAG, RealTimeLoop, SimClock
+from app.sim.scene_frame import CAPTURE_RGB, COMMANDED_RGB, LANDED_RGB, LEG_RGB, PREDICTED_RGB
 from app.sim.workers import InProcessRunner
 from biped.lipm import orbital_energy
 from biped.params import PARAM_SPECS
@@ -414,16 +414,17 @@ def test_overlays_show_the_lipm_prediction_landings_and_orbital_energy(session: 
     assert bodies is not None
     leg, capture = (np.flatnonzero((bodies.batched_colors == rgb).all(axis=1)) for rgb in (LEG_RGB, CAPTURE_RGB))
     assert len(leg) == len(capture) == 1  # The LIPM leg and the capture point: two rods among the boxes.
-    view = session.mirror.view
-    assert view is not None
-    (px, pz), (hx, hz) = view.overlay.pivot, view.overlay.hip
+    sim = frames.runner.host.simulation(session.key)
+    assert sim is not None
+    overlay = sim.overlay()  # Paused: the simulation is where the frame drawn shows it.
+    (px, pz), (hx, hz) = overlay.pivot, overlay.hip
     wxyz = bodies.batched_wxyzs[leg[0]]
     axis = (2 * wxyz[0] * wxyz[2], 1 - 2 * wxyz[2] ** 2)  # Where the rod's long axis points, in (x, z).
     along = np.array((hx - px, hz - pz)) / math.hypot(hx - px, hz - pz)
     assert np.dot(axis, along) == pytest.approx(1.0, abs=1e-4)  # From the pivot to the hip...
     assert bodies.batched_scales[leg[0], 2] == pytest.approx(math.hypot(hx - px, hz - pz), abs=5e-3)  # ...as long.
     sent_from_leg = bodies.batched_positions[capture[0], 0] - bodies.batched_positions[leg[0], 0]  # Both shifted.
-    assert sent_from_leg == pytest.approx(view.overlay.capture_point - (px + hx) / 2, abs=4e-3)
+    assert sent_from_leg == pytest.approx(overlay.capture_point - (px + hx) / 2, abs=4e-3)
     status = shown_status(session)
     assert "orbital energy" in status and "J/kg" in status
     assert f"mean speed **{step.v_mean:.2f} m/s**, touchdown speed **{step.v_touchdown:.2f} m/s**" in status

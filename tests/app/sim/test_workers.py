@@ -146,4 +146,4 @@ def test_the_server_s_worker_imports_neither_viser_nor_the_server(tmp_path: Path
     worker = [modules for pid, modules in imported.items() if pid != server.pid and "app.sim.worker" in modules]
     assert len(worker) == 1 and "viser" in imported[server.pid], sorted(imported)
     ours = {name for name in worker[0] if name.split(".")[0] in ("app", "viser")}
-    assert ours == {"app", "app.sim", "app.sim.host", "app.sim.memory", "app.sim.worker"}
+    assert ours == {"app", "app.sim", "app.sim.host", "app.sim.memory", "app.sim.scene_frame", "app.sim.worker"}
