@@ -25,6 +25,7 @@ from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,
     behind,
+    held,
     lean_senders,
     place,
     queued_and_taken,
@@ -34,6 +35,7 @@ from app.viser_internals import (
     set_marks,
     set_tab_label,
     update,
+    wake_held,
     warm_up,
 )
 from biped.params import GroundParams
@@ -228,6 +230,21 @@ def test_a_browser_sets_an_inputs_value_and_nothing_else(server: viser.ViserServ
     assert slider.value == 0.3
 
 
+def test_a_held_frame_is_taken_whole_once_every_sender_is_woken(server: viser.ViserServer) -> None:
+    lean_senders(server)
+    with browser_tab(server) as (ws, client):
+        send_at_once(server, client)
+        frame = client.scene.add_frame("/probe", show_axes=False)
+        with held(client):
+            place(frame, (1.0, 0.0, 0.0))
+            queued, taken = queued_and_taken(server, client) or (0, 0)
+            time.sleep(0.1)
+            assert taken < queued and queued_and_taken(server, client) == (queued, taken)  # Held, as by atomic().
+        wake_held()
+        assert received_positions(ws, "/probe", 1.0) == [1.0]
+        assert queued_and_taken(server, client) == (queued, queued)
+
+
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
     """Fails with the missing name when a viser upgrade removes one (revisit the `<1.2` pin then)."""
     frame = server.scene.add_frame("/probe", show_axes=False)
@@ -260,6 +277,10 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "message buffer .max_window_size": websock._broadcast_buffer,
         "message buffer .persistent_messages": websock._broadcast_buffer,
         "message buffer .done": websock._broadcast_buffer,
+        "message buffer .atomic_start": websock._broadcast_buffer,
+        "message buffer .atomic_counter": websock._broadcast_buffer,
+        "message buffer .event_loop": websock._broadcast_buffer,
+        "server._websock_server.get_message_buffer": websock,
         "broadcast buffer .buffer_lock": websock._broadcast_buffer,
         "broadcast buffer .message_from_id": websock._broadcast_buffer,
         "connection .get_message_serializer": viser.infra.WebsockClientConnection,
