@@ -54,7 +54,7 @@ class EpisodeView:
             self._terrain = sim.terrain
             self._scene.build(sim.body_sizes())
             self._composer = SceneComposer(sim.body_sizes(), sim.terrain)
-        frame = self._composer.compose(sim.time, sim.poses(), policy_overlay(sim), [])
+        frame = self._composer.compose(sim.time, sim.poses(), policy_overlay(sim), None, list)
         with self.server.atomic():
             if frame is not None:
                 self._scene.take(frame)

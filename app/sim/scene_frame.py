@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections import deque
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, fields
 
 import numpy as np
@@ -218,6 +218,8 @@ class SceneComposer:
         self._trail: list[Point] = []
         self._trail_next = 0.0
         self._landings: deque[tuple[float, float]] = deque(maxlen=LANDINGS_SHOWN)
+        self._plan: object = None
+        self._predicted: Sequence[Point] = ()
 
     def landed(self, step: StepRecord) -> None:
         """A step completed: mark its commanded and actual landing points."""
@@ -231,12 +233,21 @@ class SceneComposer:
         return True
 
     def compose(
-        self, sim_time: float, poses: Mapping[str, Pose], overlay: Overlay, predicted: Sequence[Point]
+        self,
+        sim_time: float,
+        poses: Mapping[str, Pose],
+        overlay: Overlay,
+        plan: object,
+        predicted: Callable[[], Sequence[Point]],
     ) -> SceneFrame | None:
         """The nodes that changed at this instant (None: the robot is not drawable, a coordinate is not finite).
 
-        ``predicted`` is the LIPM's hip path for the current step.
+        ``predicted()`` is the LIPM's hip path over the step ``plan`` (a frozen plan: it is asked again only for
+        another plan).
         """
+        if plan is not self._plan or plan is None:
+            self._plan, self._predicted = plan, predicted()
+        predicted_path = self._predicted
         hip = overlay.hip
         if not all(map(math.isfinite, hip)):
             return None
@@ -255,9 +266,9 @@ class SceneComposer:
             foot = tuple(rounded(v, POSITION_STEP) for v in overlay.target_foot)
             target = (foot[0], 0.0, foot[1] + 0.005) if self._changed("target", foot) else None
         shown = tuple(self._landings)
-        if self._changed("steps raw", (predicted, overlay.swing_path, shown, overlay.constraint_line)):
+        if self._changed("steps raw", (predicted_path, overlay.swing_path, shown, overlay.constraint_line)):
             steps = (
-                _rounded_points(predicted),
+                _rounded_points(predicted_path),
                 _rounded_points(overlay.swing_path),
                 shown,
                 _rounded_points(overlay.constraint_line),

@@ -25,14 +25,22 @@ def walked(seconds: float) -> tuple[SceneComposer, SimulationCore, list[SceneFra
             sim.step()
             if sim.step_count != before:
                 composer.landed(sim.telemetry.steps[-1])
-        frames.append(composer.compose(sim.time, sim.poses(), sim.overlay(), sim.controller.lipm_path()))
+        controller = sim.controller
+        frames.append(composer.compose(sim.time, sim.poses(), sim.overlay(), controller.plan_, controller.lipm_path))
     return composer, sim, frames
 
 
 def test_the_same_instant_twice_sends_nothing_the_second_time() -> None:
     composer, sim, _ = walked(1.0)
-    again = composer.compose(sim.time, sim.poses(), sim.overlay(), sim.controller.lipm_path())
+    asked: list[int] = []
+
+    def predicted() -> list[tuple[float, float]]:
+        asked.append(1)
+        return sim.controller.lipm_path()
+
+    again = composer.compose(sim.time, sim.poses(), sim.overlay(), sim.controller.plan_, predicted)
     assert again == SceneFrame(sim.overlay().hip[0])  # Every node unchanged.
+    assert asked == []  # The same step's plan: its LIPM path is the one worked out already.
 
 
 def test_the_rods_run_from_the_pivot_to_the_hip_and_stand_on_the_capture_point() -> None:
