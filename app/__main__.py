@@ -180,6 +180,17 @@ def main(argv: Sequence[str] | None = None) -> None:
             workers=args.workers, max_tabs=args.max_tabs, teacher_port=args.teacher_port, lan=lan, atlas=args.atlas,
         )  # fmt: skip
         mode = "one robot shared by every browser" if args.shared else "one robot per browser tab"
+    try:  # From here on, Ctrl-C or SIGTERM stops the server cleanly, also while it says where it runs.
+        _announce(app, args, mode, everywhere)
+        (app.sleep_forever if isinstance(app, LectureHall) else app.server.sleep_forever)()
+    except KeyboardInterrupt:
+        print("Stopping.")
+    finally:
+        app.stop()
+
+
+def _announce(app: App | LectureHall, args: argparse.Namespace, mode: str, everywhere: bool) -> None:
+    """Where the class and the teacher's page are, where recordings go, the workers, and how to stop."""
     if everywhere:
         print(f"Biped Lab is listening on all network interfaces, port {app.port} ({mode}).")
         print(f"Anyone on this network can open {app.class_url()}")
@@ -195,12 +206,6 @@ def main(argv: Sequence[str] | None = None) -> None:
     each = " in each shard" if args.hall else ""
     print(f"{args.workers} simulation worker process{'es' if args.workers > 1 else ''}{each}{limit}.")
     print("Press Ctrl-C to stop.", flush=True)
-    try:
-        (app.sleep_forever if isinstance(app, LectureHall) else app.server.sleep_forever)()
-    except KeyboardInterrupt:
-        print("Stopping.")
-    finally:
-        app.stop()
 
 
 if __name__ == "__main__":

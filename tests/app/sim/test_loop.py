@@ -378,6 +378,19 @@ def test_main_prints_the_url_it_listens_on() -> None:
             process.terminate()
 
 
+def test_sigterm_while_the_server_says_where_it_runs_stops_it_cleanly() -> None:
+    """The first line of its announcement is printed once the server runs: a signal from then on is a clean stop."""
+    with subprocess.Popen(
+        [sys.executable, "-m", "app", "--port", "0", "--teacher-port", "0", "--workers", "1"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+    ) as process:  # fmt: skip
+        assert process.stdout is not None
+        next(line for line in process.stdout if "running at" in line)
+        process.terminate()  # Before or while the rest of the announcement is printed.
+        out, err = process.communicate(timeout=60)
+    assert process.returncode == 0 and "Stopping." in out and "Traceback" not in err, err
+
+
 def test_the_push_slider_sets_the_impulse_and_says_its_velocity_change(session: Session) -> None:
     frames = Frames(session)
     frames.run(0.5)
