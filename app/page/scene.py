@@ -109,6 +109,10 @@ class _Latest:
     hip_x: float | None = None
 
 
+NODES = ("bodies", "scales", "torso", "trail", "target", "steps")
+"""The node values of a `SceneFrame` that `_Latest` keeps (all but ``hip_x``)."""
+
+
 class RobotScene:
     """Draws one simulation into a scene (``server.scene`` or one browser's ``client.scene``).
 
@@ -123,7 +127,7 @@ class RobotScene:
         self._ground = Ground(scene, terrain)
         self._roots: tuple[viser.FrameHandle, ...] = ()  # ROOTS
         self._shift = 0.0
-        self._sent_shift: tuple[float, float] | None = None  # the shift the boxes and the world were last sent at
+        self._sent_shift: float | None = None  # the shift the boxes and the world were last sent at
         self._bodies: viser.BatchedMeshHandle | None = None
         self._torso: viser.FrameHandle | None = None
         self._sizes: dict[str, tuple[float, float]] = {}
@@ -162,7 +166,7 @@ class RobotScene:
         latest = self._latest
         self.build(dict(self._sizes))
         self._latest = latest
-        self._pending = {field.name for field in dataclasses.fields(_Latest) if field.name != "hip_x"}
+        self._pending = set(NODES)
 
     @property
     def bodies(self) -> viser.BatchedMeshHandle | None:
@@ -184,7 +188,7 @@ class RobotScene:
         if frame.bodies is not None and len(frame.bodies[0]) != len(self._sizes) + 2:
             return  # The last frame of the robot before a Reset that changed it.
         latest.hip_x = frame.hip_x
-        for name in ("bodies", "scales", "torso", "trail", "target", "steps"):
+        for name in NODES:
             value = getattr(frame, name)
             if value is not None:
                 setattr(latest, name, value)
@@ -199,12 +203,11 @@ class RobotScene:
             self._shift = -rounded(latest.hip_x, POSITION_STEP)
         if self._overlays is None:
             self._overlays = self._add_overlays(latest.hip_x)
-        nodes = self._overlays
-        shift = (self._shift, 0.0)
+        nodes, shift = self._overlays, self._shift
         moved = "bodies" in pending or shift != self._sent_shift
         if self._bodies is not None and latest.bodies is not None and moved:
             positions, wxyzs = latest.bodies
-            props = {"batched_positions": shifted(positions, self._shift), "batched_wxyzs": wxyzs}
+            props = {"batched_positions": shifted(positions, shift), "batched_wxyzs": wxyzs}
             if "scales" in pending and latest.scales is not None:
                 props["batched_scales"] = latest.scales
             update(self._bodies, **props)
@@ -219,7 +222,7 @@ class RobotScene:
             update(nodes.steps, points=points, colors=colors)
         self._ground.cover(latest.hip_x)
         if shift != self._sent_shift:
-            place(self._roots[1], (self._shift, 0.0, 0.0))
+            place(self._roots[1], (shift, 0.0, 0.0))
         self._sent_shift = shift
         pending.clear()
 

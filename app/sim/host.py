@@ -215,4 +215,4 @@ def _run(sim: SimulationCore, run: Run, ticks: list[Tick], steps: list[StepRecor
 def _view(sim: SimulationCore, scene: SceneComposer) -> View:
     poses, controller = sim.poses(), sim.controller
     drawn = scene.compose(sim.time, poses, sim.overlay(), controller.plan_, controller.lipm_path)
-    return View(poses, sim.controller.plan_.stance_x, drawn)
+    return View(poses, controller.plan_.stance_x, drawn)

@@ -247,7 +247,6 @@ class SceneComposer:
         """
         if plan is not self._plan or plan is None:
             self._plan, self._predicted = plan, predicted()
-        predicted_path = self._predicted
         hip = overlay.hip
         if not all(map(math.isfinite, hip)):
             return None
@@ -266,9 +265,9 @@ class SceneComposer:
             foot = tuple(rounded(v, POSITION_STEP) for v in overlay.target_foot)
             target = (foot[0], 0.0, foot[1] + 0.005) if self._changed("target", foot) else None
         shown = tuple(self._landings)
-        if self._changed("steps raw", (predicted_path, overlay.swing_path, shown, overlay.constraint_line)):
+        if self._changed("steps raw", (self._predicted, overlay.swing_path, shown, overlay.constraint_line)):
             steps = (
-                _rounded_points(predicted_path),
+                _rounded_points(self._predicted),
                 _rounded_points(overlay.swing_path),
                 shown,
                 _rounded_points(overlay.constraint_line),
