@@ -205,17 +205,17 @@ class TestTheTeachersPageAndTheKeyboard:
     def test_focus_order_follows_the_panel(self, keyboard: tuple[sync_api.Page, Session]) -> None:
         page, _ = keyboard
         page.get_by_role("button", name="Reset", exact=True).focus()
-        stops = []
+        page.evaluate("() => { window.stops = []; }")
         for _ in range(16):  # Through the Run folder, into Robot.
-            stops.append(
-                page.evaluate(
-                    """() => { const e = document.activeElement, box = e.getBoundingClientRect();
-                    const view = e.closest('.mantine-ScrollArea-viewport'), top = view.getBoundingClientRect().top;
-                    return {name: e.getAttribute('aria-label') || e.innerText || e.id,
-                            view: view.id || view.className, y: box.top - top + view.scrollTop, x: box.left}; }"""
-                )
-            )
+            page.evaluate("() => window.stops.push(document.activeElement)")
             page.keyboard.press("Tab")
+        # Every stop is measured in one layout: a notice shown or gone while tabbing moves the panel.
+        stops = page.evaluate(
+            """() => window.stops.map(e => { const box = e.getBoundingClientRect();
+                const view = e.closest('.mantine-ScrollArea-viewport'), top = view.getBoundingClientRect().top;
+                return {name: e.getAttribute('aria-label') || e.innerText || e.id,
+                        view: view.id || view.className, y: box.top - top + view.scrollTop, x: box.left}; })"""
+        )
         assert len({stop["view"] for stop in stops}) == 1, "Tab left the panel"
         for before, after in itertools.pairwise(stops):  # Down the panel; along a row, left to right.
             assert after["y"] > before["y"] + 2 or (abs(after["y"] - before["y"]) <= 2 and after["x"] > before["x"])
