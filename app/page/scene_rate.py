@@ -4,7 +4,8 @@ viser's sender takes everything queued for a browser at once and sends it in one
 message. A frame queued before the sender took the one before it goes out with it, and the
 browser shows one frame for the two. So a frame counts as seen when, by the time the next
 frame is drawn, the sender has taken its last message; the browser's rate is the loop's rate
-of drawing times the share of the frames that were seen.
+of frames times the share of the frames that were seen. The loop skips drawing a tab whose last
+frame is still unsent (its work would only be merged), and a skipped frame is not seen.
 """
 
 from __future__ import annotations
@@ -18,11 +19,11 @@ SLOW_HZ = 20.0
 
 
 class SceneRate:
-    """The rate of scene frames one browser is sent, from the sender's cursor at each frame the loop draws."""
+    """The rate of scene frames one browser is sent, from the sender's cursor at each frame of the loop."""
 
     def __init__(self, window: float = WINDOW) -> None:
         self._window = window
-        self._draws: collections.deque[float] = collections.deque()  # wall times of the loop's draws
+        self._draws: collections.deque[float] = collections.deque()  # wall times of the loop's frames, drawn or skipped
         self._sent: collections.deque[tuple[float, bool]] = collections.deque()  # (drawn at, seen) of frames sent
         self._pending: tuple[float, int] | None = None  # the last frame that sent something: (at, its last message)
 
@@ -35,6 +36,15 @@ class SceneRate:
             self._pending = None
         if after > before:
             self._pending = (now, after)
+        self._count(now)
+
+    def skipped(self, now: float) -> None:
+        """A frame the loop did not draw at wall time ``now``, as the sender had not taken the last one yet:
+        the browser gets nothing new this frame."""
+        self._sent.append((now, False))
+        self._count(now)
+
+    def _count(self, now: float) -> None:
         self._draws.append(now)
         start = now - self._window
         while self._draws[0] < start:

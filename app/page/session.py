@@ -205,6 +205,9 @@ class Session(PageFacade):
             if self.closed:
                 return
             before = self._sender()
+            if before is not None and before[1] < before[0] and self.recorder.recording is None:
+                self.scene_rate.skipped(now)  # This frame would go out merged with the last, still unsent.
+                return
             with held(self._held):  # The browser applies one frame's updates together; the loop wakes its sender.
                 self._draw_frame(now)
             if before is not None and (after := self._sender()) is not None:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import json
 import re
 import subprocess
@@ -72,14 +73,26 @@ def test_a_tab_whose_view_falls_below_20_frames_a_second_is_told_so(monkeypatch:
         else:
             send_at_once(server, client)
 
+    drawn: collections.Counter[int] = collections.Counter()  # frames drawn, by session
+    draw_frame = lab_module.Session._draw_frame
+
+    def count(session: lab_module.Session, now: float) -> None:
+        drawn[id(session)] += 1
+        draw_frame(session, now)
+
     monkeypatch.setattr(server_module, "send_at_once", send_slowly_to_the_first)
+    monkeypatch.setattr(lab_module.Session, "_draw_frame", count)
     app = App(host="127.0.0.1", port=0, workers=1)
+    started = time.monotonic()
     try:
         report = run_benchmark(app, clients=2, seconds=4.0, warmup=3.0)
     finally:
         app.stop()
+    seconds = time.monotonic() - started
     slow, other = sorted(report["per_client"], key=lambda c: c["scene_hz"])
     assert slow["scene_hz"] < 12 and slow["rtf"] > 0.9  # What the browser got; the robot kept its pace.
+    # The loop skips the frames its sender could not take: the slow tab was drawn little more often than sent.
+    assert min(drawn.values()) < 12 * seconds, (drawn, seconds)
     told = re.fullmatch(r"this view shows ([0-9]+) frames a second", slow["slow_view_notice"] or "")
     assert told is not None and int(told.group(1)) < 20, slow
     if other["scene_hz"] >= 25:  # The machine kept up with the other tab: it is told nothing.

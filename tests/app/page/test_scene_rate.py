@@ -58,6 +58,25 @@ def test_frames_the_sender_merged_do_not_count() -> None:
     assert rate.hz == pytest.approx(10.0, rel=0.05)
 
 
+def test_frames_the_loop_skipped_do_not_count() -> None:
+    rate, queued = SceneRate(), 0
+    for k in range(90):  # 3 s at 30 Hz: the sender takes a frame only after the loop's next, which it skips.
+        if k % 2:
+            rate.skipped(k / 30)
+        else:
+            rate.drew(k / 30, queued, queued, queued + 1)
+            queued += 1
+    assert rate.hz == pytest.approx(15.0, rel=0.05)
+
+
+def test_a_sender_that_takes_nothing_is_a_view_of_no_frames() -> None:
+    rate = SceneRate()
+    rate.drew(0.0, 0, 0, 1)
+    for k in range(1, 90):  # Every later frame is skipped: the first is still unsent.
+        rate.skipped(k / 30)
+    assert rate.hz == 0.0
+
+
 def test_a_slow_loop_is_a_slow_view_even_if_every_frame_is_sent() -> None:
     rate = SceneRate()
     frames(rate, 12.0, 3.0)
