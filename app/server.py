@@ -18,7 +18,7 @@ from app.page.layout import set_up_page
 from app.page.scene import side_view
 from app.page.session import Session
 from app.sim.workers import WorkerPool, default_workers
-from app.viser_internals import accept_values_only, behind, lean_senders, send_at_once, warm_up
+from app.viser_internals import accept_values_only, behind, lean_senders, send_at_once, share_prop_hints, warm_up
 
 SHARED = "shared"
 """The key of the one session in --shared mode."""
@@ -58,6 +58,7 @@ class App:
         # A tab can close while the loop draws its frame; viser then warns once about that frame.
         warnings.filterwarnings("ignore", message="Queued a .* on a closed connection", category=UserWarning)
         warm_up(ICONS)
+        share_prop_hints()
         self.host, self.lan, self._front = host, lan, front
         self.server = viser.ViserServer(host=host, port=port, label="Biped Lab", verbose=False)
         set_up_page(self.server)

@@ -14,6 +14,7 @@ bookkeeping of viser's wait; `held` queues a frame as ``atomic()`` does and `wak
 every frame held, at once; `queued_and_taken` tells how far one browser's sender got,
 `behind` counts the browsers whose sender has not yet taken what was queued for them.
 `warm_up` does at start-up what viser otherwise does while the first tab's panel is built.
+`share_prop_hints` works out a node's property types once per kind of node, not once per node.
 `accept_values_only` keeps a browser from setting anything of a GUI handle but its value.
 """
 
@@ -21,15 +22,16 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import functools
 import threading
 from collections.abc import AsyncIterator, Iterable, Iterator
-from typing import Any
+from typing import Any, get_type_hints
 
 import msgspec
 import numpy as np
 import viser
 import viser.infra
-from viser import _icons, _messages
+from viser import _assignable_props_api, _icons, _messages
 
 
 def accept_values_only(gui: viser.GuiApi) -> None:
@@ -308,3 +310,26 @@ def warm_up(icons: Iterable[str]) -> None:
     """
     for icon in icons:
         _icons.svg_from_icon(icon)
+
+
+def share_prop_hints() -> None:
+    """Make every handle of one kind share its props' type hints, which viser works out per handle.
+
+    viser's handles check each property set against ``get_type_hints`` of their props class,
+    cached per handle: that evaluation was half of what a new label cost (the ground's metre labels).
+    """
+    base = _assignable_props_api.AssignablePropsBase
+    if getattr(base._prop_hints, "func", None) is _prop_hints:
+        return
+    hints = functools.cached_property(_prop_hints)
+    hints.__set_name__(base, "_prop_hints")
+    base._prop_hints = hints
+
+
+def _prop_hints(handle: Any) -> dict[str, Any]:
+    return _hints_of(type(handle._impl.props))
+
+
+@functools.cache
+def _hints_of(props: type) -> dict[str, Any]:
+    return get_type_hints(props)

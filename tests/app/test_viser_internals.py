@@ -8,6 +8,7 @@ import importlib.metadata
 import re
 import time
 from collections.abc import Iterator
+from typing import get_type_hints
 
 import msgspec
 import numpy as np
@@ -18,7 +19,7 @@ import websockets
 import websockets.sync.client
 import zstandard
 from helpers import ROOT, wait_until
-from viser import _icons, _messages  # the modules the app's internals use
+from viser import _assignable_props_api, _icons, _messages  # the modules the app's internals use
 
 from app.page.ground import Ground
 from app.server import ICONS
@@ -34,6 +35,7 @@ from app.viser_internals import (
     set_chart_data,
     set_marks,
     set_tab_label,
+    share_prop_hints,
     update,
     wake_held,
     warm_up,
@@ -245,6 +247,18 @@ def test_a_held_frame_is_taken_whole_once_every_sender_is_woken(server: viser.Vi
         assert queued_and_taken(server, client) == (queued, queued)
 
 
+def test_handles_of_one_kind_share_their_props_type_hints(server: viser.ViserServer) -> None:
+    share_prop_hints()
+    share_prop_hints()  # Twice is once.
+    first, second = (server.scene.add_label(f"/probe/{k}", f"{k} m") for k in range(2))
+    assert first._prop_hints is second._prop_hints
+    assert first._prop_hints == get_type_hints(type(first._impl.props))
+    frame = server.scene.add_frame("/probe/frame", show_axes=False)
+    assert frame._prop_hints == get_type_hints(type(frame._impl.props))
+    first.text = "3 m"  # A property set is still checked against them and sent.
+    assert first.text == "3 m"
+
+
 def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServer) -> None:
     """Fails with the missing name when a viser upgrade removes one (revisit the `<1.2` pin then)."""
     frame = server.scene.add_frame("/probe", show_axes=False)
@@ -257,6 +271,7 @@ def test_every_private_name_the_app_uses_is_still_there(server: viser.ViserServe
         "viser._messages.SetPositionMessage": _messages,
         "viser._messages.SceneNodeUpdateMessage": _messages,
         "viser._icons.svg_from_icon": _icons,
+        "AssignablePropsBase._prop_hints": _assignable_props_api.AssignablePropsBase,
         "node._impl.props": frame._impl,
         "node._impl.position": frame._impl,
         "node._impl.api._queue_scene_message": frame._impl.api,
