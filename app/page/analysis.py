@@ -63,6 +63,7 @@ class AnalysisPanel:
         self.wanted = False
         """Set by the checkbox's callback, read by the loop."""
         self._figures = gui.add_folder(N_("Figures"), visible=False)
+        self._shown = False  # What the folder's visibility was last set to (reading a handle's prop costs more).
         self._handles: list[viser.GuiPlotlyHandle] = []
         self._drawn: object = ()
         self._busy = False
@@ -71,10 +72,10 @@ class AnalysisPanel:
 
     def update(self, steps: Sequence[StepRecord], params: Params) -> None:
         """From the loop, every frame: queue a redraw if shown and a step ended (or was reset) since the last."""
-        if self._figures.visible != self.wanted:
-            self._figures.visible = self.wanted
+        if self._shown != self.wanted:
+            self._figures.visible = self._shown = self.wanted
         latest = steps[-1] if steps else None
-        if self.wanted and not self._busy and latest != self._drawn:
+        if self.wanted and not self._busy and latest is not self._drawn:
             self._drawn, self._busy = latest, True
             self._jobs.submit(self._draw, list(steps)[-STEPS_SHOWN:], params)
 
