@@ -10,6 +10,7 @@ the second axis loads that cell's values into the panel's sliders and restarts t
 
 from __future__ import annotations
 
+import threading
 from collections.abc import Callable, Iterable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -22,7 +23,7 @@ from plotly.colors import sample_colorscale, unlabel_rgb
 from app.data import data_path
 from app.page.biped_texts import biped_text
 from app.page.folders import FOLDER_OF, PARAMS, Value
-from app.page.images import image_html
+from app.page.images import png, png_html
 from app.page.language import N_, Notice
 from app.page.texts import Texts
 from biped.atlas import Cells, fmt, plane_axes, slice_label
@@ -106,6 +107,9 @@ class Atlases:
     def __init__(self, fixed: Atlas | None = None) -> None:
         self.fixed = fixed
         self._shipped: dict[str, Atlas] = {}
+        self._lock = threading.Lock()
+        self._cells: dict[int, tuple[Atlas, Cells]] = {}  # by the atlas's id (the atlas kept, so the id stays its)
+        self._pictures: dict[tuple[int, tuple[tuple[str, Any], ...], Any], bytes] = {}
 
     def shipped(self, engine: str = "pymunk") -> Atlas:
         """The atlas shipped for ``engine`` (pymunk's for an engine without one)."""
@@ -116,6 +120,29 @@ class Atlases:
     def current(self, engine: str = "pymunk") -> Atlas:
         """The atlas a tab on ``engine`` shows."""
         return self.fixed or self.shipped(engine)
+
+    def cells(self, atlas: Atlas) -> Cells:
+        """``atlas``'s cells, judged possible or not on the engine its walks ran on (pymunk's where unknown),
+        worked out once for every tab."""
+        with self._lock:
+            if id(atlas) not in self._cells:
+                judged_on = resolve({"engine": atlas.engine or "pymunk"})
+                self._cells[id(atlas)] = atlas, Cells(atlas.rows, atlas.axes, judged_on)
+            return self._cells[id(atlas)][1]
+
+    def picture(self, atlas: Atlas, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> bytes:
+        """The PNG file of `atlas_image` on ``atlas``'s plane at the slice ``fixed``, ``mark`` framed: drawn once
+        for every tab that shows it (a class opens on the same setup)."""
+        key = (id(atlas), tuple(sorted(fixed.items())), mark)
+        with self._lock:
+            found = self._pictures.get(key)
+        if found is None:
+            x, y, _ = plane_axes(atlas.axes)
+            assert y is not None  # load_atlas checked it
+            found = png(atlas_image(self.cells(atlas), x, y, fixed, atlas.steps, mark))
+            with self._lock:
+                self._pictures[key] = found
+        return found
 
 
 def nearest(values: Sequence[Any], value: Any) -> Any:
@@ -152,11 +179,6 @@ def atlas_image(
     return image
 
 
-def _cells(atlas: Atlas) -> Cells:
-    """The atlas's cells, judged possible or not on the engine its walks ran on (pymunk's where unknown)."""
-    return Cells(atlas.rows, atlas.axes, resolve({"engine": atlas.engine or "pymunk"}))
-
-
 def _viridis(fraction: float) -> tuple[int, ...]:
     return tuple(round(c) for c in unlabel_rgb(sample_colorscale("Viridis", [min(max(fraction, 0.0), 1.0)])[0]))
 
@@ -188,7 +210,7 @@ class AtlasPanel:
         self.x, y, rest = plane_axes(self.atlas.axes)
         assert y is not None  # load_atlas checked it
         self.y = y
-        self.cells = _cells(self.atlas)
+        self.cells = atlases.cells(self.atlas)
         self.slices = {slice_label(point): point for point in grid_points(rest)} or {"": {}}
         self.header = gui.add_markdown(self._header())
         near = {name: nearest(values, inputs[name].value) for name, values in rest}  # the slice of the setup
@@ -243,7 +265,7 @@ class AtlasPanel:
         except ParamError:  # A broken shipped file: keep the atlas shown rather than stop the tab.
             return
         if atlas is not self.atlas and atlas.axes == self.atlas.axes:
-            self.atlas, self.cells = atlas, _cells(atlas)
+            self.atlas, self.cells = atlas, self._atlases.cells(atlas)
             self.header.content = self._header()
             self._shown = None
 
@@ -255,7 +277,7 @@ class AtlasPanel:
     def _image(self, fixed: dict[str, Any], mark: tuple[Any, Any] | None) -> str:
         """The atlas's HTML image with its alt text."""
         alt = self._t(ALT).format(x=self._symbol(self.x[0]), y=self._symbol(self.y[0]))
-        return image_html(atlas_image(self.cells, self.x, self.y, fixed, self.atlas.steps, mark), alt)
+        return png_html(self._atlases.picture(self.atlas, fixed, mark), alt)
 
     def _clicked(self, x_value: Any, y_value: Any) -> None:
         """From a click (viser's thread): load the cell in the loop thread."""

@@ -23,8 +23,13 @@ def png(rgb: np.ndarray) -> bytes:
 
 def image_html(rgb: np.ndarray, alt: str) -> str:
     """An ``<img>`` of ``rgb`` with the text ``alt``, as wide as the panel allows."""
-    data = base64.b64encode(png(rgb)).decode("ascii")
+    return png_html(png(rgb), alt)
+
+
+def png_html(data: bytes, alt: str) -> str:
+    """An ``<img>`` of the PNG file ``data`` with the text ``alt``, as wide as the panel allows."""
+    encoded = base64.b64encode(data).decode("ascii")
     return (
-        f'<img src="data:image/png;base64,{data}" alt="{escape(alt, quote=True)}"'
+        f'<img src="data:image/png;base64,{encoded}" alt="{escape(alt, quote=True)}"'
         ' style="max-width:100%;height:auto;display:block;margin:0 auto 0.5em"/>'
     )

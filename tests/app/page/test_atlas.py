@@ -100,3 +100,19 @@ def test_a_cell_the_robot_cannot_do_is_hatched_whatever_its_walk_did() -> None:
     colours = {tuple(int(v) for v in c) for c in top[1:, 1:].reshape(-1, 3)}
     assert colours == {atlas.IMPOSSIBLE_RGB, atlas.HATCH_RGB}
     assert tuple(bottom[px // 2, px // 2]) == atlas._viridis(1.0)
+
+
+def test_every_tab_shows_the_picture_drawn_once_for_its_setup(monkeypatch: pytest.MonkeyPatch) -> None:
+    drawn: list[object] = []
+    draw = atlas.atlas_image
+    monkeypatch.setattr(atlas, "atlas_image", lambda *args: drawn.append(args[-1]) or draw(*args))
+    atlases = atlas.Atlases()
+    shipped = atlases.current()
+    fixed = dict(next(iter(atlas.grid_points(atlas.plane_axes(shipped.axes)[2]))))
+    first = atlases.picture(shipped, fixed, None)
+    assert atlases.picture(shipped, dict(reversed(fixed.items())), None) is first  # a second tab: no drawing
+    assert atlases.cells(shipped) is atlases.cells(shipped)
+    (x, xs), (y, ys), _ = atlas.plane_axes(shipped.axes)
+    marked = atlases.picture(shipped, fixed, (xs[0], ys[0]))
+    assert marked != first and drawn == [None, (xs[0], ys[0])]
+    assert first == atlas.png(draw(atlases.cells(shipped), (x, xs), (y, ys), fixed, shipped.steps, None))
