@@ -1,4 +1,4 @@
-"""The ground of the 3D view: a long strip built in chunks around the robot, marked and labelled every metre."""
+"""The ground of the 3D view: a long strip built in chunks around the robot, marked every metre, labelled near it."""
 
 from __future__ import annotations
 
@@ -11,9 +11,11 @@ from app.viser_internals import place
 from biped.terrain import Terrain
 
 GROUND_CHUNK, GROUND_SLOTS = 10, 8
-"""Metres of ground (with a mark and label every metre) added at a time, and how many chunks are kept
+"""Metres of ground (with a mark every metre) added at a time, and how many chunks are kept
 (more than cover GROUND_BEHIND to GROUND_AHEAD with one to spare at each end)."""
 GROUND_AHEAD, GROUND_BEHIND, GROUND_WIDTH = 25.0, 15.0, 1.2
+LABELS = 21
+"""Metres labelled around the robot (10 behind it to 10 ahead): farther off, the marks go on unlabelled."""
 GROUND_COLORS = ((214, 222, 206), (202, 212, 194))
 """Alternate chunks' colours."""
 GROUND_DEPTH = 0.1
@@ -34,66 +36,87 @@ def ground_mesh(terrain: Terrain, start: float, end: float) -> tuple[np.ndarray,
 
 
 class Ground:
-    """A long ground strip built in chunks around the robot, with a mark and label every metre.
+    """A long ground strip built in chunks around the robot, with a mark every metre and a label on the metres near it.
 
     Flat ground is a strip of boxes; any other terrain a mesh of its profile. The chunks
     live in GROUND_SLOTS slots (chunk i in slot i mod GROUND_SLOTS): on flat ground a chunk
-    the robot has left is moved ahead and relabelled rather than built again (building a
-    chunk's dozen nodes costs a tab far more than moving one and renaming its labels).
+    the robot has left is moved ahead rather than built again (building a chunk's nodes costs
+    a tab far more than moving one). The labels are a pool of LABELS nodes, metre m in
+    label m mod LABELS: the one the robot leaves behind is moved ahead and renamed.
     """
 
     def __init__(self, scene: viser.SceneApi, terrain: Terrain) -> None:
         self._scene = scene
-        self._chunks: dict[int, tuple[int, viser.FrameHandle, list[viser.LabelHandle]]] = {}
-        """slot -> (chunk index, its frame, its labels)"""
+        self._chunks: dict[int, tuple[int, viser.FrameHandle]] = {}
+        """slot -> (chunk index, its frame)"""
+        self._labels: dict[int, tuple[int | None, viser.LabelHandle]] = {}
+        """slot -> (the metre it labels, None: to be placed again; the label)"""
         self.terrain = terrain
-        self._covered: tuple[int, int] | None = None
-        """The chunks last made sure of (first, last): while they stay the same, nothing to check."""
+        self._covered: tuple[int, int, int] | None = None
+        """The chunks and the labels' first metre last made sure of: while they stay the same, nothing to check."""
 
     def set_terrain(self, terrain: Terrain) -> None:
         """Draw this ground from now on (rebuilt only if it differs)."""
         if terrain != self.terrain:
-            for _, chunk, _ in self._chunks.values():
+            for _, chunk in self._chunks.values():
                 chunk.remove()
             self._chunks.clear()
+            self._labels = {slot: (None, label) for slot, (_, label) in self._labels.items()}  # At new heights.
             self._covered = None
             self.terrain = terrain
 
     def cover(self, x: float) -> None:
-        """Make sure the ground around ``x`` exists."""
+        """Make sure the ground around ``x`` exists, and the labels of the metres near it."""
         first = math.floor((x - GROUND_BEHIND) / GROUND_CHUNK)
         last = math.floor((x + GROUND_AHEAD) / GROUND_CHUNK)
-        if (first, last) == self._covered:
+        metre = math.floor(x) - LABELS // 2
+        if (first, last, metre) == self._covered:
             return
-        self._covered = (first, last)
+        self._covered = (first, last, metre)
         for index in range(first, last + 1):
             slot = index % GROUND_SLOTS
             held = self._chunks.get(slot)
             if held is not None and held[0] == index:
                 continue
             if held is not None and self.terrain.flat:
-                self._move(slot, index)
+                place(held[1], (float(index * GROUND_CHUNK), 0.0, 0.0))
+                self._chunks[slot] = (index, held[1])
             else:
                 if held is not None:
                     held[1].remove()
-                self._chunks[slot] = (index, *self._build(slot, index))
+                self._chunks[slot] = (index, self._build(slot, index))
+        for at in range(metre, metre + LABELS):
+            self._label(at)
 
     def forget(self) -> None:
         """The nodes are gone (their parent was removed)."""
         self._chunks.clear()
+        self._labels.clear()
         self._covered = None
 
-    def _move(self, slot: int, index: int) -> None:
-        """Reuse the flat chunk in ``slot`` for chunk ``index`` (same colour: GROUND_SLOTS is even)."""
-        _, chunk, labels = self._chunks[slot]
-        start = index * GROUND_CHUNK
-        place(chunk, (float(start), 0.0, 0.0))
-        for metre, label in enumerate(labels, start):
+    def _label(self, metre: int) -> None:
+        """Label ``metre``: the pool's label for it, moved there and renamed if it labels another."""
+        slot = metre % LABELS
+        held = self._labels.get(slot)
+        if held is not None and held[0] == metre:
+            return
+        position = (float(metre), -GROUND_WIDTH / 2 - 0.05, float(self.terrain.height(metre)))
+        if held is None:
+            label = self._scene.add_label(
+                f"/world/ground/label_{slot}",
+                f"{metre} m",
+                position=position,
+                anchor="top-center",
+                font_screen_scale=0.9,
+            )
+        else:
+            label = held[1]
+            place(label, position)
             label.text = f"{metre} m"
-        self._chunks[slot] = (index, chunk, labels)
+        self._labels[slot] = (metre, label)
 
-    def _build(self, slot: int, index: int) -> tuple[viser.FrameHandle, list[viser.LabelHandle]]:
-        """Chunk ``index``'s nodes, under a frame at its start: a strip, metre marks and labels."""
+    def _build(self, slot: int, index: int) -> viser.FrameHandle:
+        """Chunk ``index``'s nodes, under a frame at its start: a strip and metre marks."""
         start, scene, terrain = index * GROUND_CHUNK, self._scene, self.terrain
         name = f"/world/ground/{slot}"
         chunk = scene.add_frame(name, show_axes=False, position=(float(start), 0.0, 0.0))
@@ -116,14 +139,4 @@ class Ground:
         heights = [terrain.height(start + k) for k in range(GROUND_CHUNK)]
         marks = np.array([[(k, -edge, z + 0.002), (k, edge, z + 0.002)] for k, z in enumerate(heights)], np.float32)
         scene.add_line_segments(f"{name}/marks", marks, (70, 70, 70), thickness=0.015)
-        labels = [
-            scene.add_label(
-                f"{name}/label_{k}",
-                f"{start + k} m",
-                position=(k, -edge - 0.05, z),
-                anchor="top-center",
-                font_screen_scale=0.9,
-            )
-            for k, z in enumerate(heights)
-        ]
-        return chunk, labels
+        return chunk

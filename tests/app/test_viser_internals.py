@@ -12,6 +12,7 @@ from typing import get_type_hints
 
 import msgspec
 import numpy as np
+import pytest
 import viser
 import viser.infra
 import viser.uplot
@@ -21,7 +22,7 @@ import zstandard
 from helpers import ROOT, wait_until
 from viser import _assignable_props_api, _icons, _messages  # the modules the app's internals use
 
-from app.page.ground import Ground
+from app.page.ground import LABELS, Ground
 from app.server import ICONS
 from app.viser_internals import (
     accept_values_only,
@@ -338,5 +339,46 @@ def test_the_ground_moves_its_chunks_ahead_instead_of_building_new_ones(server: 
     assert built == [f"/world/ground/{slot}/strip" for slot in (3, 4, 5)]  # Only into empty slots: 6 chunks walked.
     sent = [m for _, m in replay._messages[snapshot:]]
     moved = [m["position"] for m in sent if m["type"] == "SetPositionMessage" and m["name"] == "/world/ground/0"]
-    texts = [m["updates"]["text"] for m in sent if m.get("name") == "/world/ground/0/label_3" and "updates" in m]
-    assert tuple(moved[-1]) == (80.0, 0.0, 0.0) and texts[-1] == "83 m"  # Chunk 8: 25 m ahead of the robot at 59.5 m.
+    assert tuple(moved[-1]) == (80.0, 0.0, 0.0)  # Chunk 8: 25 m ahead of the robot at 59.5 m.
+
+
+def test_the_ground_labels_the_metres_near_the_robot_with_one_pool_of_labels(server: viser.ViserServer) -> None:
+    replay = server.get_scene_serializer()
+    snapshot = len(replay._messages)
+    ground = Ground(server.scene, terrain_profile(GroundParams()))
+    for x in np.arange(0.0, 60.0, 0.5):  # A walk of 60 m.
+        ground.cover(float(x))
+    sent = [m for _, m in replay._messages[snapshot:]]
+    made = [m["name"] for m in sent if m["type"] == "LabelMessage"]
+    assert sorted(made) == sorted(f"/world/ground/label_{slot}" for slot in range(LABELS))  # Made once each.
+    shown: dict[str, tuple[float, str]] = {}  # label -> (x, text), as the browser last got them
+    for m in sent:
+        if m.get("name", "").startswith("/world/ground/label_"):
+            x, text = shown.get(m["name"], (None, None))
+            if m["type"] == "LabelMessage":
+                x, text = m["props"]["position"][0] if "position" in m.get("props", {}) else x, m["props"]["text"]
+            elif m["type"] == "SetPositionMessage":
+                x = m["position"][0]
+            elif "updates" in m and "text" in m["updates"]:
+                text = m["updates"]["text"]
+            shown[m["name"]] = (x, text)
+    assert sorted(text for _, text in shown.values()) == sorted(f"{metre} m" for metre in range(49, 70))
+    assert all(text == f"{round(x)} m" for x, text in shown.values())
+
+
+def test_a_new_terrain_moves_the_labels_to_its_heights(server: viser.ViserServer) -> None:
+    ground = Ground(server.scene, terrain_profile(GroundParams()))
+    ground.cover(0.0)
+    stairs = terrain_profile(GroundParams(terrain="stairs", stair_rise=0.05, run_up=0.5))
+    replay = server.get_scene_serializer()
+    snapshot = len(replay._messages)
+    ground.set_terrain(stairs)
+    ground.cover(0.0)
+    placed = {
+        m["name"]: m["position"]
+        for _, m in replay._messages[snapshot:]
+        if m["type"] == "SetPositionMessage" and "/label_" in m["name"]
+    }
+    assert len(placed) == LABELS
+    assert all(z == pytest.approx(stairs.height(x)) for x, _, z in placed.values())
+    assert any(z > 0.0 for _, _, z in placed.values())
