@@ -1,4 +1,4 @@
-"""How many scene frames a second one browser really gets: the loop's draws, less those viser's sender merged.
+"""How many scene frames a second one browser really gets: the loop's frames, less those merged or skipped.
 
 viser's sender takes everything queued for a browser at once and sends it in one websocket
 message. A frame queued before the sender took the one before it goes out with it, and the
@@ -23,7 +23,7 @@ class SceneRate:
 
     def __init__(self, window: float = WINDOW) -> None:
         self._window = window
-        self._draws: collections.deque[float] = collections.deque()  # wall times of the loop's frames, drawn or skipped
+        self._frames: collections.deque[float] = collections.deque()  # wall times of the loop's frames
         self._sent: collections.deque[tuple[float, bool]] = collections.deque()  # (drawn at, seen) of frames sent
         self._pending: tuple[float, int] | None = None  # the last frame that sent something: (at, its last message)
 
@@ -45,19 +45,19 @@ class SceneRate:
         self._count(now)
 
     def _count(self, now: float) -> None:
-        self._draws.append(now)
+        self._frames.append(now)
         start = now - self._window
-        while self._draws[0] < start:
-            self._draws.popleft()
+        while self._frames[0] < start:
+            self._frames.popleft()
         while self._sent and self._sent[0][0] < start:
             self._sent.popleft()
 
     @property
     def hz(self) -> float | None:
         """Scene frames a second the browser got over the window (None until half a window was measured)."""
-        if len(self._draws) < 2 or self._draws[-1] - self._draws[0] < self._window / 2:
+        if len(self._frames) < 2 or self._frames[-1] - self._frames[0] < self._window / 2:
             return None
-        drawn = (len(self._draws) - 1) / (self._draws[-1] - self._draws[0])
+        drawn = (len(self._frames) - 1) / (self._frames[-1] - self._frames[0])
         if not self._sent:
             return drawn
         return drawn * sum(seen for _, seen in self._sent) / len(self._sent)

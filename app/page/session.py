@@ -200,7 +200,8 @@ class Session(PageFacade):
             return commands
 
     def draw(self, now: float) -> None:
-        """Send the scene, plots and status of the last frame received to the browser(s), all at once."""
+        """Send the scene, plots and status of the last frame received to the browser(s), all at once; nothing
+        while the tab's sender has not yet taken the last frame (what is not drawn waits for the next)."""
         with self._update_lock:
             if self.closed:
                 return

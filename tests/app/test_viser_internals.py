@@ -356,7 +356,7 @@ def test_the_ground_labels_the_metres_near_the_robot_with_one_pool_of_labels(ser
         if m.get("name", "").startswith("/world/ground/label_"):
             x, text = shown.get(m["name"], (None, None))
             if m["type"] == "LabelMessage":
-                x, text = m["props"]["position"][0] if "position" in m.get("props", {}) else x, m["props"]["text"]
+                text = m["props"]["text"]  # Its position follows as a SetPositionMessage.
             elif m["type"] == "SetPositionMessage":
                 x = m["position"][0]
             elif "updates" in m and "text" in m["updates"]:
