@@ -163,7 +163,7 @@ class RobotScene:
             root.remove()
         self._roots, self._bodies, self._torso, self._overlays = (), None, None, None
         self._ground.forget()
-        latest = self._latest
+        latest = dataclasses.replace(self._latest)  # build() forgets the boxes' values: this robot's are kept
         self.build(dict(self._sizes))
         self._latest = latest
         self._pending = set(NODES)
